@@ -1,0 +1,26 @@
+# conda route: conda env create -f environment.yml && conda activate glfx
+# The pins are the same as pyproject.toml's (tests/test_packaging.py checks it).
+name: glfx
+channels:
+  - conda-forge
+dependencies:
+  - python=3.11
+  - pip
+  - numpy=2.4.6
+  - matplotlib=3.11.2
+  - jupyterlab=4.6.7
+  - ipykernel=7.4.0
+  - ipywidgets=8.1.9
+  - pillow=13.0.0
+  - pytest=9.2.0
+  - psutil=7.2.2
+  - nbconvert=7.18.0
+  - pip:
+      - moderngl==5.13.0
+      - glcontext==3.1.0
+      - PyOpenGL==3.1.10
+      - ipyevents==2.0.4
+      - jupyter_rfb==1.0.2
+      - simplejpeg==1.9.0
+      - nbval==0.11.0
+      - -e .

@@ -1,0 +1,127 @@
+"""Meshes as numpy arrays: positions, outward unit normals, texture coordinates, counter-clockwise triangles."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(eq=False)
+class Mesh:
+    """Triangles: positions (N, 3), unit normals (N, 3), uvs (N, 2), indices (M, 3) counter-clockwise from outside."""
+
+    positions: np.ndarray
+    normals: np.ndarray
+    indices: np.ndarray
+    uvs: np.ndarray = None
+    name: str = "mesh"
+
+    def __post_init__(self):
+        self.positions = np.ascontiguousarray(self.positions, np.float32).reshape(-1, 3)
+        self.normals = np.ascontiguousarray(self.normals, np.float32).reshape(-1, 3)
+        self.indices = np.ascontiguousarray(self.indices, np.uint32).reshape(-1, 3)
+        n = len(self.positions)
+        self.uvs = np.zeros((n, 2), np.float32) if self.uvs is None else np.ascontiguousarray(self.uvs, np.float32).reshape(-1, 2)
+        if len(self.normals) != n or len(self.uvs) != n:
+            raise ValueError("positions, normals and uvs must have one row per vertex")
+        if self.indices.size and self.indices.max() >= n:
+            raise ValueError("an index points past the last vertex")
+
+    @property
+    def triangle_count(self) -> int:
+        return len(self.indices)
+
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """The axis-aligned box (min corner, max corner) of the positions."""
+        return self.positions.min(axis=0).astype(np.float64), self.positions.max(axis=0).astype(np.float64)
+
+
+def _orient(positions, normals, tris):
+    """Flip triangles whose winding disagrees with their vertex normals, so all are counter-clockwise outside."""
+    p = positions[tris]
+    face = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+    flip = np.einsum("ij,ij->i", face, normals[tris].sum(axis=1)) < 0
+    tris = tris.copy()
+    tris[flip] = tris[flip][:, ::-1]
+    return tris
+
+
+def _grid(rows, cols):
+    """Two triangles per cell of a (rows+1) x (cols+1) vertex grid, cell-major."""
+    i, j = np.meshgrid(np.arange(rows), np.arange(cols), indexing="ij")
+    a = (i * (cols + 1) + j).ravel()
+    b, c, d = a + cols + 1, a + cols + 2, a + 1
+    return np.concatenate([np.c_[a, b, c], np.c_[a, c, d]])
+
+
+def floor(size=4.0, divisions: int = 1, y: float = 0.0) -> Mesh:
+    """A square floor in the plane y = const facing +y, split into divisions x divisions cells."""
+    if divisions < 1:
+        raise ValueError(f"divisions must be at least 1, got {divisions}")
+    t = np.linspace(-size / 2, size / 2, divisions + 1)
+    x, z = np.meshgrid(t, t, indexing="ij")
+    pos = np.c_[x.ravel(), np.full(x.size, y), z.ravel()]
+    nrm = np.tile([0.0, 1.0, 0.0], (len(pos), 1))
+    uv = np.c_[(x.ravel() / size + 0.5), (z.ravel() / size + 0.5)]
+    return Mesh(pos, nrm, _orient(pos, nrm, _grid(divisions, divisions)), uv, name="floor")
+
+
+def quad(width=1.0, height=1.0) -> Mesh:
+    """A rectangle in the xy plane centred on the origin, facing +z, with uvs (0, 0) bottom-left to (1, 1)."""
+    w, h = width / 2, height / 2
+    pos = np.array([[-w, -h, 0], [w, -h, 0], [w, h, 0], [-w, h, 0]], float)
+    uv = np.array([[0, 0], [1, 0], [1, 1], [0, 1]], float)
+    nrm = np.tile([0.0, 0.0, 1.0], (4, 1))
+    return Mesh(pos, nrm, np.array([[0, 1, 2], [0, 2, 3]]), uv, name="quad")
+
+
+def cube(size=1.0) -> Mesh:
+    """An axis-aligned cube centred on the origin, flat-shaded (4 vertices a face)."""
+    h = size / 2
+    pos, nrm, uv, tris = [], [], [], []
+    for axis in range(3):
+        for sign in (-1.0, 1.0):
+            n = np.zeros(3)
+            n[axis] = sign
+            u, v = np.zeros(3), np.zeros(3)
+            u[(axis + 1) % 3], v[(axis + 2) % 3] = 1.0, 1.0
+            base = len(pos)
+            for du, dv in ((-1, -1), (1, -1), (1, 1), (-1, 1)):
+                pos.append(h * (n + du * u + dv * v))
+                nrm.append(n)
+                uv.append(((du + 1) / 2, (dv + 1) / 2))
+            tris += [[base, base + 1, base + 2], [base, base + 2, base + 3]]
+    pos, nrm = np.array(pos), np.array(nrm)
+    return Mesh(pos, nrm, _orient(pos, nrm, np.array(tris)), np.array(uv), name="cube")
+
+
+def sphere(radius=0.5, stacks: int = 24, slices: int = 48) -> Mesh:
+    """A UV sphere centred on the origin: stacks rings from pole to pole, slices segments around y."""
+    if stacks < 2 or slices < 3:
+        raise ValueError("a sphere needs stacks >= 2 and slices >= 3")
+    theta = np.linspace(0, np.pi, stacks + 1)
+    phi = np.linspace(0, 2 * np.pi, slices + 1)
+    t, p = np.meshgrid(theta, phi, indexing="ij")
+    nrm = np.c_[(np.sin(t) * np.sin(p)).ravel(), np.cos(t).ravel(), (np.sin(t) * np.cos(p)).ravel()]
+    uv = np.c_[(p / (2 * np.pi)).ravel(), (1 - t / np.pi).ravel()]
+    tris = _grid(stacks, slices).reshape(2, stacks, slices, 3)
+    # Cell (i, j) has triangles (a, b, c) and (a, c, d). At the north pole a = d, at the south pole b = c:
+    # drop the degenerate one of each pole row.
+    first, second = tris[0], tris[1]
+    all_tris = np.concatenate([first[:-1].reshape(-1, 3), second[1:].reshape(-1, 3)])
+    pos = radius * nrm
+    return Mesh(pos, nrm, _orient(pos, nrm, all_tris), uv, name="sphere")
+
+
+def torus(major=0.5, minor=0.2, rings: int = 48, sides: int = 24) -> Mesh:
+    """A torus around the y axis: tube of radius minor whose centre circle has radius major."""
+    if not (0 < minor < major):
+        raise ValueError(f"need 0 < minor < major, got minor={minor}, major={major}")
+    u = np.linspace(0, 2 * np.pi, rings + 1)
+    v = np.linspace(0, 2 * np.pi, sides + 1)
+    uu, vv = np.meshgrid(u, v, indexing="ij")
+    centre = np.c_[major * np.sin(uu).ravel(), np.zeros(uu.size), major * np.cos(uu).ravel()]
+    nrm = np.c_[(np.cos(vv) * np.sin(uu)).ravel(), np.sin(vv).ravel(), (np.cos(vv) * np.cos(uu)).ravel()]
+    pos = centre + minor * nrm
+    uv = np.c_[(uu / (2 * np.pi)).ravel(), (vv / (2 * np.pi)).ravel()]
+    return Mesh(pos, nrm, _orient(pos, nrm, _grid(rings, sides)), uv, name="torus")

@@ -1,0 +1,441 @@
+"""Camera, lights, materials and objects, drawn in passes: one list of objects, an extra matrix, a render state."""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+from importlib import resources
+
+import moderngl
+import numpy as np
+
+from . import enums, gpu, meshes, rawgl, target, transforms as T
+
+MAX_LIGHTS = 4
+
+
+def _finite(values, name, n=None):
+    a = np.asarray(values, dtype=np.float64).reshape(-1)
+    if n is not None and a.shape != (n,):
+        raise ValueError(f"{name} must have {n} components, got {np.shape(values)}")
+    if not np.all(np.isfinite(a)):
+        raise ValueError(f"{name} must be finite numbers, got {a.tolist()}")
+    return a
+
+
+def _rgba(c, name="colour"):
+    a = _finite(c, name)
+    if a.shape == (3,):
+        a = np.r_[a, 1.0]
+    if a.shape != (4,):
+        raise ValueError(f"{name} must be RGB or RGBA, got {np.shape(c)}")
+    if np.any(a < 0) or np.any(a > 1):
+        raise ValueError(f"{name} components must lie in [0, 1], got {a.tolist()}")
+    return a
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# What is drawn
+# ---------------------------------------------------------------------------------------------------------------
+@dataclass
+class Camera:
+    """A perspective camera (gluLookAt + gluPerspective)."""
+
+    eye: tuple = (0.0, 2.5, 6.0)
+    target: tuple = (0.0, 0.5, 0.0)
+    up: tuple = (0.0, 1.0, 0.0)
+    fovy: float = 45.0
+    near: float = 0.1
+    far: float = 50.0
+
+    @classmethod
+    def orbit(cls, azimuth=0.0, elevation=20.0, distance=6.0, target=(0.0, 0.5, 0.0), **kw) -> "Camera":
+        """A camera on a sphere around target (azimuth and elevation in degrees)."""
+        eye = T.orbit_eye(azimuth, elevation, distance, target)
+        return cls(eye=tuple(eye), target=tuple(target), **kw)
+
+    def view(self) -> np.ndarray:
+        return T.look_at(self.eye, self.target, self.up)
+
+    def projection(self, aspect: float) -> np.ndarray:
+        return T.perspective(self.fovy, aspect, self.near, self.far)
+
+
+@dataclass
+class Light:
+    """A light as OpenGL's GL_POSITION: (x, y, z, 1) a point light; (x, y, z, 0) rays travelling along (x, y, z)."""
+
+    vector: tuple = (-1.0, -2.0, -1.0, 0.0)
+    color: tuple = (1.0, 1.0, 1.0)
+
+    def __post_init__(self):
+        v = _finite(self.vector, "light vector (x, y, z, w)", 4)
+        if v[3] not in (0.0, 1.0):
+            v = v / v[3] if v[3] != 0 else v
+        if v[3] == 0 and np.linalg.norm(v[:3]) == 0:
+            raise ValueError("a directional light (w = 0) needs a non-zero direction")
+        self.vector = tuple(v)
+        self.color = tuple(_finite(self.color, "light colour", 3))
+
+    @classmethod
+    def directional(cls, direction, color=(1.0, 1.0, 1.0)) -> "Light":
+        """Parallel rays travelling along direction (the sun)."""
+        return cls((*_finite(direction, "direction", 3), 0.0), color)
+
+    @classmethod
+    def point(cls, position, color=(1.0, 1.0, 1.0)) -> "Light":
+        """A point light at position."""
+        return cls((*_finite(position, "position", 3), 1.0), color)
+
+    @property
+    def is_directional(self) -> bool:
+        return self.vector[3] == 0.0
+
+    def transformed(self, m) -> "Light":
+        """The light carried by a 4x4 matrix (a mirrored light for a reflection pass)."""
+        v = np.asarray(m, np.float64) @ np.asarray(self.vector)
+        return Light(tuple(v), self.color)
+
+
+@dataclass
+class Material:
+    """Phong material: colour with alpha (opacity), ambient fraction, specular strength and shininess."""
+
+    color: tuple = (0.8, 0.8, 0.8, 1.0)
+    ambient: float = 0.2
+    specular: float = 0.3
+    shininess: float = 32.0
+
+    def __post_init__(self):
+        self.color = tuple(_rgba(self.color, "material colour"))
+
+
+@dataclass(eq=False)
+class Object:
+    """A mesh placed in the world by a model matrix, with a material and an optional RGBA texture (H, W, 4)."""
+
+    mesh: meshes.Mesh
+    model: np.ndarray = field(default_factory=lambda: np.eye(4))
+    material: Material = field(default_factory=Material)
+    name: str = ""
+    texture: np.ndarray | None = None
+    alpha_test: float = 0.0
+
+    def __post_init__(self):
+        self.model = np.asarray(self.model, np.float64)
+        if self.model.shape != (4, 4):
+            raise ValueError(f"model matrix must be 4x4, got {self.model.shape}")
+        if not self.name:
+            self.name = self.mesh.name
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# How it is drawn
+# ---------------------------------------------------------------------------------------------------------------
+@dataclass
+class Blend:
+    """glBlendFuncSeparate + glBlendEquationSeparate + glBlendColor: result = src_factor*S (eq) dst_factor*D."""
+
+    src: str = "SRC_ALPHA"
+    dst: str = "ONE_MINUS_SRC_ALPHA"
+    equation: str = "ADD"
+    src_alpha: str | None = None
+    dst_alpha: str | None = None
+    equation_alpha: str | None = None
+    color: tuple = (0.0, 0.0, 0.0, 0.0)
+
+    def __post_init__(self):
+        self.src = enums.canonical("blend factor", self.src)
+        self.dst = enums.canonical("blend factor", self.dst)
+        self.equation = enums.canonical("blend equation", self.equation)
+        self.src_alpha = enums.canonical("blend factor", self.src_alpha or self.src)
+        self.dst_alpha = enums.canonical("blend factor", self.dst_alpha or self.dst)
+        self.equation_alpha = enums.canonical("blend equation", self.equation_alpha or self.equation)
+        self.color = tuple(_rgba(self.color, "blend colour"))
+
+
+FOG_COORDINATES = ("eye", "radial", "height")
+
+
+@dataclass
+class Fog:
+    """glFog: mode LINEAR/EXP/EXP2, colour, density, start, end; the distance used; per vertex or per pixel."""
+
+    mode: str = "linear"
+    color: tuple = (0.7, 0.75, 0.8, 1.0)
+    density: float = 0.3
+    start: float = 2.0
+    end: float = 12.0
+    coordinate: str = "eye"     # eye-plane depth, radial distance, or height below `height`
+    per_vertex: bool = False
+    height: float = 0.5
+
+    def __post_init__(self):
+        self.mode = enums.canonical("fog mode", self.mode).lower()
+        self.color = tuple(_rgba(self.color, "fog colour"))
+        for name in ("density", "start", "end", "height"):
+            setattr(self, name, float(_finite(getattr(self, name), f"fog {name}")[0]))
+        if self.density < 0:
+            raise ValueError(f"fog density must be >= 0, got {self.density}")
+        if self.mode == "linear" and self.end == self.start:
+            raise ValueError(f"GL_LINEAR fog needs end != start (both are {self.start})")
+        if self.coordinate not in FOG_COORDINATES:
+            raise ValueError(f"unknown fog coordinate {self.coordinate!r}; valid: {', '.join(FOG_COORDINATES)}")
+
+
+@dataclass
+class RenderState:
+    """Per-pass state: depth test and writes, culling, colour mask, blending, polygon offset, clipping, fog."""
+
+    depth_test: bool = True
+    depth_write: bool = True
+    depth_func: str = "LESS"
+    cull: str | None = None            # None, "BACK", "FRONT", "FRONT_AND_BACK"
+    front_face: str = "CCW"
+    color_mask: tuple = (True, True, True, True)
+    blend: Blend | None = None
+    polygon_offset: tuple = (0.0, 0.0)  # glPolygonOffset(factor, units)
+    clip_plane: tuple | None = None     # world-space (a, b, c, d): keep ax + by + cz + d >= 0
+    lighting: bool = True
+    color_override: tuple | None = None  # one flat RGBA for every object (shadows, masks)
+    fog: Fog | None = None
+
+    def __post_init__(self):
+        self.depth_func = enums.canonical("compare function", self.depth_func)
+        self.front_face = enums.canonical("front face", self.front_face)
+        if self.cull is not None:
+            self.cull = enums.canonical("cull face", self.cull)
+        self.polygon_offset = tuple(_finite(self.polygon_offset, "polygon offset (factor, units)", 2))
+        if self.clip_plane is not None:
+            self.clip_plane = tuple(T.check_plane(self.clip_plane))
+        if self.color_override is not None:
+            self.color_override = tuple(_rgba(self.color_override, "override colour"))
+        if len(self.color_mask) != 4:
+            raise ValueError("color_mask must have 4 booleans (r, g, b, a)")
+        self.color_mask = tuple(bool(c) for c in self.color_mask)
+
+    def but(self, **changes) -> "RenderState":
+        """A copy with some fields changed."""
+        return replace(self, **changes)
+
+
+_DEPTH_FUNCS = {"NEVER": "0", "LESS": "<", "EQUAL": "==", "LEQUAL": "<=", "GREATER": ">",
+                "NOTEQUAL": "!=", "GEQUAL": ">=", "ALWAYS": "1"}
+_FOG_MODE = {"linear": 1, "exp": 2, "exp2": 3}
+
+
+def _shader(name: str) -> str:
+    src = resources.files("glfx").joinpath("shaders", name).read_text()
+    fog = resources.files("glfx").joinpath("shaders", "fog.glsl").read_text()
+    return src.replace('#include "fog.glsl"', fog)
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# The renderer
+# ---------------------------------------------------------------------------------------------------------------
+class Renderer:
+    """Draws objects into an offscreen Target in passes; GL objects are made once per mesh and reused."""
+
+    def __init__(self, size=(512, 512), *, alpha: bool = True):
+        self.ctx = gpu.context()
+        self.target = target.Target(size, alpha=alpha)
+        self.program = self.ctx.program(vertex_shader=_shader("scene.vert.glsl"),
+                                         fragment_shader=_shader("scene.frag.glsl"))
+        self._u = {name: self.program[name] for name in self.program}
+        self._meshes: dict[int, tuple] = {}
+        self._textures: dict[int, tuple] = {}
+        self.stats = {"draws": 0, "triangles": 0, "passes": 0}
+        self.log: list[str] = []
+
+    @property
+    def size(self):
+        return self.target.size
+
+    def resize(self, size) -> None:
+        self.target.resize(size)
+
+    # -- caches ---------------------------------------------------------------------
+    def _vao(self, mesh: meshes.Mesh):
+        entry = self._meshes.get(id(mesh))
+        if entry is None or entry[0] is not mesh:
+            data = np.hstack([mesh.positions, mesh.normals, mesh.uvs]).astype("f4")
+            vbo = self.ctx.buffer(data.tobytes())
+            ibo = self.ctx.buffer(mesh.indices.astype("u4").tobytes())
+            vao = self.ctx.vertex_array(self.program, [(vbo, "3f 3f 2f", "in_position", "in_normal", "in_uv")],
+                                        index_buffer=ibo, index_element_size=4)
+            entry = (mesh, vbo, ibo, vao)
+            self._meshes[id(mesh)] = entry
+        return entry[3]
+
+    def _texture(self, image: np.ndarray):
+        entry = self._textures.get(id(image))
+        if entry is None or entry[0] is not image:
+            img = np.ascontiguousarray(np.asarray(image, np.uint8)[::-1])  # top-down image, uv (0, 0) bottom-left
+            if img.ndim != 3 or img.shape[2] != 4:
+                raise ValueError(f"a texture must be an (H, W, 4) RGBA uint8 image, got shape {img.shape}")
+            tex = self.ctx.texture((img.shape[1], img.shape[0]), 4, img.tobytes())
+            tex.filter = (moderngl.LINEAR, moderngl.LINEAR)
+            tex.repeat_x = tex.repeat_y = False
+            entry = (image, tex)
+            self._textures[id(image)] = entry
+        return entry[1]
+
+    def _set(self, name, value):
+        u = self._u.get(name)
+        if u is None:
+            return
+        if isinstance(value, bytes):
+            u.write(value)
+        else:
+            u.value = value
+
+    # -- frames ---------------------------------------------------------------------
+    def clear(self, color=(0.0, 0.0, 0.0, 1.0), *, depth: float = 1.0, stencil: int = 0) -> None:
+        """Start a frame: clear colour, depth and stencil, and reset the draw counters."""
+        self.target.clear(color, depth=depth, stencil=stencil)
+        self.stats = {"draws": 0, "triangles": 0, "passes": 0}
+        self.log = []
+
+    def draw(self, objects, camera: Camera, lights=(), *, extra=None, state: RenderState | None = None,
+             label: str = "") -> None:
+        """One pass: every object drawn through extra @ model with the given state (no clear)."""
+        state = state or RenderState()
+        lights = list(lights)
+        if len(lights) > MAX_LIGHTS:
+            raise ValueError(f"at most {MAX_LIGHTS} lights, got {len(lights)}")
+        ctx, fbo = self.ctx, self.target.fbo
+        self._apply_state(state)
+        w, h = self.target.size
+        view = camera.view()
+        self._set("u_view", T.to_gl(view))
+        self._set("u_proj", T.to_gl(camera.projection(w / h)))
+        self._set("u_eye_world", tuple(float(c) for c in camera.eye))
+        self._set("u_lighting", int(state.lighting and state.color_override is None))
+        self._set("u_nlights", len(lights))
+        if lights:
+            vec = np.zeros((MAX_LIGHTS, 4), "f4")
+            col = np.zeros((MAX_LIGHTS, 3), "f4")
+            for i, light in enumerate(lights):
+                vec[i], col[i] = light.vector, light.color
+            self._set("u_light_vec", vec.tobytes())
+            self._set("u_light_color", col.tobytes())
+        self._set_fog(state.fog)
+        self._set("u_clip_plane", tuple(state.clip_plane) if state.clip_plane else (0.0, 0.0, 0.0, 1.0))
+        extra = np.eye(4) if extra is None else np.asarray(extra, np.float64)
+        for obj in objects:
+            model = extra @ obj.model
+            self._set("u_model", T.to_gl(model))
+            self._set("u_normal_matrix", np.ascontiguousarray(T.normal_matrix(model).T, "f4").tobytes())
+            m = obj.material
+            color = state.color_override or m.color
+            self._set("u_color", tuple(color))
+            self._set("u_ambient", float(m.ambient))
+            self._set("u_specular", float(m.specular))
+            self._set("u_shininess", float(m.shininess))
+            self._set("u_alpha_test", float(obj.alpha_test))
+            if obj.texture is not None:
+                self._texture(obj.texture).use(0)
+                self._set("u_texture", 0)
+                self._set("u_use_texture", 1)
+            else:
+                self._set("u_use_texture", 0)
+            self._vao(obj.mesh).render(moderngl.TRIANGLES)
+            self.stats["draws"] += 1
+            self.stats["triangles"] += obj.mesh.triangle_count
+        self.stats["passes"] += 1
+        if label:
+            self.log.append(label)
+        fbo.color_mask = (True, True, True, True)
+        fbo.depth_mask = True
+
+    def _apply_state(self, s: RenderState) -> None:
+        ctx, fbo = self.ctx, self.target.fbo
+        self.target.use()
+        flags = 0
+        if s.depth_test:
+            flags |= moderngl.DEPTH_TEST
+        if s.cull is not None:
+            flags |= moderngl.CULL_FACE
+        if s.blend is not None:
+            flags |= moderngl.BLEND
+        ctx.enable_only(flags)
+        ctx.depth_func = _DEPTH_FUNCS[s.depth_func]
+        if s.cull is not None:
+            ctx.cull_face = s.cull.lower()
+        ctx.front_face = s.front_face.lower()
+        fbo.depth_mask = bool(s.depth_write)
+        fbo.color_mask = s.color_mask
+        self.target.use()  # moderngl applies the masks of the bound framebuffer on use()
+        ctx.polygon_offset = s.polygon_offset
+        if s.blend is not None:
+            b = s.blend
+            f = lambda n: enums.value("blend factor", n)  # noqa: E731
+            ctx.blend_func = (f(b.src), f(b.dst), f(b.src_alpha), f(b.dst_alpha))
+            ctx.blend_equation = (enums.value("blend equation", b.equation),
+                                  enums.value("blend equation", b.equation_alpha))
+            rawgl.set_blend_color(b.color)
+        rawgl.set_clip_distance(0, s.clip_plane is not None)
+
+    def _set_fog(self, fog: Fog | None) -> None:
+        if fog is None:
+            self._set("u_fog_mode", 0)
+            return
+        self._set("u_fog_mode", _FOG_MODE[fog.mode])
+        self._set("u_fog_coord", FOG_COORDINATES.index(fog.coordinate))
+        self._set("u_fog_per_vertex", int(fog.per_vertex))
+        self._set("u_fog_density", fog.density)
+        self._set("u_fog_start", fog.start)
+        self._set("u_fog_end", fog.end)
+        self._set("u_fog_height", fog.height)
+        self._set("u_fog_color", tuple(fog.color))
+
+    def read(self) -> np.ndarray:
+        """The frame as a top-down (H, W, 4) uint8 image."""
+        return self.target.read()
+
+    def render(self, objects, camera: Camera, lights=(), *, background=(0.1, 0.1, 0.12, 1.0),
+               state: RenderState | None = None) -> np.ndarray:
+        """Clear, draw one pass, read the frame back."""
+        self.clear(background)
+        self.draw(objects, camera, lights, state=state)
+        return self.read()
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# A ready scene
+# ---------------------------------------------------------------------------------------------------------------
+def checker(n: int = 8, size: int = 256, a=(0.85, 0.85, 0.85), b=(0.35, 0.38, 0.42)) -> np.ndarray:
+    """An n x n checkerboard RGBA image of size x size pixels (a floor texture)."""
+    idx = (np.arange(size) * n // size)
+    mask = (idx[:, None] + idx[None, :]) % 2 == 0
+    img = np.where(mask[..., None], np.array(a), np.array(b))
+    return np.dstack([(img * 255).round().astype(np.uint8), np.full((size, size), 255, np.uint8)])
+
+
+@dataclass
+class DemoScene:
+    """The course's standard set: a floor and three lit objects above it, a camera and a light."""
+
+    floor: Object
+    objects: list
+    camera: Camera
+    lights: list
+
+    @property
+    def everything(self) -> list:
+        return [self.floor, *self.objects]
+
+
+def demo_scene(floor_size: float = 4.0, detail: int = 1) -> DemoScene:
+    """Floor (y = 0, checkerboard) with a sphere, a cube and a torus standing above it; ~20k triangles at detail 1."""
+    d = max(1, int(detail))
+    floor = Object(meshes.floor(floor_size), material=Material((1, 1, 1, 1), specular=0.1),
+                   texture=checker(), name="floor")
+    objs = [
+        Object(meshes.sphere(0.5, 48 * d, 96 * d), T.translate(-1.1, 0.7, 0.2),
+               Material((0.85, 0.25, 0.2, 1.0)), name="sphere"),
+        Object(meshes.cube(0.8), T.translate(0.2, 0.55, -0.9) @ T.rotate(30, (0, 1, 0)),
+               Material((0.25, 0.55, 0.85, 1.0)), name="cube"),
+        Object(meshes.torus(0.45, 0.16, 64 * d, 32 * d), T.translate(1.1, 0.8, 0.6) @ T.rotate(60, (1, 0, 0)),
+               Material((0.95, 0.75, 0.2, 1.0)), name="torus"),
+    ]
+    return DemoScene(floor, objs, Camera.orbit(25, 25, 6.5), [Light.directional((-0.6, -1.0, -0.4))])
