@@ -12,6 +12,7 @@ from __future__ import annotations
 import asyncio
 import io
 import math
+import os
 from dataclasses import dataclass
 
 import numpy as np
@@ -185,7 +186,7 @@ class Figure:
     """An interactive figure: render(**values) -> image, redrawn whenever a control or the camera moves."""
 
     def __init__(self, render, controls, *, camera=None, route: str = "image", quality: int = 85,
-                 settle: float = 0.3, title: str | None = None):
+                 settle: float = 0.3, title: str | None = None, main: str | None = None):
         import ipywidgets as W
 
         if route not in ROUTES:
@@ -198,6 +199,11 @@ class Figure:
             if spec["name"] in self.specs:
                 raise ValueError(f"two controls are named {spec['name']!r}")
             self.specs[spec["name"]] = spec
+        if main is not None and main not in self.specs:
+            raise ValueError(f"main={main!r} is not a control; controls: {', '.join(self.specs)}")
+        sweepable = [n for n, sp in self.specs.items() if sp["type"] in ("float", "int")] or list(self.specs)
+        self.main = main or (sweepable[0] if sweepable else None)
+        self.title = title
         self.render_fn = render
         self.route = route
         self.quality = int(quality)
@@ -272,6 +278,23 @@ class Figure:
     def render_direct(self, **values) -> np.ndarray:
         """What the render function gives for these values (the current ones by default), bypassing the widgets."""
         return _check_frame(self.render_fn(**self._kwargs({**self.values, **values})))
+
+    def sweep(self, n: int = 24) -> list:
+        """[(value, frame), ...] over the main control's range (all options of a choice), other values as now."""
+        if self.main is None:
+            return [(None, self.frame)]
+        spec = self.specs[self.main]
+        if spec["type"] == "float":
+            values = [float(v) for v in np.linspace(spec["min"], spec["max"], n)]
+        elif spec["type"] == "int":
+            values = sorted({int(round(v)) for v in np.linspace(spec["min"], spec["max"], n)})
+        elif spec["type"] == "choice":
+            values = list(spec["options"])
+        elif spec["type"] == "toggle":
+            values = [False, True]
+        else:
+            values = [spec["value"]]
+        return [(v, self.render_direct(**{self.main: v})) for v in values]
 
     # -- internals ------------------------------------------------------------------
     def _kwargs(self, values):
@@ -374,6 +397,11 @@ class Figure:
         data = self.widget._repr_mimebundle_(**kwargs) or {}
         data = dict(data)
         data["image/png"] = encode_png(self.frame)
+        if os.environ.get("GLFX_FLIPBOOK"):
+            # Slide decks (make slides): a precomputed sweep of the main control, pure HTML + JS, no kernel.
+            from . import flipbook
+
+            data["text/html"] = flipbook.html(self)
         data["text/plain"] = f"<glfx figure: {', '.join(self.specs) or 'no controls'}>"
         return data
 
