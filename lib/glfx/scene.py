@@ -223,6 +223,14 @@ _DEPTH_FUNCS = {"NEVER": "0", "LESS": "<", "EQUAL": "==", "LEQUAL": "<=", "GREAT
 _FOG_MODE = {"linear": 1, "exp": 2, "exp2": 3}
 
 
+def _normal_matrix(model) -> np.ndarray:
+    """The normal matrix; a flattening matrix (a shadow projection) has none, so use its pseudo-inverse."""
+    try:
+        return T.normal_matrix(model)
+    except np.linalg.LinAlgError:
+        return np.linalg.pinv(np.asarray(model, np.float64)[:3, :3]).T
+
+
 def _shader(name: str) -> str:
     src = resources.files("glfx").joinpath("shaders", name).read_text()
     fog = resources.files("glfx").joinpath("shaders", "fog.glsl").read_text()
@@ -324,7 +332,7 @@ class Renderer:
         for obj in objects:
             model = extra @ obj.model
             self._set("u_model", T.to_gl(model))
-            self._set("u_normal_matrix", np.ascontiguousarray(T.normal_matrix(model).T, "f4").tobytes())
+            self._set("u_normal_matrix", np.ascontiguousarray(_normal_matrix(model).T, "f4").tobytes())
             m = obj.material
             color = state.color_override or m.color
             self._set("u_color", tuple(color))
