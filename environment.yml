@@ -14,6 +14,7 @@ dependencies:
   - pillow=13.0.0
   - pytest=9.2.0
   - psutil=7.2.2
+  - pyyaml=6.0.4
   - nbconvert=7.18.0
   - pip:
       - moderngl==5.13.0

@@ -120,7 +120,38 @@ def _check_value(spec, v):
     return v
 
 
-def _widget(spec):
+_SLIDERS = {}
+
+
+def _finite_slider(kind):
+    """FloatSlider/IntSlider that refuses NaN and infinities instead of clamping them to the range."""
+    if kind not in _SLIDERS:
+        import ipywidgets as W
+        from traitlets import TraitError, validate
+
+        base = W.FloatSlider if kind == "float" else W.IntSlider
+
+        class Finite(base):
+            def __init__(self, *args, on_refuse=None, **kwargs):
+                self._on_refuse = on_refuse
+                super().__init__(*args, **kwargs)
+
+            @validate("value")
+            def _validate_value(self, proposal):
+                v = proposal["value"]
+                if not math.isfinite(float(v)):
+                    msg = f"control {self.description!r} refused {v!r}: the value must be a finite number"
+                    if getattr(self, "_on_refuse", None):
+                        self._on_refuse(msg)
+                    raise TraitError(msg)
+                return super()._validate_value(proposal)
+
+        Finite.__name__ = f"Finite{base.__name__}"
+        _SLIDERS[kind] = Finite
+    return _SLIDERS[kind]
+
+
+def _widget(spec, on_refuse=None):
     import ipywidgets as W
 
     label = spec.get("label") or spec["name"].replace("_", " ")
@@ -129,11 +160,13 @@ def _widget(spec):
     layout = W.Layout(width="360px")
     if kind == "float":
         step = spec.get("step") or (spec["max"] - spec["min"]) / 200
-        return W.FloatSlider(value=spec["value"], min=spec["min"], max=spec["max"], step=step, description=label,
-                             continuous_update=True, readout_format=".3g", style=style, layout=layout)
+        return _finite_slider("float")(value=spec["value"], min=spec["min"], max=spec["max"], step=step,
+                                       description=label, continuous_update=True, readout_format=".3g",
+                                       style=style, layout=layout, on_refuse=on_refuse)
     if kind == "int":
-        return W.IntSlider(value=spec["value"], min=spec["min"], max=spec["max"], step=spec.get("step") or 1,
-                           description=label, continuous_update=True, style=style, layout=layout)
+        return _finite_slider("int")(value=spec["value"], min=spec["min"], max=spec["max"],
+                                     step=spec.get("step") or 1, description=label, continuous_update=True,
+                                     style=style, layout=layout, on_refuse=on_refuse)
     if kind == "choice":
         return W.Dropdown(options=spec["options"], value=spec["value"], description=label, style=style,
                           layout=layout)
@@ -220,7 +253,7 @@ class Figure:
 
         self.controls = {}
         for name, spec in self.specs.items():
-            w = _widget(spec)
+            w = _widget(spec, on_refuse=self._refuse)
             w.observe(self._on_change, names="value")
             self.controls[name] = w
         self.status = W.HTML(value="")
@@ -310,12 +343,16 @@ class Figure:
             frame = _check_frame(self.render_fn(**self._kwargs(self.values)))
         except Exception as exc:  # a bad value must not kill the kernel nor blank the figure
             self.error = f"{type(exc).__name__}: {exc}"
-            self.status.value = f"<span style='color:#b00'>&#9888; {_html(self.error)} (previous frame kept)</span>"
+            self._refuse(self.error)
             return None
         self.error = None
         self.status.value = ""
         self.frames_rendered += 1
         return frame
+
+    def _refuse(self, message: str) -> None:
+        self.error = message
+        self.status.value = f"<span style='color:#b00'>&#9888; {_html(message)} (previous frame kept)</span>"
 
     def _on_change(self, change):
         if self._reverting or self._holding:
@@ -324,8 +361,7 @@ class Figure:
         try:
             v = _check_value(self.specs[name], change["new"])
         except ValueError as exc:
-            self.error = str(exc)
-            self.status.value = f"<span style='color:#b00'>&#9888; {_html(str(exc))} (previous frame kept)</span>"
+            self._refuse(str(exc))
             self._reverting = True
             try:
                 change["owner"].value = change["old"]

@@ -1,0 +1,47 @@
+import os
+import subprocess
+import sys
+
+import pytest
+
+from glfx import gpu
+
+
+def test_info_names_the_renderer():
+    info = gpu.info()
+    assert set(info) == {"renderer", "version", "vendor", "backend"}
+    assert info["backend"] in ("egl", "native") and info["renderer"]
+    major = int(info["version"].split()[0].split(".")[0])
+    assert major >= 3
+
+
+def _run(code, **env):
+    e = {**os.environ, **env}
+    return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=e, timeout=120)
+
+
+def test_bad_backend_name_lists_valid_ones():
+    p = _run("from glfx import gpu; gpu.context()", GLFX_BACKEND="vulkan")
+    assert p.returncode != 0
+    assert "ValueError" in p.stderr and "valid names: auto, egl, native" in p.stderr
+
+
+def test_forced_egl_backend_works():
+    p = _run("from glfx import gpu; print(gpu.info()['backend'])", GLFX_BACKEND="egl")
+    assert p.returncode == 0, p.stderr
+    assert p.stdout.strip() == "egl"
+
+
+def test_no_opengl_error_says_what_was_tried_and_what_to_install(monkeypatch):
+    def fail(backend):
+        raise Exception(f"{backend}: eglGetDisplay failed")
+
+    monkeypatch.setattr(gpu, "_ctx", None)
+    monkeypatch.setattr(gpu, "_create", fail)
+    monkeypatch.setenv("GLFX_BACKEND", "auto")
+    with pytest.raises(gpu.NoOpenGLError) as err:
+        gpu.context()
+    msg = str(err.value)
+    assert "Tried:" in msg and "egl: Exception: egl: eglGetDisplay failed" in msg
+    if sys.platform.startswith("linux"):
+        assert "libegl-mesa0" in msg and "libgl1-mesa-dri" in msg
