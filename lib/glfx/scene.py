@@ -196,7 +196,7 @@ class RenderState:
     polygon_offset: tuple = (0.0, 0.0)  # glPolygonOffset(factor, units)
     clip_plane: tuple | None = None     # world-space (a, b, c, d): keep ax + by + cz + d >= 0
     lighting: bool = True
-    color_override: tuple | None = None  # one flat RGBA for every object (shadows, masks)
+    color_override: tuple | None = None  # one flat RGBA for every object, untextured (shadows, masks)
     fog: Fog | None = None
 
     def __post_init__(self):
@@ -340,7 +340,7 @@ class Renderer:
             self._set("u_specular", float(m.specular))
             self._set("u_shininess", float(m.shininess))
             self._set("u_alpha_test", float(obj.alpha_test))
-            if obj.texture is not None:
+            if obj.texture is not None and state.color_override is None:
                 self._texture(obj.texture).use(0)
                 self._set("u_texture", 0)
                 self._set("u_use_texture", 1)
