@@ -1,0 +1,484 @@
+"""Chapter 01, fog: the three glFog equations as a numpy reference, the fog coordinate, and the culling they allow.
+
+The GPU side lives in shaders/fog.glsl and scene.Fog (glEnable(GL_FOG) + glFog*); this module holds
+- the slide's equations: fog_factor(z, mode, density=, start=, end=) clamped to [0, 1] like OpenGL,
+- the blend with the fog colour: fogged_color(surface, fog_color, f) = f * Cs + (1 - f) * Cfog,
+- the distance the factor is taken of: fog_coordinate(eye positions, "eye" | "radial" | "height"),
+  and eye_from_depth() to get eye positions back from a depth buffer,
+- the optimisation the slide promises (visibility is limited, so far objects need not be drawn):
+  cutoff_distance() where f falls under 1/255, cull() and render_culled() that skip those objects and
+  count the draws and the pixels saved,
+- FogDemo: the chapter's scene (a row of objects at growing depth) and the interactive figure's render
+  function, with the f(z) curves drawn beside the render by matplotlib.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import enums, meshes, scene, transforms as T
+
+MODES = ("linear", "exp", "exp2")
+COORDINATES = scene.FOG_COORDINATES      # ("eye", "radial", "height")
+THRESHOLD = 1.0 / 255.0                  # one step of an 8-bit framebuffer
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# The slide's equations
+# ---------------------------------------------------------------------------------------------------------------
+def mode_name(mode) -> str:
+    """GL_FOG_MODE as "linear", "exp" or "exp2" (any case, GL_ prefix accepted); ValueError otherwise."""
+    try:
+        return enums.canonical("fog mode", mode).lower()
+    except ValueError:
+        raise ValueError(f"unknown fog mode {mode!r}; valid modes: GL_LINEAR, GL_EXP, GL_EXP2 "
+                         f"(any case, with or without GL_)") from None
+
+
+def _scalar(value, name) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"fog {name} must be a number, got {value!r}") from None
+    if not math.isfinite(v):
+        raise ValueError(f"fog {name} must be a finite number, got {value!r}")
+    return v
+
+
+def _params(mode, density, start, end):
+    mode = mode_name(mode)
+    density, start, end = _scalar(density, "density"), _scalar(start, "start"), _scalar(end, "end")
+    if density < 0:
+        raise ValueError(f"GL_FOG_DENSITY must be >= 0 (OpenGL refuses negative densities), got {density}")
+    if mode == "linear" and end == start:
+        raise ValueError(f"GL_LINEAR fog divides by end - start: end must differ from start (both are {start})")
+    return mode, density, start, end
+
+
+def fog_factor(distance, mode, *, density=1.0, start=0.0, end=1.0) -> np.ndarray:
+    """The fog factor f of the slide's equations (LINEAR, EXP, EXP2) at distance z, clamped to [0, 1] as OpenGL does."""
+    mode, density, start, end = _params(mode, density, start, end)
+    try:
+        z = np.asarray(distance, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ValueError(f"fog distance must be numbers, got {distance!r}") from None
+    if not np.all(np.isfinite(z)):
+        raise ValueError("fog distance must be finite numbers (found NaN or infinity)")
+    if mode == "linear":
+        f = (end - z) / (end - start)
+    elif mode == "exp":
+        f = np.exp(-(density * z))
+    else:
+        f = np.exp(-((density * z) ** 2))
+    return np.clip(f, 0.0, 1.0)
+
+
+def fogged_color(surface, fog_color, f) -> np.ndarray:
+    """The colour after fog: C = f * C_surface + (1 - f) * C_fog on RGB; alpha (if given) is the surface's."""
+    cs = np.asarray(surface, np.float64)
+    cf = np.asarray(fog_color, np.float64)
+    f = np.asarray(f, np.float64)
+    if cs.shape[-1] not in (3, 4) or cf.shape[-1] not in (3, 4):
+        raise ValueError(f"colours must be RGB or RGBA in the last axis, got {cs.shape} and {cf.shape}")
+    if np.any(~np.isfinite(f)) or np.any(f < 0) or np.any(f > 1):
+        raise ValueError("the fog factor f must lie in [0, 1] (use fog_factor, which clamps)")
+    rgb = f[..., None] * cs[..., :3] + (1.0 - f[..., None]) * cf[..., :3]
+    if cs.shape[-1] == 4:
+        return np.concatenate([rgb, np.broadcast_to(cs[..., 3:], rgb.shape[:-1] + (1,))], axis=-1)
+    return rgb
+
+
+def fog_coordinate(eye, coordinate="eye", *, world=None, height=0.5) -> np.ndarray:
+    """The distance fog is computed from: eye-plane depth |z_eye|, radial distance |p_eye|, or height below `height`."""
+    if coordinate not in COORDINATES:
+        raise ValueError(f"unknown fog coordinate {coordinate!r}; valid: {', '.join(COORDINATES)}")
+    if coordinate == "height":
+        if world is None:
+            raise ValueError("height fog needs the world-space positions (world=...)")
+        w = np.asarray(world, np.float64)
+        return np.maximum(float(height) - w[..., 1], 0.0)
+    e = np.asarray(eye, np.float64)
+    if e.shape[-1] != 3:
+        raise ValueError(f"eye-space positions need 3 components in the last axis, got shape {e.shape}")
+    if coordinate == "radial":
+        return np.linalg.norm(e, axis=-1)
+    return np.abs(e[..., 2])
+
+
+def eye_from_depth(depth, camera: scene.Camera) -> np.ndarray:
+    """Eye-space positions (H, W, 3) of a top-down depth buffer (read_depth); NaN where nothing was drawn."""
+    d = np.asarray(depth, np.float64)
+    if d.ndim != 2:
+        raise ValueError(f"a depth buffer is an (H, W) array, got shape {d.shape}")
+    h, w = d.shape
+    inv = np.linalg.inv(camera.projection(w / h))
+    x = (np.arange(w) + 0.5) / w * 2 - 1
+    y = 1 - (np.arange(h) + 0.5) / h * 2
+    ndc = np.stack([np.broadcast_to(x[None, :], (h, w)), np.broadcast_to(y[:, None], (h, w)), 2 * d - 1,
+                    np.ones((h, w))], axis=-1)
+    p = ndc @ inv.T
+    eye = p[..., :3] / p[..., 3:4]
+    eye[d >= 1.0] = np.nan
+    return eye
+
+
+def world_from_eye(eye, camera: scene.Camera) -> np.ndarray:
+    """World-space positions from eye-space ones (the inverse of the camera's view matrix)."""
+    e = np.asarray(eye, np.float64)
+    inv = np.linalg.inv(camera.view())
+    return e @ inv[:3, :3].T + inv[:3, 3]
+
+
+def fog_image(depth, camera: scene.Camera, fog: scene.Fog) -> np.ndarray:
+    """The per-pixel fog factor f (H, W) the shader should use, from a depth buffer; NaN where nothing was drawn."""
+    eye = eye_from_depth(depth, camera)
+    world = world_from_eye(eye, camera) if fog.coordinate == "height" else None
+    z = fog_coordinate(eye, fog.coordinate, world=world, height=fog.height)
+    out = np.full(z.shape, np.nan)
+    ok = np.isfinite(z)
+    out[ok] = fog_factor(z[ok], fog.mode, density=fog.density, start=fog.start, end=fog.end)
+    return out
+
+
+def gl_calls(fog: scene.Fog | None) -> str:
+    """The GL 1.x calls of the slides that set this fog (glEnable(GL_FOG), glFogi, glFogf, glFogfv)."""
+    if fog is None:
+        return "glDisable(GL_FOG);"
+    c = ", ".join(f"{v:.2f}" for v in fog.color)
+    lines = ["glEnable(GL_FOG);", f"glFogi(GL_FOG_MODE, GL_{fog.mode.upper()});",
+             f"GLfloat fog_color[4] = {{{c}}};", "glFogfv(GL_FOG_COLOR, fog_color);"]
+    if fog.mode == "linear":
+        lines += [f"glFogf(GL_FOG_START, {fog.start:g});", f"glFogf(GL_FOG_END, {fog.end:g});"]
+    else:
+        lines += [f"glFogf(GL_FOG_DENSITY, {fog.density:g});"]
+    lines.append("glHint(GL_FOG_HINT, GL_FASTEST);  /* per vertex */" if fog.per_vertex
+                 else "glHint(GL_FOG_HINT, GL_NICEST);   /* per pixel */")
+    if fog.coordinate == "radial":
+        lines.append("/* radial distance: GL_NV_fog_distance, glFogi(GL_FOG_DISTANCE_MODE_NV, GL_EYE_RADIAL_NV) */")
+    elif fog.coordinate == "height":
+        lines.append("/* height fog: glFogi(GL_FOG_COORDINATE_SOURCE, GL_FOG_COORDINATE) + glFogCoordf(h - y) */")
+    return "\n".join(lines)
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# Visibility is limited, hence an optimisation: skip what the fog hides
+# ---------------------------------------------------------------------------------------------------------------
+def cutoff_distance(mode, *, density=1.0, start=0.0, end=1.0, threshold=THRESHOLD) -> float:
+    """The fog coordinate beyond which f < threshold (1/255: invisible in 8 bits); inf if f never gets that low."""
+    mode, density, start, end = _params(mode, density, start, end)
+    t = _scalar(threshold, "threshold")
+    if not 0 < t <= 1:
+        raise ValueError(f"the threshold must lie in (0, 1], got {t}")
+    if mode == "linear":
+        if end < start:       # f grows with distance: far objects are the clear ones, nothing can be skipped
+            return math.inf
+        return end - t * (end - start)
+    if density == 0:
+        return math.inf
+    if mode == "exp":
+        return -math.log(t) / density
+    return math.sqrt(-math.log(t)) / density
+
+
+_SPHERES: dict[int, tuple] = {}   # mesh -> local sphere
+_PLACED: dict[int, tuple] = {}    # object -> world sphere for its current model matrix
+
+
+def bounding_sphere(obj: scene.Object, extra=None) -> tuple[np.ndarray, float]:
+    """World-space (centre, radius) of a sphere holding every vertex of the object (through extra @ model)."""
+    mesh = obj.mesh
+    entry = _SPHERES.get(id(mesh))
+    if entry is None or entry[0] is not mesh:
+        p = mesh.positions.astype(np.float64)
+        c = 0.5 * (p.min(axis=0) + p.max(axis=0))
+        entry = (mesh, c, float(np.linalg.norm(p - c, axis=1).max()) if len(p) else 0.0)
+        _SPHERES[id(mesh)] = entry
+    m = obj.model if extra is None else np.asarray(extra, np.float64) @ obj.model
+    key = m.tobytes()
+    placed = _PLACED.get(id(obj))
+    if placed is None or placed[0] is not obj or placed[1] != key or placed[2] is not mesh:
+        centre = m[:3, :3] @ entry[1] + m[:3, 3]
+        grow = float(np.linalg.svd(m[:3, :3], compute_uv=False).max())   # the largest stretch of the model
+        placed = (obj, key, mesh, centre, entry[2] * grow)
+        _PLACED[id(obj)] = placed
+    return placed[3].copy(), placed[4]
+
+
+def nearest_fog_coordinate(obj: scene.Object, camera: scene.Camera, coordinate="eye", *, height=0.5,
+                           extra=None, view=None) -> float:
+    """The smallest fog coordinate any point of the object's bounding sphere can have (a safe lower bound)."""
+    centre, r = bounding_sphere(obj, extra)
+    if coordinate == "height":
+        return max(float(height) - (centre[1] + r), 0.0)
+    v = camera.view() if view is None else view
+    ce = v[:3, :3] @ centre + v[:3, 3]
+    if coordinate == "radial":
+        return max(float(np.linalg.norm(ce)) - r, 0.0)
+    if coordinate == "eye":
+        return max(abs(float(ce[2])) - r, 0.0)
+    raise ValueError(f"unknown fog coordinate {coordinate!r}; valid: {', '.join(COORDINATES)}")
+
+
+@dataclass
+class CullReport:
+    """What fog culling did: the cut-off distance, the objects kept and skipped, the draws and pixels saved."""
+
+    cutoff: float
+    kept: list = field(default_factory=list)
+    skipped: list = field(default_factory=list)
+    nearest: dict = field(default_factory=dict)   # object name -> nearest fog coordinate
+    pixels_saved: int | None = None               # fragments the skipped objects would have shaded
+
+    @property
+    def draws_skipped(self) -> int:
+        return len(self.skipped)
+
+    def __str__(self):
+        px = "" if self.pixels_saved is None else f", {self.pixels_saved} pixels not shaded"
+        cut = "never" if math.isinf(self.cutoff) else f"{self.cutoff:.2f}"
+        return f"fog cut-off {cut}: {len(self.kept)} drawn, {self.draws_skipped} skipped{px}"
+
+
+def cull(objects, camera: scene.Camera, fog: scene.Fog | None, *, threshold=THRESHOLD, extra=None) -> CullReport:
+    """Split objects into kept and skipped: skipped ones have f < threshold on their whole bounding sphere."""
+    objects = list(objects)
+    if fog is None:
+        return CullReport(math.inf, objects, [])
+    cut = cutoff_distance(fog.mode, density=fog.density, start=fog.start, end=fog.end, threshold=threshold)
+    rep = CullReport(cut)
+    view = camera.view()
+    for obj in objects:
+        near = nearest_fog_coordinate(obj, camera, fog.coordinate, height=fog.height, extra=extra, view=view)
+        rep.nearest[obj.name] = near
+        (rep.skipped if near > cut else rep.kept).append(obj)
+    return rep
+
+
+def shaded_pixels(renderer: scene.Renderer, objects, camera: scene.Camera, *, extra=None,
+                  label="fog cull: count the pixels the skipped objects would shade") -> int:
+    """Fragments these objects would shade if drawn now (depth-tested, nothing written): an occlusion query."""
+    objects = list(objects)
+    if not objects:
+        return 0
+    state = scene.RenderState(depth_write=False, color_mask=(False, False, False, False), lighting=False)
+    query = renderer.ctx.query(samples=True)
+    with query:
+        renderer.draw(objects, camera, (), extra=extra, state=state, label=label)
+    return int(query.samples)
+
+
+def render_culled(renderer: scene.Renderer, objects, camera: scene.Camera, lights=(), *, state=None,
+                  always=(), cull_enabled=True, count_pixels=True, threshold=THRESHOLD, background=None):
+    """Draw objects with fog, skipping those the fog hides; returns (frame, CullReport). `always` is never culled."""
+    state = state or scene.RenderState()
+    fog = state.fog
+    bg = (*fog.color[:3], 1.0) if (background is None and fog is not None) else (background or (0, 0, 0, 1))
+    rep = cull(objects, camera, fog, threshold=threshold)
+    if not cull_enabled:       # report where the cut-off is, but draw everything
+        rep.kept, rep.skipped = list(objects), []
+    renderer.clear(bg)
+    renderer.draw([*always, *rep.kept], camera, lights, state=state, label="fogged scene")
+    if count_pixels and cull_enabled:
+        rep.pixels_saved = shaded_pixels(renderer, rep.skipped, camera)
+    return renderer.read(), rep
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# The chapter's figure: a row of objects at growing depth, the f(z) curves beside it
+# ---------------------------------------------------------------------------------------------------------------
+DARK = (0.08, 0.08, 0.1)
+
+
+def fog_row(count=9, spacing=4.0, first=3.0, detail=16) -> list:
+    """A row of objects (sphere, cube, torus, ...) at growing depth along -z, alternating left and right."""
+    kinds = [("sphere", meshes.sphere(0.6, detail, 2 * detail), (0.85, 0.25, 0.2, 1.0)),
+             ("cube", meshes.cube(1.0), (0.25, 0.55, 0.85, 1.0)),
+             ("torus", meshes.torus(0.5, 0.2, 2 * detail, detail), (0.95, 0.75, 0.2, 1.0))]
+    row = []
+    for i in range(count):
+        name, mesh, color = kinds[i % 3]
+        x = 1.3 if i % 2 == 0 else -1.3
+        z = -(first + spacing * i)
+        model = T.translate(x, 0.7, z) @ T.rotate(25 * i, (0, 1, 0))
+        if name == "torus":
+            model = model @ T.rotate(70, (1, 0, 0))
+        row.append(scene.Object(mesh, model, scene.Material(color), name=f"{name} {i + 1}"))
+    return row
+
+
+def turned_camera(turn=0.0, eye=(0.0, 1.6, 4.0), pitch=-8.0, fovy=55.0, far=120.0) -> scene.Camera:
+    """A camera that stays where it is and turns its head by `turn` degrees (left positive)."""
+    d = (T.rotate(turn, (0, 1, 0)) @ T.rotate(pitch, (1, 0, 0)) @ np.array([0.0, 0.0, -1.0, 0.0]))[:3]
+    e = np.asarray(eye, np.float64)
+    return scene.Camera(eye=tuple(e), target=tuple(e + d), fovy=fovy, near=0.1, far=far)
+
+
+class CurvePlot:
+    """The f(z) curves of LINEAR, EXP and EXP2 as a matplotlib panel, redrawn by blitting (a few ms a change)."""
+
+    def __init__(self, size=(384, 512), zmax=40.0):
+        from matplotlib.backends.backend_agg import FigureCanvasAgg
+        from matplotlib.figure import Figure as MplFigure
+
+        w, h = size
+        dpi = 100
+        self.size, self.zmax = (int(w), int(h)), float(zmax)
+        self.fig = MplFigure(figsize=(w / dpi, h / dpi), dpi=dpi)
+        self.canvas = FigureCanvasAgg(self.fig)
+        ax = self.ax = self.fig.add_axes((0.16, 0.1, 0.8, 0.72))
+        ax.set_xlim(0, self.zmax)
+        ax.set_ylim(-0.02, 1.05)
+        ax.set_xlabel("fog coordinate z")
+        ax.set_ylabel("f (1 = no fog)")
+        ax.grid(alpha=0.3)
+        self.z = np.linspace(0, self.zmax, 241)
+        colors = {"linear": "tab:blue", "exp": "tab:green", "exp2": "tab:red"}
+        self.lines = {m: ax.plot(self.z, self.z * 0, color=colors[m], label=f"GL_{m.upper()}", animated=True)[0]
+                      for m in MODES}
+        ax.legend(loc="upper right", fontsize=8)
+        self.cut = ax.axvline(0, color="k", ls="--", lw=1, animated=True)
+        self.kept = ax.plot([], [], "o", color="k", ms=5, animated=True)[0]
+        self.gone = ax.plot([], [], "x", color="tab:gray", ms=6, mew=2, animated=True)[0]
+        self.canvas.draw()
+        self.background = self.canvas.copy_from_bbox(self.fig.bbox)
+        self._key = None
+        self._image = None
+
+    def image(self, fog: scene.Fog | None, *, mode="exp", density=0.1, start=0.0, end=30.0, markers=(),
+              culled=(), cutoff=math.inf, lines=()) -> np.ndarray:
+        """The panel as an (H, W, 4) uint8 image for these parameters (cached while they do not change)."""
+        key = (None if fog is None else (fog.mode, fog.density, fog.start, fog.end, fog.coordinate),
+               mode, density, start, end, tuple(np.round(markers, 3)), tuple(culled), cutoff, tuple(lines))
+        if key == self._key:
+            return self._image
+        self.canvas.restore_region(self.background)
+        sel = mode_name(mode)
+        for m, line in self.lines.items():
+            if m == "linear" and end == start:
+                continue                      # undefined: the figure reports the error
+            line.set_ydata(fog_factor(self.z, m, density=density, start=start, end=end))
+            on = (m == sel)
+            line.set_linewidth(2.6 if on else 1.0)
+            line.set_alpha(1.0 if on else (0.45 if fog is not None else 0.25))
+            self.ax.draw_artist(line)
+        mk = np.asarray(markers, np.float64)
+        cm = np.asarray(culled, bool) if len(culled) else np.zeros(len(mk), bool)
+        if len(mk):
+            fm = fog_factor(np.minimum(mk, self.zmax), sel, density=density, start=start, end=end)
+            self.kept.set_data(mk[~cm], fm[~cm])
+            self.gone.set_data(mk[cm], fm[cm])
+            self.ax.draw_artist(self.kept)
+            self.ax.draw_artist(self.gone)
+        if math.isfinite(cutoff) and cutoff <= self.zmax:
+            self.cut.set_xdata([cutoff, cutoff])
+            self.ax.draw_artist(self.cut)
+        self.canvas.blit(self.fig.bbox)
+        image = np.asarray(self.canvas.buffer_rgba()).copy()
+        if lines:   # the counts, written with PIL: matplotlib's text layout would cost more than the render
+            from PIL import Image, ImageDraw
+
+            pil = Image.fromarray(image)
+            ImageDraw.Draw(pil).multiline_text((10, 8), "\n".join(lines), fill=(20, 20, 20, 255), font=self._font(),
+                                               spacing=3)
+            image = np.asarray(pil)
+        self._image, self._key = image, key
+        return image
+
+    _FONT = None
+
+    @classmethod
+    def _font(cls):
+        if cls._FONT is None:
+            from matplotlib import font_manager
+            from PIL import ImageFont
+
+            try:
+                cls._FONT = ImageFont.truetype(font_manager.findfont("DejaVu Sans Mono"), 12)
+            except OSError:
+                cls._FONT = ImageFont.load_default()
+        return cls._FONT
+
+
+@dataclass
+class FogDemo:
+    """The chapter's scene and the render function of its figure: render(**controls) -> render | f(z) panel."""
+
+    size: tuple = (512, 512)
+    panel: int = 384
+    count: int = 9
+
+    def __post_init__(self):
+        self.renderer = scene.Renderer(self.size)
+        self.row = fog_row(self.count)
+        tex = scene.checker(40, 480, a=(0.8, 0.8, 0.78), b=(0.45, 0.47, 0.5))
+        mat = scene.Material((1, 1, 1, 1), specular=0.05)
+        self.floors = {fine: scene.Object(meshes.floor(80.0, 80 if fine else 1), T.translate(0, 0, -30), mat,
+                                          name="floor", texture=tex)
+                       for fine in (False, True)}
+        self.lights = [scene.Light.directional((-0.5, -1.0, -0.6))]
+        self.plot = CurvePlot((self.panel, self.size[1])) if self.panel else None
+        self.last_report: CullReport | None = None
+
+    @staticmethod
+    def controls() -> list:
+        """The figure's controls: glFog parameters, then one switch per variant and pitfall."""
+        from . import viewer as V
+
+        return [V.toggle("fog", True, "glEnable(GL_FOG)"),
+                V.choice("mode", ["GL_LINEAR", "GL_EXP", "GL_EXP2"], "GL_EXP2", "GL_FOG_MODE"),
+                V.slider("density", 0.0, 0.4, 0.08, 0.005, "GL_FOG_DENSITY"),
+                V.slider("start", 0.0, 40.0, 2.0, 0.5, "GL_FOG_START"),
+                V.slider("end", 0.0, 60.0, 30.0, 0.5, "GL_FOG_END"),
+                V.color("fog_color", "#b8c4d0", "GL_FOG_COLOR"),
+                V.choice("distance", ["eye", "radial", "height"], "eye", "fog coordinate"),
+                V.slider("fog_height", 0.0, 3.0, 1.0, 0.05, "height fog: top"),
+                V.toggle("per_vertex", False, "per vertex (GL_FOG_HINT GL_FASTEST)"),
+                V.toggle("fine_floor", False, "floor in 80 x 80 cells"),
+                V.toggle("clear_is_fog", True, "clear colour = fog colour"),
+                V.toggle("cull", False, "skip objects past f < 1/255"),
+                V.slider("turn", -40.0, 40.0, 0.0, 1.0, "turn the camera (deg)")]
+
+    def fog_of(self, *, fog=True, mode="GL_EXP2", density=0.08, start=2.0, end=30.0, fog_color=(0.72, 0.77, 0.82),
+               distance="eye", fog_height=1.0, per_vertex=False, **_) -> scene.Fog | None:
+        """The scene.Fog the controls describe (None when fog is off)."""
+        if not fog:
+            return None
+        return scene.Fog(mode, color=(*fog_color[:3], 1.0), density=density, start=start, end=end,
+                         coordinate=distance, per_vertex=per_vertex, height=fog_height)
+
+    def render(self, *, fog=True, mode="GL_EXP2", density=0.08, start=2.0, end=30.0, fog_color=(0.72, 0.77, 0.82),
+               distance="eye", fog_height=1.0, per_vertex=False, fine_floor=False, clear_is_fog=True, cull=False,
+               turn=0.0, camera=None, panel=True) -> np.ndarray:
+        """One frame: the fogged row of objects (the scene's shader), beside the f(z) curves of the same values."""
+        fg = self.fog_of(fog=fog, mode=mode, density=density, start=start, end=end, fog_color=fog_color,
+                         distance=distance, fog_height=fog_height, per_vertex=per_vertex)
+        cam = turned_camera(turn) if camera is None else camera
+        bg = (*fog_color[:3], 1.0) if clear_is_fog else (*DARK, 1.0)
+        frame, rep = render_culled(self.renderer, self.row, cam, self.lights, state=scene.RenderState(fog=fg),
+                                   always=[self.floors[bool(fine_floor)]], cull_enabled=cull,
+                                   count_pixels=cull, background=bg)
+        self.last_report = rep
+        if not (panel and self.plot):
+            return frame
+        sel = mode_name(mode)
+        marks = [rep.nearest.get(o.name, 0.0) for o in self.row] if fg is not None else []
+        culled = [o in rep.skipped for o in self.row] if fg is not None else []
+        total = len(self.row) + 1
+        if fg is None:
+            text = ["glDisable(GL_FOG)", f"draws: {total} of {total}"]
+        else:
+            hidden = sum(n > rep.cutoff for n in marks)
+            cut = f"f < 1/255 beyond z = {rep.cutoff:.1f}" if math.isfinite(rep.cutoff) else "f never < 1/255"
+            if cull:
+                text = [f"GL_{sel.upper()}, {distance} distance", cut,
+                        f"draws: {total - len(rep.skipped)} of {total} ({len(rep.skipped)} skipped)",
+                        f"pixels not shaded: {rep.pixels_saved}"]
+            else:
+                text = [f"GL_{sel.upper()}, {distance} distance", cut,
+                        f"draws: {total} of {total} ({hidden} could be skipped)", "culling off"]
+        plot = self.plot.image(fg, mode=sel, density=density, start=start, end=end, markers=marks,
+                               culled=culled, cutoff=rep.cutoff if fg is not None else math.inf, lines=text)
+        return np.concatenate([frame, plot], axis=1)
+
