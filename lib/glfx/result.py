@@ -1,0 +1,334 @@
+"""The lab's final scene ("Résultat du TP"): reflections and shadows on a floor, masked by the stencil, blended,
+fogged, drawn in the slides' five-step scenario; every trick has a switch, dinoshade-style, and the artefacts
+each switch lets through are counted in pixels.
+
+The scenario (slide "Application (ombres et réflexions)"):
+
+1. the floor into the stencil buffer: ref 1, ALWAYS, REPLACE; colour writes off, no depth test, no lighting;
+2. the reflections where the stencil is EQUAL to 1 (KEEP): objects through the mirror matrix, front face
+   flipped, lights mirrored, clipped at the floor;
+3. the floor itself, blended over the reflections (floor alpha = 1 - reflectivity);
+4. the shadows where the stencil is EQUAL to 1, once per pixel (zpass INCR), blended with src ZERO and
+   dst SRC_ALPHA, pulled off the floor by a polygon offset;
+5. the real objects.
+
+How the artefacts are counted from the frame itself (no second render):
+
+- the stencil's low 7 bits hold the floor (1) and the shadow guard (2); the top bit (0x80) records every pixel
+  the reflection pass drew, also when the stencil switch is off (the test then always passes, so nothing is
+  masked, but the coverage bit is still written);
+- the colour buffer's alpha channel is kept out of every pass except the shadows, where it adds the shadow's
+  alpha each time a pixel is darkened: alpha / shadow_alpha is how many times that pixel was darkened.
+The returned image has alpha 255 everywhere; the raw alpha is only used for the counts.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, fields, replace
+
+import numpy as np
+
+from . import stencil, transforms as T
+from .scene import Blend, Camera, DemoScene, Fog, Light, RenderState, demo_scene
+from .reflections import reflection_matrix   # pinned chapter APIs: result.py composes them through the scene
+from .shadows import shadow_matrix
+
+FLOOR_PLANE = (0.0, 1.0, 0.0, 0.0)
+FLOOR_BIT = 0x01           # step 1 writes 1; the shadow guard increments it to 2
+LOW_BITS = 0x7F
+REFLECTION_BIT = 0x80      # coverage of the reflection pass, for counting
+REFLECTION_FOG = ("radial", "eye", "none")
+STEPS = ("floor into stencil", "reflections", "floor", "shadows", "objects")
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# The switches
+# ---------------------------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Switches:
+    """Every trick of the final scene, on by default; switch one off to see its artefact."""
+
+    reflections: bool = True        # draw step 2 at all
+    shadows: bool = True            # draw step 4 at all
+    stencil: bool = True            # mask reflections and shadows to the floor (steps 1, 2, 4)
+    flip_cull: bool = True          # mirrored faces come out inverted: glFrontFace(GL_CW) for step 2
+    mirror_lights: bool = True      # carry the lights through the mirror for step 2
+    clip: bool = True               # cut the mirrored objects at the floor (gl_ClipDistance)
+    polygon_offset: bool = True     # glPolygonOffset for the shadows, against z-fighting with the floor
+    double_blend_guard: bool = True  # stencil zpass INCR: a pixel is darkened once, not once per triangle
+    fog: bool = False               # fog over everything
+    reflection_fog: str = "radial"  # fog on reflections: "radial" (the light's whole path), "eye", "none"
+    fog_shadows: bool = True        # shadows darken the lit surface, not the fog in front of it
+    reflectivity: float = 0.35      # how much of the reflection shows through the floor
+    shadow_alpha: float = 0.45      # fraction of the floor's colour a shadow keeps (dst SRC_ALPHA)
+
+    def __post_init__(self):
+        for f in fields(self):
+            v = getattr(self, f.name)
+            if f.type == "bool" and not isinstance(v, (bool, np.bool_)):
+                raise ValueError(f"switch {f.name!r} needs True or False, got {v!r}")
+        if self.reflection_fog not in REFLECTION_FOG:
+            raise ValueError(f"reflection_fog must be one of {', '.join(REFLECTION_FOG)}, "
+                             f"got {self.reflection_fog!r}")
+        for name, lo, hi in (("reflectivity", 0.0, 1.0), ("shadow_alpha", 0.05, 0.9)):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, float, np.floating, np.integer)) \
+                    or not math.isfinite(float(v)) or not lo <= float(v) <= hi:
+                raise ValueError(f"switch {name!r} must be a number in [{lo}, {hi}], got {v!r}")
+            object.__setattr__(self, name, float(v))
+
+    @classmethod
+    def names(cls) -> tuple:
+        """The valid switch names."""
+        return tuple(f.name for f in fields(cls))
+
+    def but(self, **changes) -> "Switches":
+        """A copy with some switches changed; ValueError naming an unknown switch and listing the valid ones."""
+        unknown = [k for k in changes if k not in self.names()]
+        if unknown:
+            raise ValueError(f"unknown switch {unknown[0]!r}; valid switches: {', '.join(self.names())}")
+        return replace(self, **changes)
+
+
+@dataclass
+class Frame:
+    """One final frame: the image, the passes as drawn, the artefact pixel counts and the masks behind them."""
+
+    image: np.ndarray
+    passes: list
+    counts: dict = field(default_factory=dict)
+    masks: dict = field(default_factory=dict)
+    stencil: np.ndarray | None = None
+    switches: Switches = field(default_factory=Switches)
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# The scene
+# ---------------------------------------------------------------------------------------------------------------
+def final_scene(detail: int = 1, sinking: bool = True, floor_size: float = 3.0) -> DemoScene:
+    """The lab's scene: the course's objects over a smaller floor (so tricks spill), the torus sunk into it."""
+    sc = demo_scene(floor_size=floor_size, detail=detail)
+    sc.camera = Camera.orbit(30, 28, 5.6, target=(0.0, 0.3, 0.0))
+    sc.lights = [light_from_angles(LIGHT_AZIMUTH, LIGHT_ELEVATION)]
+    if sinking:
+        torus = sc.objects[2]
+        torus.model = T.translate(1.1, 0.12, 0.6) @ T.rotate(35, (0, 0, 1)) @ T.rotate(70, (1, 0, 0))
+    return sc
+
+
+def default_fog() -> Fog:
+    """The scene's fog: EXP2 by radial distance, the colour of the background."""
+    return Fog(mode="exp2", color=BACKGROUND, density=0.16, coordinate="radial")
+
+
+BACKGROUND = (0.62, 0.66, 0.72, 1.0)
+LIGHT_AZIMUTH, LIGHT_ELEVATION = 320.0, 40.0
+
+
+def light_from_angles(azimuth: float, elevation: float) -> Light:
+    """A directional light whose rays come down from elevation degrees above the horizon, from azimuth."""
+    for name, v in (("azimuth", azimuth), ("elevation", elevation)):
+        if isinstance(v, bool) or not math.isfinite(float(v)):
+            raise ValueError(f"light {name} must be a finite number of degrees, got {v!r}")
+    if not 0.0 < float(elevation) <= 90.0:
+        raise ValueError(f"light elevation must be in (0, 90] degrees (above the floor), got {elevation}")
+    towards_light = T.orbit_eye(azimuth, elevation, 1.0)
+    return Light.directional(-towards_light)
+
+
+def _as_light(light) -> Light:
+    if isinstance(light, Light):
+        return light
+    v = np.asarray(light, dtype=np.float64).reshape(-1)
+    if v.shape not in ((3,), (4,)):
+        raise ValueError(f"a light is a glfx.scene.Light, a direction (x, y, z) or a vector (x, y, z, w); "
+                         f"got shape {v.shape}")
+    if not np.all(np.isfinite(v)):
+        raise ValueError(f"the light must be finite numbers, got {v.tolist()}")
+    return Light.directional(v) if v.shape == (3,) else Light(tuple(v))
+
+
+def _cull_for(matrix, flip: bool) -> str:
+    """The front face to use through a matrix: a mirror (det < 0) turns CCW into CW."""
+    mirrored = np.linalg.det(np.asarray(matrix)[:3, :3]) < 0
+    return "CW" if (mirrored and flip) else "CCW"
+
+
+def _finite_number(name, v):
+    if isinstance(v, bool) or not math.isfinite(float(v)):
+        raise ValueError(f"{name} must be a finite number, got {v!r}")
+    return float(v)
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# The frame
+# ---------------------------------------------------------------------------------------------------------------
+def final_frame(renderer, scene: DemoScene, *, switches: Switches | None = None, camera: Camera | None = None,
+                light=None, fog: Fog | None = None, plane=FLOOR_PLANE, upto: int = 5, count: bool = True,
+                **overrides) -> Frame:
+    """The five-step scenario (floor into stencil, reflections, floor, shadows, objects) with the given switches."""
+    sw = (switches or Switches()).but(**overrides)
+    if not getattr(renderer.target, "alpha", True):
+        raise ValueError("the final scene needs an RGBA colour buffer (Renderer(alpha=True)): "
+                         "the shadow count lives in the alpha channel")
+    if isinstance(upto, bool) or upto not in (1, 2, 3, 4, 5):
+        raise ValueError(f"upto must be a step number 1..5 of the scenario ({', '.join(STEPS)}), got {upto!r}")
+    plane = T.check_plane(plane)
+    plane = plane / np.linalg.norm(plane[:3])
+    camera = camera or scene.camera
+    lights = [_as_light(light)] if light is not None else list(scene.lights)
+    if not lights:
+        raise ValueError("the final scene needs a light (it casts the shadows)")
+    fog_state = (fog or default_fog()) if sw.fog else None
+
+    mirror = reflection_matrix(plane)
+    shadow = shadow_matrix(plane, lights[0].vector)
+    floor, objects = scene.floor, list(scene.objects)
+    background = fog_state.color if fog_state is not None else BACKGROUND
+    solid = RenderState(cull="BACK", fog=fog_state, color_mask=(True, True, True, False))
+    passes = []
+
+    renderer.clear((*background[:3], 0.0), stencil=0)
+
+    # 1. the floor into the stencil: ref 1, ALWAYS, REPLACE; no colour, no depth test, no lighting.
+    state1 = RenderState(depth_test=False, depth_write=False, color_mask=(False,) * 4, lighting=False)
+    label = "1 floor -> stencil: ALWAYS ref 1, REPLACE; colour mask off, no depth test, no lighting"
+    if not sw.stencil:
+        label += " (stencil test off in steps 2 and 4)"
+    with stencil.state("ALWAYS", FLOOR_BIT, 0xFF, "KEEP", "KEEP", "REPLACE", writemask=LOW_BITS):
+        renderer.draw([floor], camera, (), state=state1, label=label)
+    passes.append(label)
+
+    # 2. the reflections: mirrored objects where the stencil is EQUAL to 1.
+    if upto >= 2 and sw.reflections:
+        front = _cull_for(mirror, sw.flip_cull)
+        mlights = [l.transformed(mirror) for l in lights] if sw.mirror_lights else lights
+        if sw.reflection_fog == "none" or fog_state is None:
+            rfog = None
+        else:
+            rfog = replace(fog_state, coordinate="radial" if sw.reflection_fog == "radial" else "eye")
+        state2 = solid.but(front_face=front, clip_plane=tuple(-plane) if sw.clip else None, fog=rfog)
+        parts = [f"front face {front}", "lights mirrored" if sw.mirror_lights else "lights NOT mirrored",
+                 "clipped at the floor" if sw.clip else "NOT clipped"]
+        if fog_state is not None:
+            parts.append(f"fog {sw.reflection_fog}")
+        if sw.stencil:
+            st = stencil.state("EQUAL", REFLECTION_BIT | FLOOR_BIT, FLOOR_BIT, "KEEP", "KEEP", "REPLACE",
+                               writemask=REFLECTION_BIT)
+            label = "2 reflections where stencil EQUAL 1 (KEEP): mirrored, " + ", ".join(parts)
+        else:
+            st = stencil.state("ALWAYS", REFLECTION_BIT, 0, "KEEP", "KEEP", "REPLACE", writemask=REFLECTION_BIT)
+            label = "2 reflections, NO stencil test: mirrored, " + ", ".join(parts)
+        with st:
+            renderer.draw(objects, camera, mlights, extra=mirror, state=state2, label=label)
+        passes.append(label)
+
+    # 3. the floor itself, blended over the reflections.
+    if upto >= 3:
+        if sw.reflections and upto >= 2:
+            a = 1.0 - sw.reflectivity
+            m = floor.material
+            blended_floor = replace(floor, material=replace(m, color=(*m.color[:3], a)))
+            state3 = solid.but(blend=Blend("SRC_ALPHA", "ONE_MINUS_SRC_ALPHA"))
+            label = f"3 floor blended over the reflections: SRC_ALPHA, ONE_MINUS_SRC_ALPHA, alpha {a:.2f}"
+            with stencil.disabled():
+                renderer.draw([blended_floor], camera, lights, state=state3, label=label)
+        else:
+            label = "3 floor (opaque: no reflections to blend over)"
+            with stencil.disabled():
+                renderer.draw([floor], camera, lights, state=solid, label=label)
+        passes.append(label)
+
+    # 4. the shadows: flattened objects, once per floor pixel, darkening what is there.
+    if upto >= 4 and sw.shadows:
+        fogged = fog_state is not None and sw.fog_shadows
+        src = "ONE_MINUS_SRC_ALPHA" if fogged else "ZERO"
+        # RGB: the slide's ZERO, SRC_ALPHA (with fog: add back the fog the shadow must not darken);
+        # alpha: ONE, ONE, so the alpha channel counts how many times a pixel was darkened.
+        blend = Blend(src, "SRC_ALPHA", src_alpha="ONE", dst_alpha="ONE")
+        state4 = RenderState(cull=None, depth_write=False, blend=blend, lighting=False,
+                             color_override=(0.0, 0.0, 0.0, sw.shadow_alpha),
+                             polygon_offset=(-1.0, -2.0) if sw.polygon_offset else (0.0, 0.0),
+                             fog=fog_state if fogged else None)
+        parts = [f"blend {src}, SRC_ALPHA (alpha {sw.shadow_alpha:.2f})",
+                 "polygon offset (-1, -2)" if sw.polygon_offset else "NO polygon offset"]
+        if fog_state is not None:
+            parts.append("fog kept" if fogged else "fog darkened too")
+        if sw.stencil and sw.double_blend_guard:
+            st = stencil.state("EQUAL", FLOOR_BIT, LOW_BITS, "KEEP", "KEEP", "INCR", writemask=LOW_BITS)
+            label = "4 shadows where stencil EQUAL 1, zpass INCR (once per pixel): " + ", ".join(parts)
+        elif sw.stencil:
+            st = stencil.state("EQUAL", FLOOR_BIT, LOW_BITS, "KEEP", "KEEP", "KEEP", writemask=0)
+            label = "4 shadows where stencil EQUAL 1, KEEP (NO double-blend guard): " + ", ".join(parts)
+        else:
+            st = stencil.disabled()
+            label = "4 shadows, NO stencil test: " + ", ".join(parts)
+        with st:
+            renderer.draw(objects, camera, (), extra=shadow, state=state4, label=label)
+        passes.append(label)
+
+    # 5. the real objects.
+    if upto >= 5:
+        label = "5 objects"
+        with stencil.disabled():
+            renderer.draw(objects, camera, lights, state=solid, label=label)
+        passes.append(label)
+
+    raw = renderer.read()
+    image = raw.copy()
+    image[..., 3] = 255
+    frame = Frame(image=image, passes=passes, switches=sw)
+    if count:
+        frame.stencil = renderer.target.read_stencil()
+        frame.masks = artefact_masks(raw, frame.stencil, sw.shadow_alpha)
+        frame.counts = {k: int(v.sum()) for k, v in frame.masks.items()}
+    return frame
+
+
+def artefact_masks(raw: np.ndarray, stencil_buffer: np.ndarray, shadow_alpha: float) -> dict:
+    """Masks from a final frame's raw alpha and stencil: floor, reflection, shadow, and their artefacts."""
+    s = np.asarray(stencil_buffer)
+    alpha = np.asarray(raw)[..., 3].astype(np.float64)
+    step = 255.0 * float(shadow_alpha)
+    once = alpha >= 0.5 * step
+    twice = alpha >= 0.5 * (step + min(255.0, 2 * step))
+    floor = (s & LOW_BITS) >= FLOOR_BIT
+    reflection = (s & REFLECTION_BIT) != 0
+    return {
+        "floor": floor,
+        "reflection": reflection,
+        "reflection_off_floor": reflection & ~floor,
+        "shadow": once,
+        "shadow_off_floor": once & ~floor,
+        "shadow_twice": twice,
+    }
+
+
+def changed_pixels(a: np.ndarray, b: np.ndarray, tolerance: int = 8) -> np.ndarray:
+    """Pixels whose RGB differ by more than tolerance (of 255) between two frames: an artefact's footprint."""
+    a, b = np.asarray(a), np.asarray(b)
+    if a.shape != b.shape:
+        raise ValueError(f"frames must have the same shape, got {a.shape} and {b.shape}")
+    return np.abs(a[..., :3].astype(np.int16) - b[..., :3].astype(np.int16)).max(axis=-1) > tolerance
+
+
+def floor_footprint(scene: DemoScene, camera: Camera, size) -> np.ndarray:
+    """The floor's pixels computed in numpy (its corners projected, pixel centres tested): step 1's reference."""
+    w, h = int(size[0]), int(size[1])
+    lo, hi = scene.floor.mesh.bounds()
+    y = float(lo[1])
+    corners = np.array([[lo[0], y, lo[2]], [hi[0], y, lo[2]], [hi[0], y, hi[2]], [lo[0], y, hi[2]]])
+    corners = T.apply(scene.floor.model, corners)
+    clip = camera.projection(w / h) @ camera.view() @ np.c_[corners, np.ones(4)].T
+    if np.any(clip[3] <= 0):
+        raise ValueError("floor_footprint needs the whole floor in front of the camera")
+    ndc = clip[:2] / clip[3]
+    px = np.c_[(ndc[0] + 1) * 0.5 * w, (1 - ndc[1]) * 0.5 * h]       # top-down pixel coordinates
+    yy, xx = np.mgrid[0:h, 0:w] + 0.5
+    inside = np.ones((h, w), bool)
+    for i in range(4):
+        (x0, y0), (x1, y1) = px[i], px[(i + 1) % 4]
+        e = (x1 - x0) * (yy - y0) - (y1 - y0) * (xx - x0)
+        s = np.sign((x1 - x0) * (px[(i + 2) % 4][1] - y0) - (y1 - y0) * (px[(i + 2) % 4][0] - x0))
+        inside &= e * s >= 0
+    return inside
