@@ -164,7 +164,7 @@ def _finite_number(name, v):
 # The frame
 # ---------------------------------------------------------------------------------------------------------------
 def final_frame(renderer, scene: DemoScene, *, switches: Switches | None = None, camera: Camera | None = None,
-                light=None, fog: Fog | None = None, plane=FLOOR_PLANE, upto: int = 5, count: bool = True,
+                light=None, fog_params: Fog | None = None, plane=FLOOR_PLANE, upto: int = 5, count: bool = True,
                 **overrides) -> Frame:
     """The five-step scenario (floor into stencil, reflections, floor, shadows, objects) with the given switches."""
     sw = (switches or Switches()).but(**overrides)
@@ -179,7 +179,9 @@ def final_frame(renderer, scene: DemoScene, *, switches: Switches | None = None,
     lights = [_as_light(light)] if light is not None else list(scene.lights)
     if not lights:
         raise ValueError("the final scene needs a light (it casts the shadows)")
-    fog_state = (fog or default_fog()) if sw.fog else None
+    if fog_params is not None and not isinstance(fog_params, Fog):
+        raise ValueError(f"fog_params must be a glfx.scene.Fog, got {fog_params!r}")
+    fog_state = (fog_params or default_fog()) if sw.fog else None
 
     mirror = reflection_matrix(plane)
     shadow = shadow_matrix(plane, lights[0].vector)

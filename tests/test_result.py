@@ -1,0 +1,181 @@
+"""The final scene of chapter 06: the five-step scenario, its switches, and the artefacts they let through."""
+import math
+
+import numpy as np
+import pytest
+
+from glfx import result, scene, transforms as T
+
+SIZE = (96, 96)
+
+
+@pytest.fixture(scope="module")
+def renderer():
+    return scene.Renderer(SIZE)
+
+
+@pytest.fixture(scope="module")
+def final():
+    return result.final_scene()
+
+
+def frame(renderer, final, **switches):
+    return result.final_frame(renderer, final, **switches)
+
+
+# -- the tricks keep reflections and shadows on the floor ------------------------------------------------------
+def test_with_the_tricks_on_nothing_leaves_the_floor_and_nothing_is_darkened_twice(renderer, final):
+    f = frame(renderer, final)
+    c = f.counts
+    assert c["reflection"] > 50 and c["shadow"] > 50, f"the scene must show reflections and shadows: {c}"
+    assert c["reflection_off_floor"] == 0
+    assert c["shadow_off_floor"] == 0
+    assert c["shadow_twice"] == 0
+
+
+def test_without_the_stencil_reflections_and_shadows_spill_off_the_floor(renderer, final):
+    c = frame(renderer, final, stencil=False).counts
+    assert c["reflection_off_floor"] > 20, c
+    assert c["shadow_off_floor"] > 20, c
+    assert c["shadow_twice"] > 20, "no stencil, no guard: overlapping projected triangles darken twice"
+
+
+def test_without_the_guard_shadows_are_darkened_twice_but_stay_on_the_floor(renderer, final):
+    c = frame(renderer, final, double_blend_guard=False).counts
+    assert c["shadow_twice"] > 20 and c["shadow_off_floor"] == 0, c
+
+
+def test_shadow_pixels_obey_the_blend_equation(renderer, final):
+    """dst SRC_ALPHA with src ZERO: a shadowed pixel is the unshadowed floor times alpha, alpha^2 when doubled."""
+    a = 0.5
+    lit = frame(renderer, final, shadows=False, shadow_alpha=a).image[..., :3].astype(float)
+    once = frame(renderer, final, shadow_alpha=a)
+    twice = frame(renderer, final, shadow_alpha=a, double_blend_guard=False)
+    # pixels the real objects cover are not on the floor's top surface: leave them out
+    floor_only = once.masks["floor"] & _floor_visible(renderer, final)
+    for f, power, name in ((once, 1, "once"), (twice, 2, "twice")):
+        m = f.masks["shadow"] & floor_only
+        assert m.sum() > 50, name
+        want = np.round(np.round(lit[m] * a) * (a if power == 2 else 1.0))
+        got = f.image[..., :3][m].astype(float)
+        assert np.abs(got - want).max() <= 2, f"shadowed {name}: off by {np.abs(got - want).max()} of 255"
+
+
+def _floor_visible(renderer, final):
+    """Pixels where the floor, not a real object, is the nearest surface (depth of floor alone == full depth)."""
+    cam = final.camera
+    renderer.clear()
+    renderer.draw([final.floor], cam, state=scene.RenderState())
+    floor_depth = renderer.target.read_depth()
+    renderer.draw(final.objects, cam, state=scene.RenderState())
+    return (renderer.target.read_depth() == floor_depth) & (floor_depth < 1)
+
+
+def test_reflection_mask_is_the_mirrored_objects_coverage(renderer, final):
+    """The stencil's reflection bit equals a plain render of the mirrored, clipped objects (stencil off)."""
+    f = frame(renderer, final, stencil=False, shadows=False)
+    m = T.scale(1, -1, 1)
+    renderer.clear((0, 0, 0, 1))
+    renderer.draw(final.objects, final.camera, state=scene.RenderState(
+        cull="BACK", front_face="CW", clip_plane=(0, -1, 0, 0), color_override=(1, 1, 1, 1)), extra=m)
+    drawn = renderer.read()[..., 0] == 255
+    assert drawn.sum() > 50
+    assert np.array_equal(drawn, f.masks["reflection"])
+
+
+# -- the scenario ----------------------------------------------------------------------------------------------
+def test_the_passes_follow_the_scenario_order(renderer, final):
+    f = frame(renderer, final)
+    assert [p.split()[0] for p in f.passes] == ["1", "2", "3", "4", "5"]
+    assert renderer.log == f.passes
+    assert "ALWAYS" in f.passes[0] and "REPLACE" in f.passes[0]
+    assert "EQUAL 1" in f.passes[1] and "EQUAL 1" in f.passes[3] and "INCR" in f.passes[3]
+    assert "ZERO, SRC_ALPHA" in f.passes[3]
+    g = frame(renderer, final, reflections=False, shadows=False)
+    assert [p.split()[0] for p in g.passes] == ["1", "3", "5"]
+    assert [p.split()[0] for p in frame(renderer, final, upto=3).passes] == ["1", "2", "3"]
+
+
+def test_the_stencil_after_step_one_is_the_floor_footprint(renderer, final):
+    size = (128, 112)
+    r = scene.Renderer(size)
+    f = result.final_frame(r, final, upto=1)
+    assert f.passes[0].startswith("1 ")
+    assert np.all(r.read()[..., :3] == r.read()[0, 0, :3]), "step 1 must not touch the colour buffer"
+    s = r.target.read_stencil()
+    assert set(np.unique(s)) <= {0, 1}
+    ref = result.floor_footprint(final, final.camera, size)
+    gpu = s == 1
+    assert ref.sum() > 1000
+    wrong = gpu != ref
+    # only pixels whose centre lies within a pixel of the floor's outline may disagree
+    grown = ref.copy()
+    shrunk = ref.copy()
+    for dy, dx in ((1, 0), (-1, 0), (0, 1), (0, -1)):
+        grown |= np.roll(ref, (dy, dx), (0, 1))
+        shrunk &= np.roll(ref, (dy, dx), (0, 1))
+    assert not np.any(wrong & ~(grown & ~shrunk)), "stencil and footprint disagree inside the floor"
+    assert wrong.sum() <= 0.02 * ref.sum()
+
+
+# -- each reflection trick: switched off, its artefact stays inside the reflection -----------------------------
+@pytest.mark.parametrize("switch", ["flip_cull", "mirror_lights", "clip"])
+def test_reflection_tricks_change_the_reflection(renderer, final, switch):
+    on = frame(renderer, final)
+    off = frame(renderer, final, **{switch: False})
+    changed = result.changed_pixels(on.image, off.image)
+    assert changed.sum() > 10, f"switching {switch} off must show an artefact"
+
+
+def test_fog_covers_the_reflections_by_their_whole_path(renderer, final):
+    radial = frame(renderer, final, fog=True, shadows=False)
+    none = frame(renderer, final, fog=True, shadows=False, reflection_fog="none")
+    m = radial.masks["reflection"]
+    fog = np.array(result.default_fog().color[:3]) * 255
+    d_radial = np.abs(radial.image[..., :3][m] - fog).mean()
+    d_none = np.abs(none.image[..., :3][m].astype(float) - fog).mean()
+    assert d_radial < d_none - 1, "fogged reflections are closer to the fog colour"
+    assert result.changed_pixels(radial.image, frame(renderer, final, fog=True, shadows=False,
+                                                     reflection_fog="eye").image, 1).sum() > 0
+
+
+def test_polygon_offset_prevents_z_fighting(renderer, final):
+    on = frame(renderer, final).counts["shadow"]
+    off = frame(renderer, final, polygon_offset=False).counts["shadow"]
+    assert off < 0.9 * on, f"without offset, shadows fight the floor: {off} vs {on} shadow pixels"
+
+
+# -- bad input -------------------------------------------------------------------------------------------------
+def test_unknown_switch_is_refused_with_the_valid_names(renderer, final):
+    with pytest.raises(ValueError, match="unknown switch 'stencl'.*stencil"):
+        frame(renderer, final, stencl=False)
+
+
+@pytest.mark.parametrize("light", [(math.nan, -1, 0), (0, -1, 0, math.nan), (math.inf, 1, 1)])
+def test_nan_light_is_refused(renderer, final, light):
+    with pytest.raises(ValueError, match="finite"):
+        result.final_frame(renderer, final, light=light)
+
+
+@pytest.mark.parametrize("bad, match", [
+    (dict(reflection_fog="fog"), "reflection_fog"), (dict(shadow_alpha=1.5), "shadow_alpha"),
+    (dict(reflectivity=math.nan), "reflectivity"), (dict(stencil="yes"), "True or False"),
+    (dict(upto=6), "upto"),
+])
+def test_bad_values_are_refused(renderer, final, bad, match):
+    with pytest.raises(ValueError, match=match):
+        frame(renderer, final, **bad)
+
+
+def test_light_angles_are_checked():
+    with pytest.raises(ValueError, match="elevation"):
+        result.light_from_angles(0, -10)
+    with pytest.raises(ValueError, match="finite"):
+        result.light_from_angles(math.nan, 30)
+    light = result.light_from_angles(0, 90)
+    assert np.allclose(light.vector, (0, -1, 0, 0), atol=1e-12)
+
+
+def test_rgb_target_is_refused(final):
+    with pytest.raises(ValueError, match="RGBA"):
+        result.final_frame(scene.Renderer((32, 32), alpha=False), final)
