@@ -229,7 +229,7 @@ class CullReport:
     kept: list = field(default_factory=list)
     skipped: list = field(default_factory=list)
     nearest: dict = field(default_factory=dict)   # object name -> nearest fog coordinate
-    pixels_saved: int | None = None               # fragments the skipped objects would have shaded
+    pixels_saved: int | None = None               # fragments the skipped objects would have written
 
     @property
     def draws_skipped(self) -> int:
@@ -256,16 +256,17 @@ def cull(objects, camera: scene.Camera, fog: scene.Fog | None, *, threshold=THRE
     return rep
 
 
-def shaded_pixels(renderer: scene.Renderer, objects, camera: scene.Camera, *, extra=None,
-                  label="fog cull: count the pixels the skipped objects would shade") -> int:
-    """Fragments these objects would shade if drawn now (depth-tested, nothing written): an occlusion query."""
+def shaded_pixels(renderer: scene.Renderer, objects, camera: scene.Camera, *, state=None, extra=None,
+                  label="fog cull: count the fragments the skipped objects would shade") -> int:
+    """Fragments these objects would write if drawn now with the pass's state (colour masked): an occlusion query."""
     objects = list(objects)
     if not objects:
         return 0
-    state = scene.RenderState(depth_write=False, color_mask=(False, False, False, False), lighting=False)
+    base = state or scene.RenderState()
+    masked = base.but(color_mask=(False, False, False, False), blend=None, fog=None, lighting=False)
     query = renderer.ctx.query(samples=True)
     with query:
-        renderer.draw(objects, camera, (), extra=extra, state=state, label=label)
+        renderer.draw(objects, camera, (), extra=extra, state=masked, label=label)
     return int(query.samples)
 
 
@@ -281,7 +282,7 @@ def render_culled(renderer: scene.Renderer, objects, camera: scene.Camera, light
     renderer.clear(bg)
     renderer.draw([*always, *rep.kept], camera, lights, state=state, label="fogged scene")
     if count_pixels and cull_enabled:
-        rep.pixels_saved = shaded_pixels(renderer, rep.skipped, camera)
+        rep.pixels_saved = shaded_pixels(renderer, rep.skipped, camera, state=state)
     return renderer.read(), rep
 
 
