@@ -1,0 +1,441 @@
+"""Planar projected shadows ("ombres portées"): the object drawn a second time, flattened onto the floor.
+
+The slide's idea: a cast shadow is the trace of the object through a projection. Draw every object twice, once
+as itself and once through a matrix that squashes it onto the plane along the light's rays, in a dark flat
+colour blended over the floor. This module holds the matrix (``shadow_matrix``), the shadow pass with each of
+its tricks as a switch (``ShadowSettings``, ``draw_shadows``, ``draw_frame``), and CPU references that predict
+which pixels the shadow covers (``predict_footprint``, ``rasterize``) so the GPU can be checked against them.
+
+Conventions: a plane is ``(a, b, c, d)`` for ``ax + by + cz + d = 0``; its normal (a, b, c) points to the
+front, the side where the objects and the camera are. A light is ``(x, y, z, w)`` as OpenGL's GL_POSITION:
+``w = 1`` a point light at (x, y, z), ``w = 0`` parallel rays travelling along (x, y, z).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from . import scene, stencil, transforms as T
+
+STYLES = ("opaque", "translucent")
+ZFIGHT_FIXES = ("none", "raise", "offset")
+_EPS = 1e-9
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# Checking input
+# ---------------------------------------------------------------------------------------------------------------
+def _plane(plane) -> np.ndarray:
+    try:
+        p = np.asarray(plane, dtype=np.float64).reshape(-1)
+    except (TypeError, ValueError):
+        raise ValueError(f"a plane is 4 numbers (a, b, c, d) for ax + by + cz + d = 0, got {plane!r}") from None
+    if p.shape != (4,):
+        raise ValueError(f"a plane is 4 numbers (a, b, c, d) for ax + by + cz + d = 0, got shape {np.shape(plane)}")
+    if not np.all(np.isfinite(p)):
+        raise ValueError(f"the plane (a, b, c, d) must be finite numbers (no NaN or inf), got {p.tolist()}")
+    if np.linalg.norm(p[:3]) == 0:
+        raise ValueError("the plane's normal (a, b, c) must not be the zero vector: (0, 0, 0, d) is no plane")
+    return p
+
+
+def _light(light) -> np.ndarray:
+    if isinstance(light, scene.Light):
+        light = light.vector
+    try:
+        v = np.asarray(light, dtype=np.float64).reshape(-1)
+    except (TypeError, ValueError):
+        raise ValueError(f"a light is 4 numbers (x, y, z, w), w = 1 a point, w = 0 a direction; got {light!r}") from None
+    if v.shape != (4,):
+        raise ValueError(f"a light is 4 numbers (x, y, z, w) (w = 1 a point light, w = 0 a directional light), "
+                         f"got shape {np.shape(light)}")
+    if not np.all(np.isfinite(v)):
+        raise ValueError(f"the light (x, y, z, w) must be finite numbers (no NaN or inf), got {v.tolist()}")
+    if v[3] == 0 and np.linalg.norm(v[:3]) == 0:
+        raise ValueError("a directional light (w = 0) needs a non-zero direction (x, y, z)")
+    return v
+
+
+def _dot(plane, light):
+    """n . L with a relative test for zero: the light parallel to the plane (w = 0) or lying on it (w != 0)."""
+    nl = float(plane @ light)
+    scale = np.linalg.norm(plane) * np.linalg.norm(light)
+    if abs(nl) <= _EPS * scale:
+        if light[3] == 0:
+            raise ValueError(f"the light's rays {light[:3].tolist()} are parallel to the plane {plane.tolist()}: "
+                             "they never reach it, so there is no shadow to project")
+        raise ValueError(f"the point light {(light[:3] / light[3]).tolist()} lies on the plane {plane.tolist()}: "
+                         "every ray from it grazes the plane; move the light off the plane")
+    return nl
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# The matrix
+# ---------------------------------------------------------------------------------------------------------------
+def slide_matrix(plane, direction) -> np.ndarray:
+    """The slide's matrix P, as printed: projection onto ax + by + cz + d = 0 along (dx, dy, dz), w = n.D."""
+    a, b, c, d = _plane(plane)
+    v = np.asarray(direction, np.float64).reshape(-1)
+    if v.shape == (4,) and v[3] == 0:
+        v = v[:3]
+    if v.shape != (3,):
+        raise ValueError(f"the slide's matrix needs a direction (dx, dy, dz), got {direction!r}")
+    dx, dy, dz = _light((*v, 0.0))[:3]
+    return np.array([
+        [b * dy + c * dz, -b * dx, -c * dx, -d * dx],
+        [-a * dy, a * dx + c * dz, -c * dy, -d * dy],
+        [-a * dz, -b * dz, a * dx + b * dy, -d * dz],
+        [0.0, 0.0, 0.0, a * dx + b * dy + c * dz],
+    ])
+
+
+def _projection(n, L) -> np.ndarray:
+    # (n.L) I - L n^T, the diagonal summed term by term as the slide writes it (so w = 0 gives P to the last bit)
+    m = -np.outer(L, n)
+    for i in range(4):
+        m[i, i] = sum(n[j] * L[j] for j in range(4) if j != i)
+    return m
+
+
+def raw_shadow_matrix(plane, light) -> np.ndarray:
+    """(n.L) I - L n^T: the projection from any light, unscaled; its w can be negative (the slide's warning)."""
+    n, L = _plane(plane), _light(light)
+    _dot(n, L)
+    return _projection(n, L)
+
+
+def shadow_matrix(plane, light) -> np.ndarray:
+    """The 4x4 shadow projection onto the plane (a, b, c, d) from the light (x, y, z, w), scaled so w > 0 on the lit side."""
+    n, L = _plane(plane), _light(light)
+    nl = _dot(n, L)
+    m = _projection(n, L)
+    return m if nl > 0 else -m
+
+
+def project(points, matrix) -> tuple[np.ndarray, np.ndarray]:
+    """(projected points (N, 3), their w (N,)): the points through a 4x4 matrix, divided by w."""
+    p = np.asarray(points, np.float64).reshape(-1, 3)
+    h = np.c_[p, np.ones(len(p))] @ np.asarray(matrix, np.float64).T
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return h[:, :3] / h[:, 3:4], h[:, 3]
+
+
+def ray_hits(points, plane, light) -> np.ndarray:
+    """Where the light's ray through each point meets the plane: S + alpha*D solved for alpha (the reference)."""
+    n, L = _plane(plane), _light(light)
+    _dot(n, L)
+    S = np.asarray(points, np.float64).reshape(-1, 3)
+    D = np.broadcast_to(L[:3], S.shape) if L[3] == 0 else S - L[:3] / L[3]  # along the rays, away from the light
+    h = S @ n[:3] + n[3]
+    nd = D @ n[:3]
+    if np.any(np.abs(nd) <= _EPS * np.linalg.norm(n[:3]) * np.linalg.norm(D, axis=1)):
+        raise ValueError("a ray through one of the points runs parallel to the plane (a point level with the light)")
+    alpha = -h / nd
+    return S + alpha[:, None] * D
+
+
+def light_side(plane, light) -> int:
+    """+1 if the light shines on the plane's front (the side its normal points to), -1 if from behind."""
+    n, L = _plane(plane), _light(light)
+    nl = _dot(n, L)
+    if L[3] == 0:
+        return 1 if nl < 0 else -1        # rays travelling against the normal come from the front
+    return 1 if nl * L[3] > 0 else -1     # h(light) = n.L / w
+
+
+def lit(points, plane, light) -> np.ndarray:
+    """True for points on the lit side, strictly between the light and the plane: those whose shadow w is > 0."""
+    _, w = project(points, shadow_matrix(plane, light))
+    return w > 0
+
+
+def floor_plane(floor: scene.Object) -> np.ndarray:
+    """The plane (a, b, c, d) of a flat floor object, normal along its first vertex normal, |(a, b, c)| = 1."""
+    m = np.asarray(floor.model, np.float64)
+    p = T.apply(m, floor.mesh.positions[:1].astype(np.float64))[0]
+    nrm = T.normal_matrix(m) @ floor.mesh.normals[0].astype(np.float64)
+    return T.plane(nrm, p)
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# The shadow pass, every trick a switch (dinoshade-style)
+# ---------------------------------------------------------------------------------------------------------------
+@dataclass
+class ShadowSettings:
+    """Every trick of the shadow pass as a switch; turn one off to see the artefact it prevents."""
+
+    enabled: bool = True
+    style: str = "opaque"            # "opaque": ZERO, SRC_ALPHA; "translucent": a darkened, tinted blend
+    darkness: float = 0.5            # the share of the floor's light the shadow takes away, in [0, 1]
+    fix_w: bool = True               # scale the matrix so w > 0 (off: the raw formula, w < 0 for sunlight)
+    zfight: str = "offset"           # against z-fighting: "none", "raise" the shadow, or polygon "offset"
+    lift: float = 0.01               # "raise": the height of the shadow above the plane, world units
+    offset: tuple = (-1.0, -2.0)     # "offset": glPolygonOffset(factor, units); negative pulls it forward
+    stencil_floor: bool = True       # keep the shadow on the floor's pixels (stencil EQUAL 1)
+    stencil_once: bool = True        # darken each pixel once (stencil zpass INCR), no double blending
+    skip_behind: bool = True         # no shadow when the light is behind the plane (anti-shadows)
+
+    def __post_init__(self):
+        if self.style not in STYLES:
+            raise ValueError(f"unknown shadow style {self.style!r}; valid: {', '.join(STYLES)}")
+        if self.zfight not in ZFIGHT_FIXES:
+            raise ValueError(f"unknown z-fighting fix {self.zfight!r}; valid: {', '.join(ZFIGHT_FIXES)}")
+        d = float(self.darkness)
+        if not np.isfinite(d) or not 0 <= d <= 1:
+            raise ValueError(f"shadow darkness must be in [0, 1], got {self.darkness!r}")
+        self.darkness = d
+        lift = float(self.lift)
+        if not np.isfinite(lift):
+            raise ValueError(f"shadow lift must be a finite number, got {self.lift!r}")
+        self.lift = lift
+        off = np.asarray(self.offset, np.float64).reshape(-1)
+        if off.shape != (2,) or not np.all(np.isfinite(off)):
+            raise ValueError(f"polygon offset must be two finite numbers (factor, units), got {self.offset!r}")
+        self.offset = (float(off[0]), float(off[1]))
+
+    def but(self, **changes) -> "ShadowSettings":
+        """A copy with some switches changed."""
+        return replace(self, **changes)
+
+
+#: Everything off: the naive shadow of the first slide, with all its artefacts.
+NAIVE = ShadowSettings(fix_w=False, zfight="none", stencil_floor=False, stencil_once=False, skip_behind=False)
+
+
+def shadow_extra(plane, light, settings: ShadowSettings | None = None) -> np.ndarray:
+    """The extra matrix of the shadow pass: the projection, raised along the normal when zfight = "raise"."""
+    s = settings or ShadowSettings()
+    n = _plane(plane)
+    m = shadow_matrix(n, light) if s.fix_w else raw_shadow_matrix(n, light)
+    if s.zfight == "raise" and s.lift:
+        m = T.translate(s.lift * n[:3] / np.linalg.norm(n[:3])) @ m
+    return m
+
+
+def shadows_drawn(plane, light, settings: ShadowSettings | None = None) -> bool:
+    """Whether the shadow pass runs: enabled, and the light in front of the plane unless skip_behind is off."""
+    s = settings or ShadowSettings()
+    return bool(s.enabled) and (not s.skip_behind or light_side(plane, light) > 0)
+
+
+def transmittance(color) -> np.ndarray:
+    """The light a translucent object of colour (r, g, b, a) lets through: (1 - a) * mix(white, rgb, a)."""
+    c = np.asarray(color, np.float64)
+    a = c[3]
+    return (1 - a) * ((1 - a) + a * c[:3])
+
+
+def shadow_filter(color, darkness, style="opaque") -> np.ndarray:
+    """What the shadow multiplies the floor colour by: 1 - darkness (opaque) or tinted by the object (translucent)."""
+    if style not in STYLES:
+        raise ValueError(f"unknown shadow style {style!r}; valid: {', '.join(STYLES)}")
+    if style == "opaque":
+        return np.full(3, 1.0 - darkness)
+    return (1.0 - darkness) + darkness * transmittance(color)
+
+
+def shadow_state(settings: ShadowSettings | None = None, base: scene.RenderState | None = None,
+                 color=(0.0, 0.0, 0.0, 1.0)) -> scene.RenderState:
+    """The render state of the shadow pass: flat colour, darkening blend, polygon offset if chosen."""
+    s = settings or ShadowSettings()
+    base = base or scene.RenderState()
+    if s.style == "opaque":
+        # glBlendFunc(GL_ZERO, GL_SRC_ALPHA): floor * alpha, with alpha = 1 - darkness; keep the frame's alpha
+        blend = scene.Blend("ZERO", "SRC_ALPHA", src_alpha="ZERO", dst_alpha="ONE")
+        override = (0.0, 0.0, 0.0, 1.0 - s.darkness)
+    else:
+        # floor * filter, the filter tinted by the object's colour: glBlendFunc(GL_ZERO, GL_SRC_COLOR)
+        blend = scene.Blend("ZERO", "SRC_COLOR", src_alpha="ZERO", dst_alpha="ONE")
+        override = (*np.clip(shadow_filter(color, s.darkness, "translucent"), 0, 1), 1.0)
+    return base.but(blend=blend, color_override=tuple(float(c) for c in override), lighting=False,
+                    depth_write=False, cull=None,
+                    polygon_offset=s.offset if s.zfight == "offset" else (0.0, 0.0))
+
+
+def _stencil_for(s: ShadowSettings, floor_ref: int):
+    if s.stencil_floor and s.stencil_once:
+        return stencil.state("EQUAL", floor_ref, zpass="INCR")         # 1 -> 2: the pixel is now taken
+    if s.stencil_floor:
+        return stencil.state("EQUAL", floor_ref, zpass="KEEP")
+    if s.stencil_once:
+        return stencil.state("GREATER", floor_ref + 1, zpass="REPLACE")  # any pixel below ref + 1, once
+    return stencil.disabled()
+
+
+def draw_shadows(renderer: scene.Renderer, objects, camera: scene.Camera, plane, light,
+                 settings: ShadowSettings | None = None, *, base: scene.RenderState | None = None,
+                 floor_ref: int = 1) -> bool:
+    """The shadow pass: the objects drawn again through the shadow matrix, blended over a floor already drawn."""
+    s = settings or ShadowSettings()
+    if not shadows_drawn(plane, light, s):
+        return False
+    extra = shadow_extra(plane, light, s)
+    with _stencil_for(s, floor_ref):
+        if s.style == "opaque":
+            renderer.draw(objects, camera, (), extra=extra, state=shadow_state(s, base), label="shadows")
+        else:
+            for obj in objects:  # one draw per object: each has its own tint
+                renderer.draw([obj], camera, (), extra=extra, state=shadow_state(s, base, obj.material.color),
+                              label=f"shadow of {obj.name}")
+    return True
+
+
+def draw_floor(renderer: scene.Renderer, floor: scene.Object, camera: scene.Camera, lights=(), *,
+               base: scene.RenderState | None = None, ref: int = 1) -> None:
+    """The floor, writing ref into the stencil where it is seen (glStencilFunc(GL_ALWAYS, 1), GL_REPLACE)."""
+    with stencil.state("ALWAYS", ref, zpass="REPLACE"):
+        renderer.draw([floor], camera, lights, state=base, label="floor -> stencil 1")
+
+
+def _as_light(light) -> scene.Light:
+    return light if isinstance(light, scene.Light) else scene.Light(tuple(_light(light)))
+
+
+def draw_frame(renderer: scene.Renderer, floor: scene.Object, objects, camera: scene.Camera, light,
+               settings: ShadowSettings | None = None, *, lights=None, plane=None,
+               background=(0.78, 0.82, 0.88, 1.0), draw_objects: bool = True, draw_floor_pass: bool = True,
+               base: scene.RenderState | None = None) -> dict:
+    """A whole shadowed frame: clear, floor into colour and stencil, shadows, objects; returns what was drawn."""
+    s = settings or ShadowSettings()
+    light = _as_light(light)
+    lights = [light] if lights is None else list(lights)
+    plane = floor_plane(floor) if plane is None else _plane(plane)
+    renderer.clear(background, stencil=0)
+    if draw_floor_pass:
+        draw_floor(renderer, floor, camera, lights, base=base)
+    drawn = draw_shadows(renderer, objects, camera, plane, light, s, base=base)
+    if draw_objects:
+        renderer.draw(objects, camera, lights, state=base, label="objects")
+    return {"shadows": drawn, "plane": plane, "passes": list(renderer.log)}
+
+
+def render_frame(renderer, floor, objects, camera, light, settings=None, **kw) -> np.ndarray:
+    """draw_frame, then the frame read back as a top-down (H, W, 4) uint8 image."""
+    draw_frame(renderer, floor, objects, camera, light, settings, **kw)
+    return renderer.read()
+
+
+def lighting_darkness(plane, light, ambient: float = 0.2) -> float:
+    """The darkness that matches the lighting: the diffuse share ambient + cos lost where the light is blocked."""
+    n, L = _plane(plane), _light(light)
+    if L[3] != 0:
+        raise ValueError("lighting_darkness needs a directional light (w = 0): a point light's angle varies")
+    nn = n[:3] / np.linalg.norm(n[:3])
+    cos = max(0.0, float(-nn @ (L[:3] / np.linalg.norm(L[:3]))))
+    return cos / (ambient + cos) if ambient + cos > 0 else 0.0
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# CPU references: where the shadow lands on screen
+# ---------------------------------------------------------------------------------------------------------------
+def world_triangles(objects) -> np.ndarray:
+    """Every triangle of the objects in world space, (K, 3, 3)."""
+    tris = []
+    for obj in objects:
+        p = T.apply(obj.model, obj.mesh.positions.astype(np.float64))
+        tris.append(p[obj.mesh.indices.astype(np.int64)])
+    return np.concatenate(tris) if tris else np.zeros((0, 3, 3))
+
+
+def shadow_triangles(objects, extra) -> np.ndarray:
+    """The objects' triangles through the shadow pass's extra matrix, (K, 3, 3); triangles with w <= 0 dropped."""
+    tris = world_triangles(objects)
+    p, w = project(tris.reshape(-1, 3), extra)
+    keep = np.all(w.reshape(-1, 3) > 0, axis=1)
+    return p.reshape(-1, 3, 3)[keep]
+
+
+def to_screen(points, camera: scene.Camera, size) -> tuple[np.ndarray, np.ndarray]:
+    """(pixel coordinates (N, 2) top-down, x right and y down, clip-space w (N,)) of world points."""
+    w_px, h_px = int(size[0]), int(size[1])
+    m = camera.projection(w_px / h_px) @ camera.view()
+    p = np.asarray(points, np.float64).reshape(-1, 3)
+    c = np.c_[p, np.ones(len(p))] @ m.T
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ndc = c[:, :2] / c[:, 3:4]
+    px = np.c_[(ndc[:, 0] + 1) * 0.5 * w_px, (1 - ndc[:, 1]) * 0.5 * h_px]
+    return px, c[:, 3]
+
+
+def rasterize(triangles, size, *, count: bool = False, budget: int = 4_000_000) -> np.ndarray:
+    """Pixel centres covered by 2D triangles (K, 3, 2) in top-down pixels: bool (H, W), or coverage counts."""
+    w_px, h_px = int(size[0]), int(size[1])
+    tri = np.asarray(triangles, np.float64).reshape(-1, 3, 2)
+    out = np.zeros(h_px * w_px, np.int32)
+    if len(tri):
+        e1, e2 = tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]
+        area = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
+        tri = tri[np.isfinite(area) & (np.abs(area) > 1e-12)]
+        area = area[np.isfinite(area) & (np.abs(area) > 1e-12)]
+        tri = np.where((area < 0)[:, None, None], tri[:, ::-1], tri)  # one winding for all
+        x0 = np.clip(np.ceil(tri[..., 0].min(1) - 0.5), 0, w_px).astype(np.int64)
+        x1 = np.clip(np.floor(tri[..., 0].max(1) - 0.5), -1, w_px - 1).astype(np.int64)
+        y0 = np.clip(np.ceil(tri[..., 1].min(1) - 0.5), 0, h_px).astype(np.int64)
+        y1 = np.clip(np.floor(tri[..., 1].max(1) - 0.5), -1, h_px - 1).astype(np.int64)
+        bw, bh = x1 - x0 + 1, y1 - y0 + 1
+        ok = (bw > 0) & (bh > 0)
+        tri, x0, y0, bw, bh = tri[ok], x0[ok], y0[ok], bw[ok], bh[ok]
+        order = np.argsort(bw * bh, kind="stable")
+        i = 0
+        while i < len(order):
+            # a chunk of triangles whose largest box times their number fits the budget
+            j = i + 1
+            mw, mh = bw[order[i]], bh[order[i]]
+            while j < len(order):
+                nw, nh = max(mw, bw[order[j]]), max(mh, bh[order[j]])
+                if (j - i + 1) * nw * nh > budget:
+                    break
+                mw, mh, j = nw, nh, j + 1
+            idx = order[i:j]
+            i = j
+            xs = x0[idx, None, None] + np.arange(mw)[None, None, :]
+            ys = y0[idx, None, None] + np.arange(mh)[None, :, None]
+            inside = (xs < x0[idx, None, None] + bw[idx, None, None]) & (ys < y0[idx, None, None] + bh[idx, None, None])
+            px, py = xs + 0.5, ys + 0.5
+            t = tri[idx]
+            for k in range(3):
+                a, b = t[:, k], t[:, (k + 1) % 3]
+                ex, ey = (b[:, 0] - a[:, 0])[:, None, None], (b[:, 1] - a[:, 1])[:, None, None]
+                e = ex * (py - a[:, 1, None, None]) - ey * (px - a[:, 0, None, None])
+                # top-left fill rule (in y-down pixels with this winding): ties belong to one triangle only
+                tie = (ey < 0) | ((ey == 0) & (ex > 0))
+                inside &= (e > 0) | ((e == 0) & tie)
+            lin = (np.broadcast_to(ys, inside.shape)[inside] * w_px + np.broadcast_to(xs, inside.shape)[inside])
+            out += np.bincount(lin, minlength=h_px * w_px).astype(np.int32)
+    out = out.reshape(h_px, w_px)
+    return out if count else out > 0
+
+
+def screen_triangles(triangles, camera: scene.Camera, size) -> np.ndarray:
+    """World triangles (K, 3, 3) as top-down pixel triangles (K, 3, 2); those reaching behind the eye dropped."""
+    t = np.asarray(triangles, np.float64).reshape(-1, 3, 3)
+    px, w = to_screen(t.reshape(-1, 3), camera, size)
+    keep = np.all(w.reshape(-1, 3) > camera.near * 1e-3, axis=1)
+    return px.reshape(-1, 3, 2)[keep]
+
+
+def predict_footprint(objects, plane, light, camera: scene.Camera, size, settings: ShadowSettings | None = None,
+                      *, count: bool = False) -> np.ndarray:
+    """The shadow's pixels predicted on the CPU: vertices through the matrix, then rasterised with the camera."""
+    tris = shadow_triangles(objects, shadow_extra(plane, light, settings))
+    return rasterize(screen_triangles(tris, camera, size), size, count=count)
+
+
+def predict_coverage(objects, camera: scene.Camera, size) -> np.ndarray:
+    """The pixels objects (a floor) cover on screen, predicted on the CPU, bool (H, W)."""
+    return rasterize(screen_triangles(world_triangles(objects), camera, size), size)
+
+
+def darkened(frame, reference, threshold: int = 8) -> np.ndarray:
+    """Pixels of frame darker than reference by more than threshold (out of 255) in any channel: shadow pixels."""
+    f = np.asarray(frame, np.int16)[..., :3]
+    r = np.asarray(reference, np.int16)[..., :3]
+    return np.any(r - f > threshold, axis=-1)
+
+
+def iou(a, b) -> float:
+    """Intersection over union of two boolean masks (1.0 when both are empty)."""
+    a, b = np.asarray(a, bool), np.asarray(b, bool)
+    union = np.logical_or(a, b).sum()
+    return 1.0 if union == 0 else float(np.logical_and(a, b).sum() / union)
