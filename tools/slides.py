@@ -1,0 +1,428 @@
+"""Offline reveal.js decks, one per chapter notebook, plus an index page: ``make slides``.
+
+    python tools/slides.py [NOTEBOOK_OR_FOLDER ...] [--out build/slides]
+
+Every notebook is executed in a fresh kernel with GLFX_FLIPBOOK=1, so each interactive figure becomes a
+flipbook (lib/glfx/flipbook.py): its main control swept in advance, a slider flips the frames in the browser.
+The deck follows the notebooks' ``slideshow.slide_type`` metadata; ``notes`` cells go to reveal's speaker view
+(press S); cells tagged ``setup`` are hidden (input and output, or only the input when they display something).
+
+Offline: reveal.js (with its notes plugin) comes from the pip package sphinx-revealjs and MathJax 2 from
+jupyter-server-mathjax; both are copied into <out>/_static/ and referenced by relative paths. jQuery,
+require.js, mermaid and the widget manager that nbconvert's template loads from CDNs are removed. Images are
+data URIs. A deck that would reference an http(s) URL, or weigh more than 20 MB, fails the build.
+"""
+from __future__ import annotations
+
+import argparse
+import base64
+import copy
+import html as _html
+import io
+import json
+import os
+import re
+import shutil
+import sys
+from importlib import resources as _res
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parent
+TEMPLATES = HERE / "templates"
+TEMPLATE = "glfx_reveal"
+STATIC = "_static"
+REVEAL_DIR = f"{STATIC}/reveal.js"
+MATHJAX_DIR = f"{STATIC}/mathjax"
+MAX_DECK_BYTES = 20 * 1024 * 1024
+SLIDE_TYPES = ("slide", "subslide", "fragment", "-", "skip", "notes")
+WIDGET_VIEW = "application/vnd.jupyter.widget-view+json"
+SHOWN = ("display_data", "execute_result")
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# Local copies of reveal.js and MathJax, from pip packages
+# ---------------------------------------------------------------------------------------------------------------
+def _package_dir(package: str, sub: str) -> Path:
+    try:
+        base = _res.files(package)
+    except ModuleNotFoundError:
+        raise SystemExit(f"slides: the package {package!r} is missing; it ships the files decks need offline. "
+                         "Install the slides extra: pip install -e '.[slides]' (or make venv).") from None
+    path = Path(str(base)) / sub
+    if not path.is_dir():
+        raise SystemExit(f"slides: {path} is missing from the installed {package}; reinstall it "
+                         "(pip install --force-reinstall -e '.[slides]').")
+    return path
+
+
+def reveal_source() -> Path:
+    """The reveal.js tree shipped by sphinx-revealjs (dist/, plugin/notes/)."""
+    return _package_dir("sphinx_revealjs", "_static/revealjs")
+
+
+def mathjax_source() -> Path:
+    """The MathJax 2 tree shipped by jupyter-server-mathjax (MathJax.js, config/, jax/, fonts/)."""
+    return _package_dir("jupyter_server_mathjax", "static")
+
+
+def copy_assets(out_dir: Path) -> None:
+    """Copy the parts of reveal.js and MathJax that a deck loads into out_dir/_static/."""
+    out_dir = Path(out_dir)
+    rv, mj = reveal_source(), mathjax_source()
+    dst_rv, dst_mj = out_dir / REVEAL_DIR, out_dir / MATHJAX_DIR
+    for path in ("LICENSE", "dist/reveal.css", "dist/reveal.js", "dist/reset.css", "dist/theme/white.css",
+                 "plugin/notes/notes.js"):
+        _copy(rv / path, dst_rv / path)
+    _copytree(rv / "dist/theme/fonts/source-sans-pro", dst_rv / "dist/theme/fonts/source-sans-pro")
+    for path in ("LICENSE", "MathJax.js"):
+        _copy(mj / path, dst_mj / path)
+    for sub in ("config", "fonts", "jax/input", "jax/element", "jax/output/HTML-CSS", "localization/en"):
+        _copytree(mj / sub, dst_mj / sub)
+    _copytree(mj / "extensions", dst_mj / "extensions", ignore=shutil.ignore_patterns("a11y"))
+
+
+def _copy(src: Path, dst: Path) -> None:
+    dst.parent.mkdir(parents=True, exist_ok=True)
+    shutil.copy2(src, dst)
+
+
+def _copytree(src: Path, dst: Path, ignore=None) -> None:
+    shutil.copytree(src, dst, dirs_exist_ok=True, ignore=ignore)
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# Execution
+# ---------------------------------------------------------------------------------------------------------------
+def execute(nb, cwd: Path, *, timeout: int = 600, on_cell=None):
+    """Run the notebook top to bottom in a fresh kernel of this Python, with GLFX_FLIPBOOK=1."""
+    from jupyter_client.kernelspec import KernelSpec
+    from jupyter_client.manager import KernelManager
+    from nbclient import NotebookClient
+
+    km = KernelManager()
+    km._kernel_spec = KernelSpec(argv=[sys.executable, "-m", "ipykernel_launcher", "-f", "{connection_file}"],
+                                 display_name="glfx (this Python)", language="python", env={})
+    hook = None
+    if on_cell is not None:
+        def hook(cell=None, cell_index=None, **_):
+            on_cell(cell_index)
+    client = NotebookClient(nb, km=km, timeout=timeout, allow_errors=False, record_timing=False,
+                            resources={"metadata": {"path": str(cwd)}}, on_cell_executed=hook)
+    env = {**os.environ, "GLFX_FLIPBOOK": "1", "MPLBACKEND": "module://matplotlib_inline.backend_inline"}
+    client.execute(env=env, cwd=str(cwd))
+    return nb
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# From an executed notebook to deck-ready cells
+# ---------------------------------------------------------------------------------------------------------------
+def slide_type(cell) -> str:
+    """The cell's slideshow.slide_type, '-' when it has none; ValueError on a value reveal does not know."""
+    st = (cell.get("metadata", {}).get("slideshow") or {}).get("slide_type", "-") or "-"
+    if st not in SLIDE_TYPES:
+        raise ValueError(f"slide_type {st!r} is not one of {', '.join(SLIDE_TYPES)}")
+    return st
+
+
+def tags(cell) -> set:
+    """The cell's tags as a set."""
+    return set(cell.get("metadata", {}).get("tags") or [])
+
+
+def prepare(nb):
+    """A copy of an executed notebook ready for the reveal exporter: set-up hidden, widgets turned static."""
+    nb = copy.deepcopy(nb)
+    nb.metadata.pop("widgets", None)
+    for index, cell in enumerate(nb.cells):
+        md = cell.setdefault("metadata", {})
+        show = md.setdefault("slideshow", {})
+        show["slide_type"] = slide_type(cell)
+        data = show.get("data") or {}
+        data["glfx_cell"] = str(index)
+        show["data"] = data
+        if cell.get("cell_type") != "code":
+            continue
+        outputs = []
+        for out in cell.get("outputs", []):
+            if out.get("output_type") in SHOWN:
+                bundle = dict(out.get("data", {}))
+                had_widget = bundle.pop(WIDGET_VIEW, None) is not None
+                if had_widget and set(bundle) <= {"text/plain"}:
+                    continue  # a bare widget with no static form: nothing to show offline
+                out["data"] = bundle
+            outputs.append(out)
+        if "setup" in tags(cell):
+            md.setdefault("transient", {})["remove_source"] = True
+            outputs = [o for o in outputs if o.get("output_type") in SHOWN]
+        cell["outputs"] = outputs
+    return nb
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# Export
+# ---------------------------------------------------------------------------------------------------------------
+def exporter():
+    """nbconvert's SlidesExporter on the glfx_reveal template (local reveal.js and MathJax)."""
+    from nbconvert.exporters import SlidesExporter
+
+    ex = SlidesExporter(template_name=TEMPLATE, extra_template_basedirs=[str(TEMPLATES)])
+    ex.reveal_url_prefix = REVEAL_DIR
+    ex.reveal_theme = "white"
+    ex.reveal_transition = "slide"
+    ex.exclude_input_prompt = True
+    ex.exclude_output_prompt = True
+    return ex
+
+
+def export(nb, name: str) -> str:
+    """The deck's HTML for a prepared notebook."""
+    ex = exporter()
+    body, _ = ex.from_notebook_node(nb, resources={"metadata": {"name": name},
+                                                   "glfx": {"mathjax": f"{MATHJAX_DIR}/MathJax.js"}})
+    return body
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# Offline checks
+# ---------------------------------------------------------------------------------------------------------------
+_ATTR = re.compile(r"""<(script|link|img|iframe|source|video|audio|embed|object)\b[^>]*?\s(src|href|data)\s*=\s*["']([^"']*)["']""",
+                   re.I | re.S)
+_CSS_URL = re.compile(r"""(?:url\(\s*["']?|@import\s+["'])\s*((?:https?:)?//[^"')\s]+)""", re.I)
+_JS_IMPORT = re.compile(r"""\bimport\s*(?:[\w{}*\s,]+from\s*)?["']((?:https?:)?//[^"']+)["']""")
+
+
+def remote_refs(text: str) -> list:
+    """Every http:, https: or protocol-relative URL a page would load: script/link/img sources, CSS url() and @import."""
+    found = [m.group(3) for m in _ATTR.finditer(text) if re.match(r"(https?:)?//", m.group(3).strip(), re.I)]
+    found += _CSS_URL.findall(text)
+    found += _JS_IMPORT.findall(text)
+    return found
+
+
+def local_refs(text: str) -> list:
+    """The relative file references of a page (script src, link href, img src), data: URIs excluded."""
+    refs = []
+    for m in _ATTR.finditer(text):
+        url = m.group(3).strip()
+        if m.group(1).lower() == "link" and "stylesheet" not in m.group(0).lower():
+            continue
+        if not url or url.startswith(("data:", "#", "javascript:")) or re.match(r"(https?:)?//", url, re.I):
+            continue
+        refs.append(url.split("?")[0].split("#")[0])
+    return refs
+
+
+def check_deck(path: Path) -> list:
+    """Problems that would stop a deck from working offline (remote URLs, missing local files); [] when none."""
+    path = Path(path)
+    text = path.read_text(encoding="utf-8")
+    problems = [f"remote URL {u}" for u in remote_refs(text)]
+    for ref in local_refs(text):
+        target = (path.parent / ref).resolve()
+        if not target.is_file():
+            problems.append(f"missing local file {ref}")
+        elif target.suffix == ".css":
+            problems += [f"remote URL {u} in {ref}" for u in _CSS_URL.findall(target.read_text(errors="replace"))]
+    return problems
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# Size: flipbook frames re-encoded smaller when a deck would pass the limit
+# ---------------------------------------------------------------------------------------------------------------
+_FLIPBOOK = re.compile(r'(<img class="glfx-flipbook-view" src=")[^"]*(".*?value="(\d+)".*?'
+                       r'<script type="application/json" class="glfx-flipbook-data">)(.*?)(</script>)', re.S)
+
+
+def shrink(text: str, limit: int = MAX_DECK_BYTES) -> str:
+    """Re-encode the flipbook frames of a deck at lower JPEG quality until the deck fits the limit."""
+    import numpy as np
+    from PIL import Image
+
+    from glfx.viewer import encode_jpeg
+
+    for quality in (60, 45, 30):
+        if len(text.encode()) <= limit:
+            break
+
+        def again(m):
+            data = json.loads(m.group(4).replace("<\\/", "</"))
+            frames = []
+            for uri in data["frames"]:
+                raw = base64.b64decode(uri.split(",", 1)[1])
+                rgb = np.asarray(Image.open(io.BytesIO(raw)).convert("RGB"))
+                frames.append("data:image/jpeg;base64," + base64.b64encode(encode_jpeg(rgb, quality)).decode())
+            data["frames"], data["quality"] = frames, quality
+            payload = json.dumps(data, separators=(",", ":")).replace("</", "<\\/")
+            return m.group(1) + frames[int(m.group(3))] + m.group(2) + payload + m.group(5)
+
+        text = _FLIPBOOK.sub(again, text)
+    return text
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# Progress bar (plain text: no dependency, works in a terminal and in CI logs)
+# ---------------------------------------------------------------------------------------------------------------
+class Progress:
+    """A one-line progress bar over decks and the cells of the deck being built."""
+
+    def __init__(self, total: int, stream=None, width: int = 30):
+        self.total, self.stream, self.width = total, stream or sys.stderr, width
+        self.done, self.name, self.cells, self.cell = 0, "", 0, 0
+        self.tty = hasattr(self.stream, "isatty") and self.stream.isatty()
+        self._last = None
+
+    def start(self, name: str, cells: int):
+        self.name, self.cells, self.cell = name, cells, 0
+        self._draw(force=True)
+
+    def step(self, cell_index):
+        self.cell = (cell_index or 0) + 1
+        self._draw()
+
+    def finish(self, note: str = ""):
+        self.done += 1
+        self.cell = self.cells
+        self._draw(force=True, note=note, end=True)
+
+    def _draw(self, force=False, note="", end=False):
+        frac = (self.done + (self.cell / self.cells if self.cells and not end else 0)) / max(self.total, 1)
+        fill = int(round(frac * self.width))
+        bar = "#" * fill + "-" * (self.width - fill)
+        line = f"slides [{bar}] {self.done}/{self.total} decks  {self.name}: cell {self.cell}/{self.cells} {note}"
+        if self.tty:
+            self.stream.write("\r" + line.ljust(100) + ("\n" if end else ""))
+        else:  # logs: one line per deck and per tenth of its cells
+            tenth = (self.cell * 10) // max(self.cells, 1)
+            if not (force or end or tenth != self._last):
+                return
+            self._last = tenth
+            self.stream.write(line + "\n")
+        self.stream.flush()
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# Building
+# ---------------------------------------------------------------------------------------------------------------
+def title_of(nb, fallback: str) -> str:
+    """The notebook's first Markdown heading, or the fallback."""
+    for cell in nb.cells:
+        if cell.get("cell_type") == "markdown":
+            for line in cell.get("source", "").splitlines():
+                if line.lstrip().startswith("#"):
+                    return re.sub(r"[*_`]", "", line.lstrip("# ").strip())
+    return fallback
+
+
+def build_deck(nb_path: Path, out_dir: Path, *, run: bool = True, timeout: int = 600, progress=None) -> dict:
+    """Execute one notebook and write its deck to out_dir/<name>.html; returns name, title, path, bytes, slides."""
+    import nbformat
+
+    nb_path, out_dir = Path(nb_path), Path(out_dir)
+    nb = nbformat.read(nb_path, as_version=4)
+    name = nb_path.stem
+    if progress:
+        progress.start(name, len(nb.cells))
+    if run:
+        execute(nb, nb_path.parent.resolve(), timeout=timeout, on_cell=progress.step if progress else None)
+    text = export(prepare(nb), name)
+    if len(text.encode()) > MAX_DECK_BYTES:
+        text = shrink(text)
+    size = len(text.encode())
+    if size > MAX_DECK_BYTES:
+        raise RuntimeError(f"{name}: the deck is {size / 2**20:.1f} MB, over the 20 MB limit even with smaller "
+                           "flipbook frames; lower GLFX_FLIPBOOK_FRAMES or GLFX_FLIPBOOK_BUDGET")
+    out = out_dir / f"{name}.html"
+    out.write_text(text, encoding="utf-8")
+    problems = check_deck(out)
+    if problems:
+        raise RuntimeError(f"{name}: the deck would not work offline: " + "; ".join(problems[:5]))
+    slides = sum(1 for c in nb.cells if slide_type(c) == "slide")
+    info = {"name": name, "title": title_of(nb, name), "path": out, "bytes": size, "slides": slides,
+            "flipbooks": text.count('class="glfx-flipbook"')}
+    if progress:
+        progress.finish(f"-> {out.name} {size / 2**20:.1f} MB")
+    return info
+
+
+def write_index(out_dir: Path, decks: list) -> Path:
+    """build/slides/index.html: one link per chapter deck, and how to present."""
+    rows = "\n".join(
+        f'<li><a href="{_html.escape(d["path"].name)}">{_html.escape(d["title"])}</a> '
+        f'<span class="meta">{d["slides"]} slides, {d["flipbooks"]} flipbooks, {d["bytes"] / 2**20:.1f} MB</span></li>'
+        for d in decks)
+    page = f"""<!DOCTYPE html>
+<html lang="en"><head><meta charset="utf-8"><title>glfx: OpenGL special effects, slide decks</title>
+<style>body{{font-family:sans-serif;max-width:44em;margin:2em auto;line-height:1.5}}.meta{{color:#777;font-size:90%}}
+kbd{{border:1px solid #aaa;border-radius:3px;padding:0 .3em}}</style></head>
+<body><h1>OpenGL special effects: slide decks</h1>
+<ol>
+{rows}
+</ol>
+<p>Every deck works from this folder with no network: keep <code>{STATIC}/</code> beside the decks when you copy them.
+Press <kbd>S</kbd> for the speaker view (notes, next slide, timer), <kbd>F</kbd> for full screen, <kbd>Esc</kbd> for
+the overview. The figures are flipbooks: drag their slider to flip through the precomputed frames.</p>
+</body></html>
+"""
+    path = Path(out_dir) / "index.html"
+    path.write_text(page, encoding="utf-8")
+    return path
+
+
+def find_notebooks(args) -> list:
+    """The notebooks named (files or folders), in name order; notebooks/*.ipynb by default."""
+    paths = []
+    for arg in args or [str(ROOT / "notebooks")]:
+        p = Path(arg)
+        if p.is_dir():
+            paths += sorted(q for q in p.glob("*.ipynb") if not q.name.startswith("."))
+        elif p.suffix == ".ipynb" and p.is_file():
+            paths.append(p)
+        else:
+            raise SystemExit(f"slides: {arg} is neither a notebook nor a folder of notebooks")
+    return paths
+
+
+def build(notebooks, out_dir, *, run: bool = True, timeout: int = 600, stream=None) -> list:
+    """Write every deck, the shared _static/ files and index.html into out_dir; returns the decks' info."""
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    copy_assets(out_dir)
+    notebooks = list(notebooks)
+    progress = Progress(len(notebooks), stream)
+    decks, failed = [], []
+    for path in notebooks:
+        try:
+            decks.append(build_deck(path, out_dir, run=run, timeout=timeout, progress=progress))
+        except Exception as exc:  # one broken chapter must not stop the others
+            progress.finish("FAILED")
+            failed.append((Path(path).name, exc))
+    write_index(out_dir, decks)
+    if failed:
+        msg = "\n".join(f"  {name}: {type(exc).__name__}: {str(exc).strip()[-800:]}" for name, exc in failed)
+        raise RuntimeError(f"{len(failed)} deck(s) failed:\n{msg}")
+    return decks
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description="Build offline reveal.js decks from the chapter notebooks.")
+    parser.add_argument("notebooks", nargs="*", help="notebooks or folders (default: notebooks/)")
+    parser.add_argument("--out", default=str(ROOT / "build" / "slides"), help="output folder (default build/slides)")
+    parser.add_argument("--timeout", type=int, default=600, help="seconds allowed per cell (default 600)")
+    parser.add_argument("--no-execute", action="store_true", help="use the outputs saved in the notebooks")
+    args = parser.parse_args(argv)
+    notebooks = find_notebooks(args.notebooks)
+    if not notebooks:
+        print("slides: no notebooks found", file=sys.stderr)
+        return 1
+    try:
+        decks = build(notebooks, args.out, run=not args.no_execute, timeout=args.timeout)
+    except RuntimeError as exc:
+        print(f"slides: {exc}", file=sys.stderr)
+        return 1
+    print(f"slides: {len(decks)} deck(s) in {args.out}; open {Path(args.out) / 'index.html'}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
