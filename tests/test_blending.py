@@ -1,0 +1,305 @@
+"""Blending: blend() against hand-worked values, and real GPU blends against blend()."""
+import numpy as np
+import pytest
+
+from glfx import blending as B
+from glfx import scene
+
+# Hand-worked inputs: S the fragment, D the framebuffer, C the blend colour (glBlendColor).
+S = (0.8, 0.4, 0.2, 0.6)
+D = (0.2, 0.5, 1.0, 0.7)
+C = (0.1, 0.2, 0.3, 0.5)
+
+# Each factor worked out by hand for S, D, C (RGB components, then the alpha component).
+HAND_FACTORS = {
+    "ZERO": (0, 0, 0, 0),
+    "ONE": (1, 1, 1, 1),
+    "SRC_COLOR": (0.8, 0.4, 0.2, 0.6),
+    "ONE_MINUS_SRC_COLOR": (0.2, 0.6, 0.8, 0.4),
+    "DST_COLOR": (0.2, 0.5, 1.0, 0.7),
+    "ONE_MINUS_DST_COLOR": (0.8, 0.5, 0.0, 0.3),
+    "SRC_ALPHA": (0.6, 0.6, 0.6, 0.6),
+    "ONE_MINUS_SRC_ALPHA": (0.4, 0.4, 0.4, 0.4),
+    "DST_ALPHA": (0.7, 0.7, 0.7, 0.7),
+    "ONE_MINUS_DST_ALPHA": (0.3, 0.3, 0.3, 0.3),
+    "CONSTANT_COLOR": (0.1, 0.2, 0.3, 0.5),
+    "ONE_MINUS_CONSTANT_COLOR": (0.9, 0.8, 0.7, 0.5),
+    "CONSTANT_ALPHA": (0.5, 0.5, 0.5, 0.5),
+    "ONE_MINUS_CONSTANT_ALPHA": (0.5, 0.5, 0.5, 0.5),
+    "SRC_ALPHA_SATURATE": (0.3, 0.3, 0.3, 1.0),  # min(As, 1 - Ad) = min(0.6, 0.3); alpha factor 1
+}
+
+# SRC_ALPHA, ONE_MINUS_SRC_ALPHA: S·0.6 = (0.48, 0.24, 0.12, 0.36), D·0.4 = (0.08, 0.2, 0.4, 0.28).
+HAND_EQUATIONS = {
+    "add": (0.56, 0.44, 0.52, 0.64),
+    "subtract": (0.40, 0.04, 0.0, 0.08),          # 0.12 - 0.4 < 0 clamps to 0
+    "reverse_subtract": (0.0, 0.0, 0.28, 0.0),
+    "min": (0.2, 0.4, 0.2, 0.6),                  # factors ignored: min(S, D)
+    "max": (0.8, 0.5, 1.0, 0.7),
+}
+
+
+def test_every_factor_covered_by_the_hand_table():
+    assert set(HAND_FACTORS) == set(B.FACTORS) and len(B.FACTORS) == 15
+    assert set(e.upper() for e in HAND_EQUATIONS) == set(B.EQUATIONS)
+
+
+@pytest.mark.parametrize("name", list(HAND_FACTORS))
+def test_factor_by_hand(name):
+    f = np.array(HAND_FACTORS[name])
+    assert np.allclose(B.factor(name, S, D, C), f)
+    # As a source factor (dst ZERO): B_s·S; as a destination factor (src ZERO): B_d·D.
+    assert np.allclose(B.blend(S, D, name, "ZERO", constant=C), np.clip(np.array(S) * f, 0, 1))
+    assert np.allclose(B.blend(S, D, "ZERO", name, constant=C), np.clip(np.array(D) * f, 0, 1))
+
+
+@pytest.mark.parametrize("equation", list(HAND_EQUATIONS))
+def test_equation_by_hand(equation):
+    out = B.blend(S, D, "SRC_ALPHA", "ONE_MINUS_SRC_ALPHA", equation=equation)
+    assert np.allclose(out, HAND_EQUATIONS[equation])
+
+
+@pytest.mark.parametrize("equation", ["min", "max"])
+def test_min_max_ignore_the_factors(equation):
+    for fs, fd in [("ZERO", "ZERO"), ("ONE", "ONE"), ("CONSTANT_COLOR", "DST_ALPHA")]:
+        assert np.allclose(B.blend(S, D, fs, fd, equation=equation, constant=C), HAND_EQUATIONS[equation])
+
+
+def test_the_slides_worked_examples():
+    first, second = (0.0, 0.0, 1.0, 1.0), (1.0, 0.0, 0.0)
+    # Two images at 50 %: src = dst = SRC_ALPHA with alpha 0.5.
+    assert np.allclose(B.blend((*second, 0.5), first, "SRC_ALPHA", "SRC_ALPHA")[:3], (0.5, 0.0, 0.5))
+    # 75/25 %: SRC_ALPHA, ONE_MINUS_SRC_ALPHA with alpha 0.25 keeps 75 % of the first image.
+    assert np.allclose(B.blend((*second, 0.25), first, "SRC_ALPHA", "ONE_MINUS_SRC_ALPHA")[:3], (0.25, 0.0, 0.75))
+
+
+def test_separate_alpha_factors_and_equation():
+    out = B.blend(S, D, "SRC_ALPHA", "ONE_MINUS_SRC_ALPHA", src_alpha="ONE", dst_alpha="ZERO")
+    assert np.allclose(out, (0.56, 0.44, 0.52, 0.6))
+    out = B.blend(S, D, "ONE", "ONE", equation="add", equation_alpha="min")
+    assert np.allclose(out, (1.0, 0.9, 1.0, 0.6))
+
+
+def test_rgb_buffer_reads_destination_alpha_as_one():
+    out = B.blend(S, D, "DST_ALPHA", "ONE_MINUS_DST_ALPHA", dst_has_alpha=False)
+    assert np.allclose(out, (0.8, 0.4, 0.2, 1.0))
+
+
+def test_additive_and_premultiplied():
+    assert np.allclose(B.blend(S, D, "SRC_ALPHA", "ONE"), (0.68, 0.74, 1.0, 1.0))
+    straight = B.blend(S, D, "SRC_ALPHA", "ONE_MINUS_SRC_ALPHA")
+    pre = B.blend(B.premultiply(S), D, "ONE", "ONE_MINUS_SRC_ALPHA")
+    assert np.allclose(pre[:3], straight[:3])
+    assert np.allclose(pre[3], 0.6 + 0.7 * 0.4)  # premultiplied alpha also composes alpha "over"
+
+
+def test_arrays_broadcast():
+    src = np.tile(S, (3, 5, 1))
+    out = B.blend(src, D, "SRC_ALPHA", "ONE_MINUS_SRC_ALPHA")
+    assert out.shape == (3, 5, 4) and np.allclose(out, HAND_EQUATIONS["add"])
+
+
+@pytest.mark.parametrize("kwargs, words", [
+    (dict(src_factor="SRC_ALPHA_PLUS"), "blend factor"),
+    (dict(dst_factor="HALF"), "ONE_MINUS_SRC_ALPHA"),
+    (dict(equation="multiply"), "REVERSE_SUBTRACT"),
+    (dict(src=(0.5, 0.5, 0.5, 1.5)), "alpha"),
+    (dict(dst=(0.5, 0.5, 0.5, -0.1)), "alpha"),
+    (dict(src=(0.5, 0.5, 0.5)), "shape"),
+    (dict(dst=np.zeros((4, 3))), "shape"),
+    (dict(src=(2.0, 0.5, 0.5, 1.0)), "[0, 1]"),
+    (dict(src=(np.nan, 0.5, 0.5, 1.0)), "finite"),
+    (dict(constant=(0.5, 0.5)), "shape"),
+])
+def test_bad_input_gives_clear_errors(kwargs, words):
+    args = dict(src=S, dst=D, src_factor="SRC_ALPHA", dst_factor="ONE_MINUS_SRC_ALPHA")
+    args.update(kwargs)
+    rest = {k: args.pop(k) for k in ("equation", "constant") if k in args}
+    with pytest.raises(ValueError, match=None) as err:
+        B.blend(args["src"], args["dst"], args["src_factor"], args["dst_factor"], **rest)
+    assert words in str(err.value)
+
+
+def test_mismatched_shapes_are_refused():
+    with pytest.raises(ValueError):
+        B.blend(np.zeros((2, 4)), np.zeros((3, 4)), "ONE", "ZERO")
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# The GPU: real blended draws into an 8-bit framebuffer
+# ---------------------------------------------------------------------------------------------------------------
+def _images(rng, n=4):
+    """Random colours on the 8-bit grid (the framebuffer converts src to 8 bits too), with alpha 0 and 1 cases."""
+    src, dst = rng.random((n, n, 4)), rng.random((n, n, 4))
+    src[0, 0, 3], src[0, 1, 3], dst[0, 2, 3], dst[0, 3, 3] = 0.0, 1.0, 0.0, 1.0
+    return B.quantize(src), B.quantize(dst)
+
+
+CONST = tuple(B.quantize((0.3, 0.6, 0.9, 0.4)))
+TOL = 1.5  # in 1/255 steps
+
+
+@pytest.mark.parametrize("equation", B.EQUATIONS)
+def test_gpu_matches_blend_for_every_factor_pair(ctx, rng, equation):
+    src, dst = _images(rng)
+    gpu = B.compositor().grid(src, dst, equation=equation, constant=CONST, gap=1).astype(float)
+    ref = B.reference_grid(src, dst, equation=equation, constant=CONST, gap=1).astype(float)
+    assert gpu.shape == ref.shape == (15 * 5 + 1, 15 * 5 + 1, 4)
+    assert np.abs(gpu - ref).max() <= TOL
+
+
+def test_gpu_separate_factors(ctx, rng):
+    src, dst = _images(rng)
+    kw = dict(src_alpha="ONE", dst_alpha="ZERO", equation_alpha="MAX")
+    gpu = B.compositor().grid(src, dst, B.SLIDE_FACTORS, B.SLIDE_FACTORS, **kw).astype(float)
+    ref = B.reference_grid(src, dst, B.SLIDE_FACTORS, B.SLIDE_FACTORS, **kw).astype(float)
+    assert np.abs(gpu - ref).max() <= TOL
+
+
+def test_gpu_rgb_target_has_no_destination_alpha(ctx, rng):
+    src, dst = _images(rng)
+    gpu = B.compositor().grid(src, dst, B.SLIDE_FACTORS, B.SLIDE_FACTORS, alpha=False).astype(float)
+    ref = B.reference_grid(src, dst, B.SLIDE_FACTORS, B.SLIDE_FACTORS, alpha=False).astype(float)
+    assert np.abs(gpu - ref).max() <= TOL
+    rgba = B.compositor().grid(src, dst, B.SLIDE_FACTORS, B.SLIDE_FACTORS).astype(float)
+    assert np.abs(rgba - gpu)[..., :3].max() > 20  # the DST_ALPHA rows and columns differ
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# Translucent objects in a scene
+# ---------------------------------------------------------------------------------------------------------------
+SIZE = (96, 96)
+
+
+@pytest.fixture(scope="module")
+def glass(ctx):
+    r = scene.Renderer(SIZE)
+    gs = B.glass_scene(0.5)
+    return r, gs, B.layers(r, gs)
+
+
+def _frame(r, gs, **kw):
+    B.draw_glass(r, gs, **kw)
+    return r.read().astype(int)
+
+
+def test_draw_order_matters_exactly_where_translucent_objects_overlap(glass):
+    r, gs, ls = glass
+    overlap = ls.count >= 2
+    assert overlap.sum() > 100
+    a, b = _frame(r, gs, order="back to front"), _frame(r, gs, order="front to back")
+    differ = np.abs(a - b)[..., :3].max(axis=-1)
+    assert not differ[~overlap].any()                       # a single surface: the order is irrelevant
+    assert (differ[overlap] > 8).mean() > 0.9               # two or more: the colour depends on the order
+
+
+def test_additive_blending_does_not_depend_on_order(glass):
+    r, gs, _ = glass
+    a = _frame(r, gs, order="back to front", blend=B.ADDITIVE)
+    b = _frame(r, gs, order="front to back", blend=B.ADDITIVE)
+    assert np.array_equal(a, b)
+
+
+def test_depth_writes_hide_translucent_objects_behind(glass):
+    r, gs, ls = glass
+    overlap = ls.count >= 2
+    ro = _frame(r, gs, order="front to back", depth_write=False)
+    rw = _frame(r, gs, order="front to back", depth_write=True)
+    differ = np.abs(ro - rw)[..., :3].max(axis=-1)
+    assert not differ[~overlap].any() and (differ[overlap] > 8).mean() > 0.9
+    # Back to front, a depth write never hides anything: each pane arrives after the ones behind it.
+    assert np.array_equal(_frame(r, gs, depth_write=True), _frame(r, gs, depth_write=False))
+
+
+def test_translucent_before_opaque_loses_what_is_behind(glass):
+    r, gs, ls = glass
+    covered = ls.count >= 1
+    good = _frame(r, gs)
+    bad = _frame(r, gs, translucent_last=False, depth_write=True)
+    differ = np.abs(good - bad)[..., :3].max(axis=-1)
+    assert not differ[~covered].any()
+    behind = covered & (np.abs(ls.opaque - np.array(gs.background)).max(axis=-1) > 0.02)  # opaque stuff behind
+    assert (differ[behind] > 8).mean() > 0.9
+    # With a read-only depth buffer, the opaque objects drawn afterwards simply paint over the glass.
+    late = _frame(r, gs, translucent_last=False, depth_write=False)
+    assert np.array_equal(late[~covered], good[~covered])
+
+
+def test_sorted_drawing_matches_the_per_pixel_reference(glass):
+    r, gs, ls = glass
+    ref = B.sorted_reference(ls)
+    assert B.error_map(_frame(r, gs).astype(np.uint8), ref).max() <= 2.0
+    unsorted = B.error_map(_frame(r, gs, order="as listed").astype(np.uint8), ref)
+    assert (unsorted > 8).sum() > 100 and not (unsorted[ls.count < 2] > 2).any()
+
+
+def test_sorting_breaks_for_intersecting_objects(ctx):
+    r = scene.Renderer(SIZE)
+    gs = B.glass_scene(0.5, intersecting=True)
+    ref = B.sorted_reference(B.layers(r, gs))
+    best = min((B.error_map(_frame(r, gs, order=o).astype(np.uint8), ref) > 8).sum() for o in B.ORDERS)
+    assert best > 20  # no object order is right on both sides of the crossing
+
+
+def test_weighted_oit_gpu_matches_numpy_and_ignores_order(glass):
+    r, gs, ls = glass
+    oit = B.WeightedOIT(r)
+    oit.draw(gs)
+    a = r.read()
+    assert np.percentile(B.error_map(a, B.wboit_reference(ls)), 99.9) <= 2.0
+    reversed_gs = B.GlassScene(gs.opaque, gs.translucent[::-1], gs.camera, gs.lights, gs.background)
+    oit.draw(reversed_gs)
+    assert B.error_map(a, r.read()).max() <= 1.01  # half-float sums in another order: one step at most
+    # Order-independent, but an approximation: the overlaps differ from the sorted reference.
+    assert B.error_map(a, B.sorted_reference(ls))[ls.count >= 2].max() > 3
+
+
+def test_wboit_reference_is_exact_for_a_single_layer(glass):
+    _, _, ls = glass
+    one = B.Layers(ls.opaque, ls.color[:1], ls.depth[:1], ls.eye_z[:1])
+    assert B.error_map(B.wboit_reference(one), B.sorted_reference(one)).max() <= 1.01
+
+
+def test_alpha_test_billboards_need_no_sorting_but_blended_ones_do(ctx):
+    r = scene.Renderer(SIZE)
+    gs = B.glass_scene()
+    trees = B.forest(gs.camera)
+    floor, cam, lights = gs.opaque[0], gs.camera, gs.lights
+
+    def frame(**kw):
+        B.draw_billboards(r, floor, trees, cam, lights, **kw)
+        return r.read().astype(int)
+
+    near_first = frame(mode="alpha test", order="front to back")
+    assert np.array_equal(near_first, frame(mode="alpha test", order="back to front"))
+    holes = np.abs(frame(mode="blend", order="front to back") - near_first)[..., :3].max(axis=-1)
+    fixed = np.abs(frame(mode="blend", order="back to front") - near_first)[..., :3].max(axis=-1)
+    assert (holes > 40).sum() > 5 * max((fixed > 40).sum(), 1)
+    tex = B.tree_texture(64)
+    assert tex.dtype == np.uint8 and set(np.unique(tex[..., 3])) <= {0, 255} and 0.2 < (tex[..., 3] > 0).mean() < 0.8
+
+
+def test_rgb_framebuffer_loses_the_keyhole(ctx):
+    gs = B.glass_scene()
+    frames = {}
+    for alpha in (True, False):
+        r = scene.Renderer(SIZE, alpha=alpha)
+        B.keyhole(r, gs)
+        frames[alpha] = r.read().astype(int)
+    bg = np.round(np.array(gs.background[:3]) * 255)
+    corner = (slice(0, 12), slice(0, 12))
+    # RGBA: outside the disc, DST_ALPHA = 0 keeps the background. RGB: DST_ALPHA reads 1, the scene is everywhere.
+    outside_scene = np.abs(frames[False][..., :3] - bg).max(axis=-1) > 10
+    assert (np.abs(frames[True][..., :3] - bg).max(axis=-1) > 10).sum() < outside_scene.sum() / 2
+    assert np.abs(frames[True][corner][..., :3] - bg).max() <= 1
+    assert frames[False][..., 3].min() == 255
+
+
+def test_bad_orders_and_modes():
+    gs = B.glass_scene()
+    with pytest.raises(ValueError, match="back to front"):
+        B.sort_objects(gs.translucent, gs.camera, "random")
+    with pytest.raises(ValueError, match="alpha test"):
+        B.draw_billboards(None, None, [], gs.camera, [], mode="dither")
+    with pytest.raises(ValueError, match="alpha"):
+        gs.with_alpha(1.2)
