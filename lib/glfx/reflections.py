@@ -1,0 +1,385 @@
+"""Planar reflections: the object drawn a second time through a symmetry (the mirror matrix).
+
+The slides' recipe, and every precaution it needs, one switch each (as in Kilgard's dinoshade):
+
+1. the mirror into the stencil buffer (ref 1, ALWAYS, REPLACE), colour and depth writes off;
+2. the objects through the mirror matrix where the stencil EQUALs 1, with the front face flipped (the
+   symmetry reverses every triangle's winding), the lights mirrored too, and clipped to the far side of the
+   mirror (gl_ClipDistance) so nothing that sinks into the floor pokes out of it;
+3. the mirror itself, blended over its reflection by a reflectivity;
+4. (room for the shadows of chapter 03, through ``between=``);
+5. the real objects.
+
+Conventions: a plane is (a, b, c, d) for ax + by + cz + d = 0, any scale; its positive side (where
+ax + by + cz + d > 0) is the reflecting side, where the viewer and the real objects are.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from functools import lru_cache
+
+import numpy as np
+
+from . import meshes, scene, stencil, transforms as T
+
+MAX_DEPTH = 8  # two facing mirrors: the deepest recursion drawn (a bounded loop of mirror products)
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# The equations (numpy references)
+# ---------------------------------------------------------------------------------------------------------------
+def _plane(plane, name="mirror plane") -> np.ndarray:
+    a = np.asarray(plane, dtype=np.float64)
+    if a.shape != (4,):
+        raise ValueError(f"the {name} must be 4 numbers (a, b, c, d) for ax + by + cz + d = 0, got shape {a.shape}")
+    if not np.all(np.isfinite(a)):
+        raise ValueError(f"the {name} (a, b, c, d) must be finite numbers (no NaN or inf), got {a.tolist()}")
+    if not np.linalg.norm(a[:3]) > 0:
+        raise ValueError(f"the {name}'s normal (a, b, c) must not be the zero vector, got {a.tolist()}")
+    return a
+
+
+def reflection_matrix(plane) -> np.ndarray:
+    """The 4x4 symmetry across the plane ax + by + cz + d = 0 (any plane); (0, 1, 0, 0) gives glScalef(1, -1, 1)."""
+    p = _plane(plane)
+    n, d = p[:3], p[3]
+    k = 2.0 / float(n @ n)          # the plane need not be normalised
+    m = np.eye(4)
+    m[:3, :3] -= k * np.outer(n, n)  # p' = p - 2 (n.p + d) / |n|^2 n
+    m[:3, 3] = -k * d * n
+    return m
+
+
+def mirror_points(plane, points) -> np.ndarray:
+    """The mirror images of (N, 3) points across the plane (numpy reference)."""
+    return T.apply(reflection_matrix(plane), np.asarray(points, np.float64))
+
+
+def front_face_for(matrix, front_face: str = "CCW") -> str:
+    """The front-face winding to use through a matrix: flipped ("CW" for "CCW") when its determinant is negative."""
+    m = np.asarray(matrix, np.float64)
+    if m.shape != (4, 4) or not np.all(np.isfinite(m)):
+        raise ValueError(f"need a finite 4x4 matrix, got shape {m.shape}")
+    ff = scene.RenderState(front_face=front_face).front_face
+    det = np.linalg.det(m[:3, :3])
+    if det == 0:
+        raise ValueError("the matrix is singular (determinant 0): it flattens objects, so no winding is defined")
+    if det > 0:
+        return ff
+    return "CW" if ff == "CCW" else "CCW"
+
+
+def transform_plane(plane, matrix) -> np.ndarray:
+    """The plane carried by a 4x4 matrix: points with p.x = 0 go to points with p'.(Mx) = 0 (p' = p M^-1)."""
+    p = _plane(plane, "plane")
+    return p @ np.linalg.inv(np.asarray(matrix, np.float64))
+
+
+def behind(plane, matrix=None) -> tuple:
+    """The clip plane that keeps only what lies behind a mirror (its negative side), for gl_ClipDistance."""
+    p = _plane(plane) if matrix is None else transform_plane(plane, matrix)
+    return tuple(-p)
+
+
+def path_length(eye, plane, points) -> np.ndarray:
+    """Eye -> mirror -> object path length of light reflected off the plane: |eye - mirror image of the object|."""
+    e = np.asarray(eye, np.float64)
+    return np.linalg.norm(mirror_points(plane, points) - e, axis=-1)
+
+
+def project(camera: scene.Camera, size, points) -> np.ndarray:
+    """Pixel coordinates (x right, y down, pixel centres at .5) of world points seen by a camera on a size image."""
+    w, h = int(size[0]), int(size[1])
+    clip = (camera.projection(w / h) @ camera.view() @ np.c_[np.asarray(points, np.float64).reshape(-1, 3),
+                                                              np.ones(len(np.asarray(points).reshape(-1, 3)))].T).T
+    ndc = clip[:, :3] / clip[:, 3:4]
+    return np.c_[(ndc[:, 0] + 1) * w / 2, (1 - ndc[:, 1]) * h / 2]
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# Mirrors
+# ---------------------------------------------------------------------------------------------------------------
+@dataclass(eq=False)
+class Mirror:
+    """A flat mirror: the objects that make its surface, the plane they lie in (reflecting side positive)."""
+
+    surface: list
+    plane: tuple
+
+    def __post_init__(self):
+        if isinstance(self.surface, scene.Object):
+            self.surface = [self.surface]
+        self.surface = list(self.surface)
+        if not self.surface or not all(isinstance(o, scene.Object) for o in self.surface):
+            raise ValueError("a mirror's surface must be one or more glfx.scene.Object")
+        self.plane = tuple(_plane(self.plane))
+
+    @classmethod
+    def of(cls, obj: scene.Object) -> "Mirror":
+        """The mirror made by a flat object (a floor, a quad): its plane from its first triangle, front side reflecting."""
+        m = obj.model
+        p = T.apply(m, obj.mesh.positions[obj.mesh.indices[0]].astype(np.float64))
+        n = np.cross(p[1] - p[0], p[2] - p[0])
+        if np.linalg.norm(n) == 0:
+            raise ValueError(f"the first triangle of {obj.name!r} is degenerate: no plane for a mirror")
+        if np.linalg.det(m[:3, :3]) < 0:
+            n = -n
+        return cls([obj], tuple(T.plane(n, p[0])))
+
+    @property
+    def matrix(self) -> np.ndarray:
+        return reflection_matrix(self.plane)
+
+
+@dataclass
+class ReflectionScene:
+    """Objects over a reflecting floor (or before a standing mirror), a camera and a light."""
+
+    objects: list
+    floor: scene.Object
+    camera: scene.Camera
+    lights: list
+    background: tuple = (0.08, 0.09, 0.11, 1.0)
+
+    @property
+    def everything(self) -> list:
+        return [self.floor, *self.objects]
+
+
+def reflection_scene(floor_size: float = 3.0, sink: float = 0.0) -> ReflectionScene:
+    """A checkered mirror floor (y = 0) with a sphere (lowered by sink into the floor), a cube and a torus."""
+    floor = scene.Object(meshes.floor(floor_size), material=scene.Material((1, 1, 1, 1), specular=0.2),
+                         texture=scene.checker(6), name="floor")
+    objs = [
+        scene.Object(meshes.sphere(0.45, 24, 48), T.translate(-0.8, 0.55 - sink, 0.3),
+                     scene.Material((0.85, 0.25, 0.2, 1.0), specular=0.5), name="sphere"),
+        scene.Object(meshes.cube(0.7), T.translate(0.3, 0.5, -0.7) @ T.rotate(30, (0, 1, 0)) @ T.rotate(20, (1, 0, 0)),
+                     scene.Material((0.25, 0.55, 0.85, 1.0)), name="cube"),
+        scene.Object(meshes.torus(0.4, 0.14, 48, 24), T.translate(0.85, 0.75, 0.55) @ T.rotate(60, (1, 0, 0)),
+                     scene.Material((0.95, 0.75, 0.2, 1.0)), name="torus"),
+    ]
+    return ReflectionScene(objs, floor, scene.Camera.orbit(-25, 24, 5.0, (0, 0.25, 0)),
+                           [scene.Light.directional((-0.5, -1.0, -0.6))])
+
+
+@lru_cache(maxsize=16)
+def _quad(width: float, height: float) -> meshes.Mesh:
+    return meshes.quad(width, height)   # one mesh per size, so a slider move does not allocate GL buffers
+
+
+def standing_mirror(tilt: float = 0.0, width: float = 2.6, height: float = 1.8, z: float = -1.4,
+                    color=(0.55, 0.6, 0.65)) -> Mirror:
+    """A mirror standing on the floor at z, facing +z, tilted by tilt degrees about its bottom edge (+ leans back)."""
+    tilt = float(T._vec([tilt], 1, "tilt")[0])
+    if not -80 <= tilt <= 80:
+        raise ValueError(f"tilt must be in [-80, 80] degrees, got {tilt}")
+    model = T.translate(0, 0, z) @ T.rotate(-tilt, (1, 0, 0)) @ T.translate(0, height / 2, 0)
+    quad = scene.Object(_quad(float(width), float(height)), model, scene.Material((*color, 1.0), ambient=0.6, specular=0.8),
+                        name="mirror")
+    return Mirror.of(quad)
+
+
+def facing_mirrors(half_gap: float = 1.6, width: float = 3.2, height: float = 1.8,
+                   color=(0.55, 0.6, 0.65)) -> list:
+    """Two upright mirrors facing each other across z = 0, at z = -half_gap (facing +z) and z = +half_gap."""
+    mat = scene.Material((*color, 1.0), ambient=0.6, specular=0.8)
+    a = scene.Object(_quad(float(width), float(height)), T.translate(0, height / 2, -half_gap), mat, name="mirror A")
+    b = scene.Object(_quad(float(width), float(height)), T.translate(0, height / 2, half_gap) @ T.rotate(180, (0, 1, 0)),
+                     mat, name="mirror B")
+    return [Mirror.of(a), Mirror.of(b)]
+
+
+FACING_CAMERA = scene.Camera(eye=(0.9, 1.25, 1.3), target=(-0.1, 0.6, -1.6), fovy=55)
+
+
+def facing_scene() -> ReflectionScene:
+    """A small room between two facing mirrors (see facing_mirrors): floor, sphere, cube, torus."""
+    sc = reflection_scene(floor_size=3.2)
+    sc.objects[0].model = T.translate(-0.6, 0.45, -0.5)
+    sc.objects[1].model = T.translate(0.45, 0.35, -0.2) @ T.rotate(30, (0, 1, 0))
+    sc.objects[2].model = T.translate(-0.1, 0.35, 0.5) @ T.scale(0.6)
+    sc.camera = FACING_CAMERA
+    return sc
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# The passes
+# ---------------------------------------------------------------------------------------------------------------
+@dataclass
+class Tricks:
+    """The switches of a reflected frame: each precaution on or off, and the reflectivity of the mirror."""
+
+    flip_culling: bool = True   # glFrontFace(GL_CW) through the mirror (else the front faces are culled)
+    mirror_lights: bool = True  # lights through the mirror matrix too (else lit from the wrong side)
+    clip: bool = True           # cut the mirrored objects at the mirror (else what sinks in pokes out)
+    stencil: bool = True        # reflections only where the mirror is (else they spill past it)
+    reflectivity: float = 0.5   # the mirror's blend: 0 a plain floor, 1 a perfect mirror
+    show_mirror: bool = True    # draw the mirror surface at all (step 3)
+    real: bool = True           # draw the real objects (step 5)
+
+    def __post_init__(self):
+        r = float(T._vec([self.reflectivity], 1, "reflectivity")[0])
+        if not 0.0 <= r <= 1.0:
+            raise ValueError(f"reflectivity must be in [0, 1], got {r}")
+        self.reflectivity = r
+
+
+STENCIL_PASS = scene.RenderState(depth_test=False, depth_write=False, color_mask=(False,) * 4, lighting=False)
+
+
+def mirror_state(matrix, base: scene.RenderState | None = None, *, flip_culling=True, clip_plane=None):
+    """The render state of a pass through a mirror matrix: front face chosen from the determinant, clip plane."""
+    base = base or scene.RenderState(cull="BACK")
+    ff = front_face_for(matrix, base.front_face) if flip_culling else base.front_face
+    return base.but(front_face=ff, clip_plane=None if clip_plane is None else tuple(clip_plane))
+
+
+def mirrored_lights(lights, matrix) -> list:
+    """The lights carried through the mirror matrix (Light.transformed)."""
+    return [light.transformed(matrix) for light in lights]
+
+
+def _surface_with_alpha(surface, alpha):
+    return [replace(o, material=replace(o.material, color=(*o.material.color[:3], alpha))) for o in surface]
+
+
+def draw_reflection(renderer: scene.Renderer, objects, mirror: Mirror, camera, lights, tricks: Tricks | None = None,
+                    *, state: scene.RenderState | None = None) -> np.ndarray:
+    """Steps 1 and 2: the mirror into the stencil, then the objects through the mirror matrix; returns the matrix."""
+    t = tricks or Tricks()
+    base = state or scene.RenderState(cull="BACK")
+    m = mirror.matrix
+    if t.stencil:
+        with stencil.state("ALWAYS", 1, zpass="REPLACE"):
+            renderer.draw(mirror.surface, camera, (), state=STENCIL_PASS, label="1 mirror -> stencil (ALWAYS, REPLACE 1)")
+    st = mirror_state(m, base, flip_culling=t.flip_culling, clip_plane=behind(mirror.plane) if t.clip else None)
+    lit = mirrored_lights(lights, m) if t.mirror_lights else list(lights)
+    label = "2 reflection through the mirror matrix" + (" (stencil EQUAL 1)" if t.stencil else "")
+    if t.stencil:
+        with stencil.state("EQUAL", 1):
+            renderer.draw(objects, camera, lit, extra=m, state=st, label=label)
+    else:
+        with stencil.disabled():
+            renderer.draw(objects, camera, lit, extra=m, state=st, label=label)
+    return m
+
+
+def draw_reflected_frame(renderer: scene.Renderer, objects, mirror: Mirror, camera, lights, *,
+                         reflected=None, flip_culling=True, mirror_lights=True, clip=True, use_stencil=True,
+                         reflectivity=0.5, show_mirror=True, real=True, fog: scene.Fog | None = None,
+                         mirror_fog: scene.Fog | None = None, background=(0.08, 0.09, 0.11, 1.0), cull="BACK",
+                         between=None, read=True):
+    """A whole reflected frame (the slides' scenario), every trick switchable dinoshade-style; the image if read."""
+    t = Tricks(flip_culling, mirror_lights, clip, use_stencil, reflectivity, show_mirror, real)
+    base = scene.RenderState(cull=cull, fog=fog)
+    surface_ids = {id(o) for o in mirror.surface}
+    if reflected is None:
+        reflected = [o for o in objects if id(o) not in surface_ids]
+    renderer.clear(background)
+    draw_reflection(renderer, reflected, mirror, camera, lights, t,
+                    state=base.but(fog=mirror_fog if mirror_fog is not None else fog))
+    if t.show_mirror:
+        blend = scene.Blend("SRC_ALPHA", "ONE_MINUS_SRC_ALPHA")
+        with stencil.disabled():
+            renderer.draw(_surface_with_alpha(mirror.surface, 1.0 - t.reflectivity), camera, lights,
+                          state=base.but(blend=blend), label=f"3 mirror blended (reflectivity {t.reflectivity:.2f})")
+    if between is not None:
+        between(renderer)
+    if t.real:
+        rest = [o for o in objects if id(o) not in surface_ids]
+        with stencil.disabled():
+            renderer.draw(rest, camera, lights, state=base, label="5 real objects")
+    return renderer.read() if read else None
+
+
+def draw_facing_mirrors(renderer: scene.Renderer, objects, mirrors, camera, lights, depth: int = 3, *,
+                        reflectivity=0.8, fog: scene.Fog | None = None, background=(0.08, 0.09, 0.11, 1.0),
+                        end_color=(0.2, 0.22, 0.25, 1.0), read=True):
+    """Mirrors facing each other, reflections of reflections to a chosen depth: stencil value k marks level k."""
+    mirrors = list(mirrors)
+    if len(mirrors) != 2 or not all(isinstance(m, Mirror) for m in mirrors):
+        raise ValueError("draw_facing_mirrors needs a list of two glfx.reflections.Mirror")
+    if isinstance(depth, bool) or not float(depth).is_integer() or not 0 <= depth <= MAX_DEPTH:
+        raise ValueError(f"depth must be an integer in [0, {MAX_DEPTH}], got {depth!r}")
+    depth = int(depth)
+    r = Tricks(reflectivity=reflectivity).reflectivity
+    base = scene.RenderState(cull="BACK", fog=fog)
+    blend = scene.Blend("SRC_ALPHA", "ONE_MINUS_SRC_ALPHA")
+    renderer.clear(background)
+    # The chain that starts with the first mirror goes last, so its levels stay in the stencil buffer afterwards.
+    for first in (1, 0):
+        if depth == 0:
+            break
+        stencil.clear(renderer.target, 0)
+        path = [np.eye(4)]   # P_0 = I, P_k = P_(k-1) @ M(mirror of level k)
+        order = [mirrors[(first + k) % 2] for k in range(depth + 1)]   # alternate: A, B, A, ...
+        for k in range(1, depth + 1):
+            prev, mir = path[-1], order[k - 1]
+            # mark level k: the k-th (virtual) mirror, seen where level k-1 shows and nothing is in front of it
+            mark = STENCIL_PASS.but(depth_test=True, depth_func="LEQUAL", cull="BACK",
+                                    front_face=front_face_for(prev))
+            with stencil.state("EQUAL", k - 1, zpass="INCR"):
+                renderer.draw(mir.surface, camera, (), extra=prev, state=mark, label=f"mark level {k}")
+            pk = prev @ mir.matrix
+            path.append(pk)
+            st = base.but(front_face=front_face_for(pk), clip_plane=behind(mir.plane, prev))
+            with stencil.state("EQUAL", k):
+                renderer.draw(objects, camera, mirrored_lights(lights, pk), extra=pk, state=st,
+                              label=f"level {k}")
+        # the end of the recursion: the deepest virtual mirror, opaque
+        deepest, nxt = path[-1], order[depth]
+        with stencil.state("EQUAL", depth):
+            renderer.draw(nxt.surface, camera, (), extra=deepest,
+                          state=base.but(front_face=front_face_for(deepest), color_override=end_color),
+                          label=f"end of recursion (level {depth + 1} not drawn)")
+        # the glass of every level, deepest first, over what it reflects
+        for k in range(depth, 0, -1):
+            with stencil.state("LEQUAL", k):   # where k <= stencil: level k and deeper
+                renderer.draw(_surface_with_alpha(order[k - 1].surface, 1.0 - r), camera,
+                              mirrored_lights(lights, path[k - 1]), extra=path[k - 1],
+                              state=base.but(front_face=front_face_for(path[k - 1]), blend=blend),
+                              label=f"glass of level {k}")
+    with stencil.disabled():
+        renderer.draw(objects, camera, lights, state=base, label="real objects")
+        if depth == 0:
+            renderer.draw([s for m in mirrors for s in m.surface], camera, (),
+                          state=base.but(color_override=end_color), label="mirrors (no reflection)")
+    return renderer.read() if read else None
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# Figures
+# ---------------------------------------------------------------------------------------------------------------
+FOG_CHOICES = ("off", "eye-plane", "radial (path length)")
+
+
+def _fog(choice, density, color):
+    if choice not in FOG_CHOICES:
+        raise ValueError(f"unknown fog choice {choice!r}; valid: {', '.join(FOG_CHOICES)}")
+    if choice == "off":
+        return None
+    return scene.Fog("exp", (*color, 1.0), density=density, coordinate="eye" if choice == "eye-plane" else "radial")
+
+
+def floor_figure_render(size=(512, 512)):
+    """The render function of the chapter's main figure: a reflecting floor, every trick a switch."""
+    rd = scene.Renderer(size)
+    sc = reflection_scene()
+    models = {id(o): o.model.copy() for o in sc.everything}
+    sphere = sc.objects[0]
+
+    def render(flip_culling=True, mirror_lights=True, clip=True, stencil_on=True, reflectivity=0.5, sink=0.0,
+               mirror_size=3.0, fog="off", fog_density=0.12, camera=None):
+        if not 0.5 <= float(mirror_size) <= 8:
+            raise ValueError(f"mirror_size must be in [0.5, 8], got {mirror_size}")
+        sphere.model = T.translate(0, -float(sink), 0) @ models[id(sphere)]
+        s = float(mirror_size) / 3.0
+        sc.floor.model = T.scale(s, 1.0, s) @ models[id(sc.floor)]
+        f = _fog(fog, fog_density, sc.background[:3])
+        bg = f.color if f is not None else sc.background
+        return draw_reflected_frame(rd, sc.everything, Mirror.of(sc.floor), camera or sc.camera, sc.lights,
+                                    flip_culling=flip_culling, mirror_lights=mirror_lights, clip=clip,
+                                    use_stencil=stencil_on, reflectivity=reflectivity, fog=f, background=bg)
+
+    render.renderer, render.scene = rd, sc
+    return render
