@@ -434,16 +434,16 @@ class DemoScene:
 
 
 def demo_scene(floor_size: float = 4.0, detail: int = 1) -> DemoScene:
-    """Floor (y = 0, checkerboard) with a sphere, a cube and a torus standing above it; ~20k triangles at detail 1."""
+    """Floor (y = 0, checkerboard) with a sphere, a cube and a torus standing above it; ~6.4k triangles at detail 1."""
     d = max(1, int(detail))
     floor = Object(meshes.floor(floor_size), material=Material((1, 1, 1, 1), specular=0.1),
                    texture=checker(), name="floor")
     objs = [
-        Object(meshes.sphere(0.5, 48 * d, 96 * d), T.translate(-1.1, 0.7, 0.2),
+        Object(meshes.sphere(0.5, 32 * d, 64 * d), T.translate(-1.1, 0.7, 0.2),
                Material((0.85, 0.25, 0.2, 1.0)), name="sphere"),
         Object(meshes.cube(0.8), T.translate(0.2, 0.55, -0.9) @ T.rotate(30, (0, 1, 0)),
                Material((0.25, 0.55, 0.85, 1.0)), name="cube"),
-        Object(meshes.torus(0.45, 0.16, 64 * d, 32 * d), T.translate(1.1, 0.8, 0.6) @ T.rotate(60, (1, 0, 0)),
+        Object(meshes.torus(0.45, 0.16, 48 * d, 24 * d), T.translate(1.1, 0.8, 0.6) @ T.rotate(60, (1, 0, 0)),
                Material((0.95, 0.75, 0.2, 1.0)), name="torus"),
     ]
     return DemoScene(floor, objs, Camera.orbit(25, 25, 6.5), [Light.directional((-0.6, -1.0, -0.4))])
