@@ -36,3 +36,11 @@ bench: $(STAMP)
 
 clean:
 	rm -rf build .pytest_cache
+
+# Instructor editions: offline reveal.js decks (build/slides/index.html) and student notebooks (build/student/)
+.PHONY: slides student
+slides: $(STAMP)
+	$(BIN)/python tools/slides.py notebooks --out build/slides
+
+student: $(STAMP)
+	$(BIN)/python tools/student.py notebooks --out build/student

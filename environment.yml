@@ -24,4 +24,6 @@ dependencies:
       - jupyter_rfb==1.0.2
       - simplejpeg==1.9.0
       - nbval==0.11.0
+      - sphinx-revealjs==3.2.1
+      - jupyter-server-mathjax==0.2.6
       - -e .

@@ -1,0 +1,142 @@
+"""Student editions of the chapter notebooks: ``make student``.
+
+    python tools/student.py [NOTEBOOK_OR_FOLDER ...] [--out build/student]
+
+Each cell tagged ``solution`` becomes a stub: the same function signatures and docstrings, bodies that raise
+``NotImplementedError``, and every answer variable set to ``...`` followed by a ``raise NotImplementedError``,
+so an old value of the same name can never satisfy a check. Imports in the solution cell are kept. Cells tagged
+``check`` stay as they are, so they fail until the student writes the answer. Outputs are cleared and the
+stub cell is tagged ``exercise`` instead of ``solution``: no worked answer is left in the file.
+"""
+from __future__ import annotations
+
+import argparse
+import ast
+import copy
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+MARK = "# Exercise: replace every NotImplementedError and every ... below with your answer, then run the check cell."
+
+
+def _docstring(node) -> str | None:
+    body = getattr(node, "body", [])
+    if body and isinstance(body[0], ast.Expr) and isinstance(getattr(body[0], "value", None), ast.Constant) \
+            and isinstance(body[0].value.value, str):
+        return body[0].value.value
+    return None
+
+
+def _raise(message: str) -> ast.stmt:
+    return ast.Raise(exc=ast.Call(func=ast.Name("NotImplementedError", ast.Load()), args=[ast.Constant(message)],
+                                  keywords=[]), cause=None)
+
+
+def _targets(node) -> list:
+    out = []
+    targets = node.targets if isinstance(node, ast.Assign) else [node.target]
+    for t in targets:
+        for n in ast.walk(t):
+            if isinstance(n, ast.Name) and n.id not in out:
+                out.append(n.id)
+    return out
+
+
+def stub(source: str) -> str:
+    """The student's version of a solution cell: signatures and docstrings kept, every answer removed."""
+    try:
+        tree = ast.parse(source)
+    except SyntaxError:  # IPython magics or a broken cell: keep nothing of it
+        return f"{MARK}\nraise NotImplementedError('write your answer here')\n"
+    body, names = [], []
+    for node in tree.body:
+        if isinstance(node, (ast.Import, ast.ImportFrom)):
+            body.append(node)
+        elif isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+            doc = _docstring(node)
+            node.body = ([ast.Expr(ast.Constant(doc))] if doc else []) + [_raise(f"{node.name}: write the body")]
+            body.append(node)
+        elif isinstance(node, ast.ClassDef):
+            names.append(node.name)
+        elif isinstance(node, (ast.Assign, ast.AnnAssign, ast.AugAssign)):
+            names += [n for n in _targets(node) if n not in names]
+    lines = [MARK]
+    if body:
+        lines.append(ast.unparse(ast.fix_missing_locations(ast.Module(body=body, type_ignores=[]))))
+    for name in names:
+        lines.append(f"{name} = ...  # your answer")
+    if names or not body:
+        lines.append(ast.unparse(_raise("set " + ", ".join(names) if names else "write your answer here")))
+    return "\n".join(lines) + "\n"
+
+
+def tags(cell) -> list:
+    """The cell's tags as a list."""
+    return list(cell.get("metadata", {}).get("tags") or [])
+
+
+def student_edition(nb):
+    """A copy of the notebook for students: solution cells stubbed, check cells kept, outputs cleared."""
+    nb = copy.deepcopy(nb)
+    nb.metadata.pop("widgets", None)
+    for cell in nb.cells:
+        if cell.get("cell_type") != "code":
+            continue
+        cell["outputs"] = []
+        cell["execution_count"] = None
+        t = tags(cell)
+        if "solution" in t:
+            cell["source"] = stub(cell.get("source", ""))
+            cell["metadata"]["tags"] = ["exercise" if x == "solution" else x for x in t]
+    return nb
+
+
+def solution_cells(nb) -> list:
+    """The code cells tagged solution."""
+    return [c for c in nb.cells if c.get("cell_type") == "code" and "solution" in tags(c)]
+
+
+def build(notebooks, out_dir) -> list:
+    """Write the student edition of each notebook into out_dir; returns the paths written."""
+    import nbformat
+
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    written = []
+    for path in notebooks:
+        path = Path(path)
+        nb = nbformat.read(path, as_version=4)
+        student = student_edition(nb)
+        nbformat.validate(student)
+        out = out_dir / path.name
+        nbformat.write(student, out)
+        written.append(out)
+        print(f"student: {path.name}: {len(solution_cells(nb))} solution cell(s) stubbed -> {out}")
+    return written
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description="Write student editions (no solutions) of the notebooks.")
+    parser.add_argument("notebooks", nargs="*", help="notebooks or folders (default: notebooks/)")
+    parser.add_argument("--out", default=str(ROOT / "build" / "student"), help="output folder (default build/student)")
+    args = parser.parse_args(argv)
+    paths = []
+    for arg in args.notebooks or [str(ROOT / "notebooks")]:
+        p = Path(arg)
+        if p.is_dir():
+            paths += sorted(p.glob("*.ipynb"))
+        elif p.suffix == ".ipynb" and p.is_file():
+            paths.append(p)
+        else:
+            print(f"student: {arg} is neither a notebook nor a folder of notebooks", file=sys.stderr)
+            return 1
+    if not paths:
+        print("student: no notebooks found", file=sys.stderr)
+        return 1
+    build(paths, args.out)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
