@@ -362,7 +362,9 @@ def show_buffers(color, depth, stencil, *, title: str | None = None, vmax: int |
         fig = axes[0].figure
     s = np.asarray(stencil)
     vmax = vmax or max(int(s.max(initial=0)), 1)
-    for ax, img, name in zip(axes, (color, depth_image(depth), stencil_image(s, vmax=vmax)),
+    shown = np.array(color, np.uint8, copy=True)
+    shown[..., 3] = 255  # the screen shows colour, not the buffer's alpha
+    for ax, img, name in zip(axes, (shown, depth_image(depth), stencil_image(s, vmax=vmax)),
                              ("colour", "depth", "stencil")):
         ax.imshow(img)
         ax.set_title(name)
@@ -433,6 +435,17 @@ def planar_shadow_y(direction, y: float = 0.0):
                      [0.0, 0.0, 0.0, 1.0]])
 
 
+def chapter_scene(floor_size: float = 3.0):
+    """The demo scene on a smaller floor (so reflections and shadows would spill) with lighter meshes (fast frames)."""
+    from . import meshes, scene as S
+
+    sc = S.demo_scene(floor_size=floor_size)
+    lighter = {"sphere": meshes.sphere(0.5, 24, 48), "torus": meshes.torus(0.45, 0.16, 48, 24)}
+    for obj in sc.objects:
+        obj.mesh = lighter.get(obj.name, obj.mesh)
+    return sc
+
+
 STEPS = (
     "1. the floor into the stencil: ALWAYS, ref 1, REPLACE (colour masked off, no depth, no lighting)",
     "2. the reflections, where the stencil is EQUAL to 1, KEEP",
@@ -452,7 +465,7 @@ class Scenario:
 
         self.S = S
         self.renderer = renderer or S.Renderer(size)
-        self.scene = scene or S.demo_scene(floor_size=3.0)
+        self.scene = scene or chapter_scene()
         self.camera = self.scene.camera
         self.light = self.scene.lights[0]
         f = self.scene.floor
@@ -491,7 +504,8 @@ class Scenario:
                  lambda: self._step1(cam, color_mask, plain_stencil_pass),
                  lambda: self._step2(cam, use_stencil),
                  lambda: r.draw([self._floor(1 - reflectivity)], cam, sc.lights, label="3 floor",
-                                state=S.RenderState(cull="BACK", blend=S.Blend("SRC_ALPHA", "ONE_MINUS_SRC_ALPHA"))),
+                                state=S.RenderState(cull="BACK", blend=S.Blend("SRC_ALPHA", "ONE_MINUS_SRC_ALPHA",
+                                                                                     src_alpha="ONE"))),
                  lambda: self._step4(cam, use_stencil, shadow_incr, shadow_alpha),
                  lambda: r.draw(sc.objects, cam, sc.lights, state=S.RenderState(cull="BACK"), label="5 objects")]
         for i in range(1, upto + 1):
@@ -519,7 +533,7 @@ class Scenario:
         S = self.S
         d = np.asarray(self.light.vector[:3])
         st = S.RenderState(depth_test=False, depth_write=False, lighting=False, color_override=(0, 0, 0, alpha),
-                           blend=S.Blend("ZERO", "SRC_ALPHA"))
+                           blend=S.Blend("ZERO", "SRC_ALPHA", src_alpha="ZERO", dst_alpha="ONE"))
         with state("EQUAL", 1, 0xFF, "KEEP", "KEEP", "INCR" if incr else "KEEP", enabled=use_stencil):
             self.renderer.draw(self.scene.objects, cam, (), extra=planar_shadow_y(d, 0.0), state=st,
                                label="4 shadows")
@@ -575,7 +589,7 @@ class Explorer:
 
         self.S = S
         self.renderer = renderer or S.Renderer(size)
-        self.scene = scene or S.demo_scene(floor_size=3.0)
+        self.scene = scene or chapter_scene()
         self.camera = self.scene.camera
         self._mask_tex = binoculars()
         self._objects_cache = {}

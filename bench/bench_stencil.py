@@ -1,0 +1,50 @@
+"""Chapter 05: frame cost of the stencil figures at 512x512 (render, readback of colour and stencil, JPEG)."""
+from __future__ import annotations
+
+import itertools
+
+from common import frame_row, table, time_frames
+
+from glfx import stencil, viewer
+
+TARGET_MS = 10.0
+
+
+def _cycle(render, settings):
+    it = itertools.cycle(settings)
+
+    def frame():
+        viewer.encode_jpeg(render(**next(it)))
+
+    return frame
+
+
+def main(n: int = 200) -> None:
+    ex = stencil.Explorer(size=(512, 512))
+    ex_settings = [dict(func=f, ref=r, zpass=op, pattern=p)
+                   for f, r, op, p in zip(stencil.FUNCTIONS * 4, [0, 1, 2, 3] * 8, stencil.OPERATIONS * 4,
+                                          stencil.PATTERNS * 8)]
+    sc = stencil.Scenario(size=(512, 512))
+    sc_settings = [dict(step=s, use_stencil=u) for s in range(1, 6) for u in (True, False)]
+    rows = []
+    for name, fn in (("05 stencil explorer (func/op/ref/mask)", _cycle(ex.render, ex_settings)),
+                     ("05 five-step scenario", _cycle(sc.render, sc_settings)),
+                     ("05 scenario, step 5 only", _cycle(sc.render, [dict(step=5)]))):
+        rows.append(frame_row(name, time_frames(fn, n=n), TARGET_MS))
+    parts = {}
+    t = sc.renderer.target
+    parts["scenario draw, 5 steps"] = time_frames(lambda: (sc.draw(5), t.read()), n=n // 2)
+    frame = sc.render(step=5)
+    parts["read colour + stencil"] = time_frames(lambda: (t.read(), t.read_stencil()), n=n // 2)
+    s = t.read_stencil()
+    parts["stencil_image"] = time_frames(lambda: stencil.stencil_image(s, vmax=2), n=n // 2)
+    parts["JPEG encode (1028x512)"] = time_frames(lambda: viewer.encode_jpeg(frame), n=n // 2)
+    table("Chapter 05 figures at 512x512 (ms per frame, including readback and JPEG encode)", rows,
+          ("figure", "median", "p95", "target", "within"))
+    table("Chapter 05 scenario frame, by part (ms)",
+          [(k, float(v.__array__().mean()), float(sorted(v)[int(0.95 * (len(v) - 1))])) for k, v in parts.items()],
+          ("part", "mean", "p95"))
+
+
+if __name__ == "__main__":
+    main()
