@@ -13,6 +13,7 @@ import asyncio
 import io
 import math
 import os
+import threading
 from dataclasses import dataclass
 
 import numpy as np
@@ -250,6 +251,13 @@ class Figure:
         self._holding = False
         self._settle_handle = None
         self._drag = None
+        # OpenGL lives on the thread that made the context (the notebook's main thread). JupyterLab 4.6 delivers
+        # widget messages on a kernel subshell thread, where GL calls silently do nothing and the read-back
+        # would return the previous frame: such updates are handed to the main thread's loop, one at a time.
+        self._gl_thread = threading.current_thread()
+        self._gl_loop = _running_loop()
+        self._handoff = None
+        self._handoff_lock = threading.Lock()
 
         self.controls = {}
         for name, spec in self.specs.items():
@@ -372,6 +380,16 @@ class Figure:
         self._update(lossy=True)
 
     def _update(self, lossy: bool):
+        if threading.current_thread() is not self._gl_thread and self._gl_loop is not None \
+                and not self._gl_loop.is_closed():
+            # the render happens on the GL thread with the values as they are then, so the last frame matches
+            # the last values; while one hand-off is pending, later changes ride on it
+            with self._handoff_lock:
+                pending = self._handoff is not None
+                self._handoff = lossy if not pending else (self._handoff and lossy)
+            if not pending:
+                self._gl_loop.call_soon_threadsafe(self._run_handoff)
+            return
         frame = self._render_now()
         if frame is None:
             return
@@ -388,6 +406,12 @@ class Figure:
             self._settle_handle = loop.call_later(self.settle, self._send_lossless)
         else:
             self._send_lossless()
+
+    def _run_handoff(self):
+        with self._handoff_lock:
+            lossy, self._handoff = self._handoff, None
+        if lossy is not None:
+            self._update(lossy)
 
     def _send_lossless(self):
         self._settle_handle = None
