@@ -744,3 +744,146 @@ class WeightedOIT:
         ctx.disable(moderngl.BLEND)
         r.stats["passes"] += 2
         r.log += ["oit accumulate", "oit composite"]
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# The chapter's figures
+# ---------------------------------------------------------------------------------------------------------------
+GLASS_VIEWS = ("frame", "error map", "reference", "weighted OIT")
+
+
+class GlassDemo:
+    """Translucent panes among opaque objects: draw order, depth writes and sorting as switches, with an error map."""
+
+    def __init__(self, size=(512, 512)):
+        self.renderer = scene.Renderer(size)
+        self.scenes = {False: glass_scene(0.5), True: glass_scene(0.5, intersecting=True)}
+        self._oit = None
+        self._cache_key = None
+        self._cache = None
+        self.cache_opaque = True
+        self._opaque = None
+        self._opaque_key = None
+
+    def scene(self, alpha=0.5, intersecting=False) -> GlassScene:
+        """The scene at this alpha, with or without the two crossing panes."""
+        return self.scenes[bool(intersecting)].with_alpha(float(alpha))
+
+    def reference(self, alpha=0.5, intersecting=False, camera=None):
+        """(layers, per-pixel sorted reference) for this view, cached until the camera or the scene changes."""
+        gs = self.scene(alpha, intersecting)
+        camera = camera or gs.camera
+        key = (float(alpha), bool(intersecting), tuple(camera.eye), tuple(camera.target), self.renderer.size)
+        if key != self._cache_key:
+            ls = layers(self.renderer, gs, camera)
+            self._cache, self._cache_key = (ls, sorted_reference(ls)), key
+        return self._cache
+
+    def frame(self, alpha=0.5, order="back to front", translucent_last=True, depth_write=False, additive=False,
+              intersecting=False, camera=None) -> np.ndarray:
+        """One frame of the translucent pass as configured (uint8, top-down)."""
+        gs = self.scene(alpha, intersecting)
+        blend_ = ADDITIVE if additive else ALPHA_BLEND
+        if translucent_last and self.cache_opaque:
+            # The opaque pass depends on the camera alone: drawn once per view, then copied (colour and depth,
+            # glBlitFramebuffer) under the translucent pass at every slider move.
+            camera = camera or gs.camera
+            self._opaque_pass(gs, camera)
+            self.renderer.ctx.copy_framebuffer(self.renderer.target.fbo, self._opaque.fbo)
+            self.renderer.draw(sort_objects(gs.translucent, camera, order), camera, gs.lights,
+                               state=translucent_state(blend_, depth_write=depth_write), label="translucent")
+        else:
+            draw_glass(self.renderer, gs, camera, order=order, translucent_last=translucent_last,
+                       depth_write=depth_write, blend=blend_)
+        return self.renderer.read()
+
+    def _opaque_pass(self, gs, camera):
+        key = (tuple(camera.eye), tuple(camera.target), tuple(camera.up), camera.fovy, self.renderer.size)
+        if self._opaque is None or self._opaque.size != self.renderer.size:
+            self._opaque = target.Target(self.renderer.size)
+        if key != self._opaque_key:
+            r = self.renderer
+            r.clear(gs.background)
+            r.draw(gs.opaque, camera, gs.lights, state=gs.opaque_state, label="opaque")
+            r.ctx.copy_framebuffer(self._opaque.fbo, r.target.fbo)
+            self._opaque_key = key
+        self.renderer.stats = {"draws": 0, "triangles": 0, "passes": 0}
+        self.renderer.log = ["opaque (cached)"]
+
+    def oit(self, alpha=0.5, intersecting=False, camera=None) -> np.ndarray:
+        """The weighted blended OIT frame (uint8)."""
+        if self._oit is None:
+            self._oit = WeightedOIT(self.renderer)
+        gs = self.scene(alpha, intersecting)
+        self._oit.draw(gs, camera or gs.camera)
+        return self.renderer.read()
+
+    def render(self, alpha=0.5, order="back to front", translucent_last=True, depth_write=False, additive=False,
+               intersecting=False, view="frame", camera=None) -> np.ndarray:
+        """The figure's render function: the frame, its error map against the sorted reference, the reference, or OIT."""
+        if view not in GLASS_VIEWS:
+            raise ValueError(f"unknown view {view!r}; valid: {', '.join(GLASS_VIEWS)}")
+        if view == "frame":
+            return self.frame(alpha, order, translucent_last, depth_write, additive, intersecting, camera)
+        _, ref = self.reference(alpha, intersecting, camera)
+        if view == "reference":
+            return to_uint8(ref)
+        img = (self.oit(alpha, intersecting, camera) if view == "weighted OIT" else
+               self.frame(alpha, order, translucent_last, depth_write, False, intersecting, camera))
+        if view == "weighted OIT":
+            return img
+        return heat(error_map(img, ref), 48.0)
+
+    def wrong_pixels(self, threshold=8.0, **settings) -> int:
+        """How many pixels are more than threshold/255 away from the sorted reference."""
+        alpha, inter, cam = settings.get("alpha", 0.5), settings.get("intersecting", False), settings.get("camera")
+        _, ref = self.reference(alpha, inter, cam)
+        if settings.pop("oit", False):
+            img = self.oit(alpha, inter, cam)
+        else:
+            img = self.frame(**settings)
+        return int((error_map(img, ref) > threshold).sum())
+
+
+class ExplorerDemo:
+    """The blend explorer: every source × destination factor pair as one image grid, drawn by the GPU."""
+
+    def __init__(self, cell=32, gap=2, factors=FACTORS):
+        self.cell, self.gap, self.factors = int(cell), int(gap), tuple(factors)
+        self.compositor = compositor()
+
+    def images(self, src_alpha=0.6):
+        return explorer_images(self.cell, src_alpha)
+
+    def render(self, equation="ADD", src_alpha=0.6, constant=(0.3, 0.6, 0.9), constant_alpha=0.5,
+               camera=None) -> np.ndarray:
+        """The grid: row = source factor, column = destination factor (uint8)."""
+        src, dst = self.images(src_alpha)
+        return self.compositor.grid(src, dst, self.factors, self.factors, equation=equation,
+                                    constant=(*constant, constant_alpha), gap=self.gap,
+                                    background=(1.0, 1.0, 1.0, 1.0))
+
+    def cell_at(self, grid, src_factor, dst_factor) -> np.ndarray:
+        """The cell of the grid for one factor pair."""
+        i = self.factors.index(enums.canonical("blend factor", src_factor))
+        j = self.factors.index(enums.canonical("blend factor", dst_factor))
+        y, x = self.gap + i * (self.cell + self.gap), self.gap + j * (self.cell + self.gap)
+        return grid[y:y + self.cell, x:x + self.cell]
+
+
+class BillboardDemo:
+    """Tree billboards over the floor: alpha test, blending, or both; drawing order and depth writes as switches."""
+
+    def __init__(self, size=(512, 512), n=7):
+        self.renderer = scene.Renderer(size)
+        self.gs = glass_scene()
+        self.texture = tree_texture(128)
+        self.n = n
+
+    def render(self, mode="blend", order="front to back", depth_write=True, threshold=0.5, camera=None):
+        """One frame (uint8)."""
+        cam = camera or self.gs.camera
+        boards = forest(cam, self.texture, self.n)
+        draw_billboards(self.renderer, self.gs.opaque[0], boards, cam, self.gs.lights, mode=mode, order=order,
+                        threshold=threshold, depth_write=depth_write)
+        return self.renderer.read()
