@@ -181,7 +181,7 @@ def test_gpu_shadow_matches_the_cpu_silhouette(setup, light):
 
 def test_stencil_keeps_shadows_on_the_floor_and_darkens_once(setup):
     r, floor, objs, cam = setup
-    grazing = scene.Light.directional((-1.0, -0.45, -0.2))   # long shadows that run past the floor's edge
+    grazing = scene.Light.directional((1.0, -0.6, -0.3))   # long, overlapping shadows that run past the floor
     on_floor = S.predict_coverage([floor], cam, SIZE)
     once = S.ShadowSettings(darkness=0.5)
     # without the stencil: spill past the floor, and pixels darkened twice where projected triangles overlap
@@ -248,3 +248,22 @@ def test_draw_frame_logs_its_passes(setup):
     info = S.draw_frame(r, floor, objs, cam, SUN)
     assert info["shadows"] and info["passes"] == ["floor -> stencil 1", "shadows", "objects"]
     np.testing.assert_allclose(info["plane"], FLOOR_PLANE)
+
+
+def test_double_blending_where_the_cpu_counts_overlaps(setup):
+    """Without the 'once' stencil, the pixels darkened twice are those the CPU sees covered by 2+ projected triangles."""
+    r, floor, objs, cam = setup
+    grazing = scene.Light.directional((1.0, -0.6, -0.3))
+    on_floor = S.predict_coverage([floor], cam, SIZE)
+    for cull in (True, False):
+        st = S.ShadowSettings(stencil_once=False, cull_back=cull)
+        img, ref, dk = _shadow_pixels(setup, grazing, st)
+        twice = dk & np.all(img[..., :3] < ref[..., :3] * 0.5 - 3, axis=-1)
+        count = S.predict_footprint(objs, FLOOR_PLANE, grazing, cam, SIZE, st, count=True)
+        assert S.iou(twice, (count >= 2) & on_floor) >= 0.95
+        assert S.iou(dk, (count >= 1) & on_floor) >= 0.98, "culling the back half keeps the same silhouette"
+        n_twice = int(twice.sum())
+        if cull:
+            assert 0 < n_twice < 0.9 * dk.sum(), "with culling, only real overlaps are blended twice"
+        else:
+            assert n_twice >= 0.98 * dk.sum(), "front and back faces both project: every pixel twice"

@@ -175,6 +175,7 @@ class ShadowSettings:
     stencil_floor: bool = True       # keep the shadow on the floor's pixels (stencil EQUAL 1)
     stencil_once: bool = True        # darken each pixel once (stencil zpass INCR), no double blending
     skip_behind: bool = True         # no shadow when the light is behind the plane (anti-shadows)
+    cull_back: bool = True           # draw only the light-facing half: same silhouette, half the triangles
 
     def __post_init__(self):
         if self.style not in STYLES:
@@ -200,7 +201,8 @@ class ShadowSettings:
 
 
 #: Everything off: the naive shadow of the first slide, with all its artefacts.
-NAIVE = ShadowSettings(fix_w=False, zfight="none", stencil_floor=False, stencil_once=False, skip_behind=False)
+NAIVE = ShadowSettings(fix_w=False, zfight="none", stencil_floor=False, stencil_once=False, skip_behind=False,
+                       cull_back=False)
 
 
 def shadow_extra(plane, light, settings: ShadowSettings | None = None) -> np.ndarray:
@@ -249,7 +251,7 @@ def shadow_state(settings: ShadowSettings | None = None, base: scene.RenderState
         blend = scene.Blend("ZERO", "SRC_COLOR", src_alpha="ZERO", dst_alpha="ONE")
         override = (*np.clip(shadow_filter(color, s.darkness, "translucent"), 0, 1), 1.0)
     return base.but(blend=blend, color_override=tuple(float(c) for c in override), lighting=False,
-                    depth_write=False, cull=None,
+                    depth_write=False, cull="BACK" if s.cull_back else None,
                     polygon_offset=s.offset if s.zfight == "offset" else (0.0, 0.0))
 
 
@@ -358,7 +360,8 @@ def to_screen(points, camera: scene.Camera, size) -> tuple[np.ndarray, np.ndarra
     return px, c[:, 3]
 
 
-def rasterize(triangles, size, *, count: bool = False, budget: int = 4_000_000) -> np.ndarray:
+def rasterize(triangles, size, *, count: bool = False, cull_back: bool = False,
+              budget: int = 4_000_000) -> np.ndarray:
     """Pixel centres covered by 2D triangles (K, 3, 2) in top-down pixels: bool (H, W), or coverage counts."""
     w_px, h_px = int(size[0]), int(size[1])
     tri = np.asarray(triangles, np.float64).reshape(-1, 3, 2)
@@ -366,6 +369,8 @@ def rasterize(triangles, size, *, count: bool = False, budget: int = 4_000_000) 
     if len(tri):
         e1, e2 = tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]
         area = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
+        if cull_back:  # counter-clockwise on screen (y up) is negative area in y-down pixels: keep those
+            area = np.where(area < 0, area, 0.0)
         tri = tri[np.isfinite(area) & (np.abs(area) > 1e-12)]
         area = area[np.isfinite(area) & (np.abs(area) > 1e-12)]
         tri = np.where((area < 0)[:, None, None], tri[:, ::-1], tri)  # one winding for all
@@ -418,8 +423,9 @@ def screen_triangles(triangles, camera: scene.Camera, size) -> np.ndarray:
 def predict_footprint(objects, plane, light, camera: scene.Camera, size, settings: ShadowSettings | None = None,
                       *, count: bool = False) -> np.ndarray:
     """The shadow's pixels predicted on the CPU: vertices through the matrix, then rasterised with the camera."""
-    tris = shadow_triangles(objects, shadow_extra(plane, light, settings))
-    return rasterize(screen_triangles(tris, camera, size), size, count=count)
+    s = settings or ShadowSettings()
+    tris = shadow_triangles(objects, shadow_extra(plane, light, s))
+    return rasterize(screen_triangles(tris, camera, size), size, count=count, cull_back=s.cull_back)
 
 
 def predict_coverage(objects, camera: scene.Camera, size) -> np.ndarray:
@@ -439,3 +445,102 @@ def iou(a, b) -> float:
     a, b = np.asarray(a, bool), np.asarray(b, bool)
     union = np.logical_or(a, b).sum()
     return 1.0 if union == 0 else float(np.logical_and(a, b).sum() / union)
+
+
+def count_artefacts(renderer: scene.Renderer, floor: scene.Object, objects, camera: scene.Camera, light,
+                    settings: ShadowSettings | None = None, *, threshold: int = 8) -> dict:
+    """Each shadow artefact counted in pixels: spill off the floor, double blending, holes (z-fight, w < 0), anti-shadows."""
+    s = settings or ShadowSettings()
+    size = renderer.size
+    plane = floor_plane(floor)
+    img = render_frame(renderer, floor, objects, camera, light, s, draw_objects=False)
+    ref = render_frame(renderer, floor, objects, camera, light, s.but(enabled=False), draw_objects=False)
+    dk = darkened(img, ref, threshold)
+    on_floor = predict_coverage([floor], camera, size)
+    front = light_side(plane, light) > 0
+    expected = (predict_footprint(objects, plane, light, camera, size, s.but(fix_w=True)) & on_floor
+                if front and s.enabled else np.zeros(dk.shape, bool))
+    once = np.zeros(dk.shape, bool)
+    if s.style == "opaque":
+        # darker than floor * (1 - darkness) by more than rounding: blended a second time
+        once_value = ref[..., :3].astype(np.float64) * (1.0 - s.darkness)
+        once = dk & np.all(img[..., :3] < once_value - 3, axis=-1)
+    return {
+        "shadow pixels": int(dk.sum()),
+        "expected": int(expected.sum()),
+        "spill off the floor": int((dk & ~on_floor).sum()),
+        "darkened twice": int(once.sum()),
+        "holes (z-fight, w<0)": int((expected & ~dk).sum()),
+        "anti-shadow": int(dk.sum()) if not front else 0,
+    }
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# The chapter's interactive figure (shared by notebooks/03_shadows.ipynb and bench/bench_shadows.py)
+# ---------------------------------------------------------------------------------------------------------------
+LIGHT_KINDS = ("directional", "point")
+
+
+def steered_light(kind: str = "directional", azimuth: float = -30.0, elevation: float = 55.0,
+                  distance: float = 4.0, target=(0.0, 0.0, 0.0)) -> scene.Light:
+    """A light steered by angles: sunlight coming from (azimuth, elevation), or a point light at that spot."""
+    if kind not in LIGHT_KINDS:
+        raise ValueError(f"unknown light kind {kind!r}; valid: {', '.join(LIGHT_KINDS)}")
+    pos = T.orbit_eye(azimuth, elevation, distance, target)
+    if kind == "directional":
+        return scene.Light.directional(np.asarray(target, np.float64) - pos)
+    return scene.Light.point(pos)
+
+
+def figure_controls(**values) -> list:
+    """The controls of the chapter's figure: the light, then one switch per trick; values override defaults."""
+    from . import viewer as V
+
+    specs = [
+        V.choice("light", list(LIGHT_KINDS), "directional", label="light (positional vs directional)"),
+        V.slider("azimuth", -180.0, 180.0, -30.0, 1.0, label="light azimuth"),
+        V.slider("elevation", -60.0, 89.0, 55.0, 1.0, label="light elevation (below 0: under the floor)"),
+        V.slider("distance", 1.5, 8.0, 4.0, 0.1, label="point light distance"),
+        V.slider("darkness", 0.0, 1.0, 0.5, 0.01),
+        V.choice("style", list(STYLES), "opaque"),
+        V.toggle("fix_w", True, label="fix w < 0 (scale the matrix)"),
+        V.choice("zfight", list(ZFIGHT_FIXES), "offset", label="against z-fighting"),
+        V.slider("factor", -4.0, 4.0, -1.0, 0.1, label="polygon offset factor"),
+        V.slider("units", -16.0, 16.0, -2.0, 0.5, label="polygon offset units"),
+        V.slider("lift", 0.0, 0.1, 0.01, 0.001, label="raise by"),
+        V.toggle("stencil_floor", True, label="stencil: only on the floor"),
+        V.toggle("stencil_once", True, label="stencil: darken once"),
+        V.toggle("skip_behind", True, label="no shadow when the light is under the floor"),
+        V.toggle("cull_back", True, label="shadow of light-facing triangles only"),
+        V.toggle("objects", True, label="draw the objects"),
+    ]
+    for spec in specs:
+        if spec["name"] in values:
+            spec["value"] = values.pop(spec["name"])
+    if values:
+        raise ValueError(f"no figure control named {', '.join(values)}")
+    return specs
+
+
+def settings_from(values: dict) -> ShadowSettings:
+    """The ShadowSettings the figure's control values stand for."""
+    return ShadowSettings(style=values.get("style", "opaque"), darkness=values.get("darkness", 0.5),
+                          fix_w=values.get("fix_w", True), zfight=values.get("zfight", "offset"),
+                          lift=values.get("lift", 0.01),
+                          offset=(values.get("factor", -1.0), values.get("units", -2.0)),
+                          stencil_floor=values.get("stencil_floor", True),
+                          stencil_once=values.get("stencil_once", True),
+                          skip_behind=values.get("skip_behind", True),
+                          cull_back=values.get("cull_back", True))
+
+
+def figure_render(renderer: scene.Renderer, demo: scene.DemoScene):
+    """The figure's render(**values, camera=...) -> frame: a whole shadowed frame from the control values."""
+    def render(camera=None, **values):
+        light = steered_light(values.get("light", "directional"), values.get("azimuth", -30.0),
+                              values.get("elevation", 55.0), values.get("distance", 4.0))
+        draw_frame(renderer, demo.floor, demo.objects, camera or demo.camera, light, settings_from(values),
+                   draw_objects=values.get("objects", True))
+        return renderer.read()
+
+    return render

@@ -1,0 +1,33 @@
+"""Chapter 03 frame cost: the shadow figure's render function at 512x512, readback and JPEG encode included."""
+from __future__ import annotations
+
+from common import frame_row, table, time_frames
+
+TARGET_MS = 10.0  # issue 5: median 10 ms or less on 2 CPU cores with llvmpipe
+
+
+def main(n: int = 200) -> None:
+    from glfx import gpu, scene, shadows, viewer
+
+    r = scene.Renderer((512, 512))
+    demo = scene.demo_scene()
+    render = shadows.figure_render(r, demo)
+    defaults = {spec["name"]: spec["value"] for spec in shadows.figure_controls()}
+    cases = [
+        ("03 shadows figure: all tricks on", defaults),
+        ("03 shadows figure: point light", {**defaults, "light": "point"}),
+        ("03 shadows figure: every trick off", {**defaults, "fix_w": True, "zfight": "none", "stencil_floor": False,
+                                                "stencil_once": False, "skip_behind": False}),
+        ("03 shadows figure: translucent", {**defaults, "style": "translucent"}),
+    ]
+    rows = []
+    for name, values in cases:
+        ms = time_frames(lambda: viewer.encode_jpeg(render(**values)), n=n)
+        rows.append(frame_row(name, ms, TARGET_MS))
+    tris = r.stats["triangles"]
+    table(f"Chapter 03 shadows, 512x512, {n} frames, {tris} triangles a frame ({gpu.info().get('renderer', '?')})",
+          rows, ("figure", "median ms", "p95 ms", "target ms", "within"))
+
+
+if __name__ == "__main__":
+    main()
