@@ -330,3 +330,18 @@ def test_two_facing_mirrors_mark_one_stencil_value_per_level():
     ma, mb = mirrors[0].matrix, mirrors[1].matrix
     assert np.allclose(ma @ mb, T.translate(0, 0, -2 * 2 * 1.6), atol=1e-12)
     assert np.any(frames[0] != plain)  # the mirrors themselves are drawn at depth 0
+
+
+@pytest.mark.parametrize("tricks", [{}, {"flip_culling": False}, {"mirror_lights": False}, {"clip": False},
+                                    {"use_stencil": False}, {"reflectivity": 0.9}])
+def test_real_objects_first_gives_the_same_pixels(tricks):
+    """Nothing behind the mirror can hide what stands before it: the faster order changes no pixel (1/255)."""
+    r = scene.Renderer((64, 64))
+    sc = R.reflection_scene(sink=0.3)
+    mirror = R.Mirror.of(sc.floor)
+    a = R.draw_reflected_frame(r, sc.everything, mirror, sc.camera, sc.lights, **tricks)
+    b = R.draw_reflected_frame(r, sc.everything, mirror, sc.camera, sc.lights, order="objects first", **tricks)
+    assert r.log[0] == "0 real objects first"
+    assert np.abs(a.astype(int) - b).max() <= 1
+    with pytest.raises(ValueError, match="order"):
+        R.draw_reflected_frame(r, sc.everything, mirror, sc.camera, sc.lights, order="backwards")

@@ -189,15 +189,15 @@ def facing_mirrors(half_gap: float = 1.6, width: float = 3.2, height: float = 1.
     return [Mirror.of(a), Mirror.of(b)]
 
 
-FACING_CAMERA = scene.Camera(eye=(0.9, 1.25, 1.3), target=(-0.1, 0.6, -1.6), fovy=55)
+FACING_CAMERA = scene.Camera(eye=(0.75, 1.45, 1.5), target=(-0.15, 0.45, -1.6), fovy=60)
 
 
 def facing_scene() -> ReflectionScene:
     """A small room between two facing mirrors (see facing_mirrors): floor, sphere, cube, torus."""
     sc = reflection_scene(floor_size=3.2)
-    sc.objects[0].model = T.translate(-0.6, 0.45, -0.5)
-    sc.objects[1].model = T.translate(0.45, 0.35, -0.2) @ T.rotate(30, (0, 1, 0))
-    sc.objects[2].model = T.translate(-0.1, 0.35, 0.5) @ T.scale(0.6)
+    sc.objects[0].model = T.translate(-0.6, 0.3, -0.6) @ T.scale(0.65)
+    sc.objects[1].model = T.translate(0.45, 0.25, -0.3) @ T.rotate(30, (0, 1, 0)) @ T.scale(0.7)
+    sc.objects[2].model = T.translate(-0.2, 0.3, 0.35) @ T.rotate(70, (1, 0, 0)) @ T.scale(0.6)
     sc.camera = FACING_CAMERA
     return sc
 
@@ -224,6 +224,7 @@ class Tricks:
         self.reflectivity = r
 
 
+ORDERS = ("scenario", "objects first")
 STENCIL_PASS = scene.RenderState(depth_test=False, depth_write=False, color_mask=(False,) * 4, lighting=False)
 
 
@@ -239,6 +240,11 @@ def mirrored_lights(lights, matrix) -> list:
     return [light.transformed(matrix) for light in lights]
 
 
+def _stencil_surface(surface):
+    # no texture lookups in a pass that writes no colour (unless the texture's alpha cuts the mirror's outline)
+    return [o if o.alpha_test > 0 or o.texture is None else replace(o, texture=None) for o in surface]
+
+
 def _surface_with_alpha(surface, alpha):
     return [replace(o, material=replace(o.material, color=(*o.material.color[:3], alpha))) for o in surface]
 
@@ -251,7 +257,8 @@ def draw_reflection(renderer: scene.Renderer, objects, mirror: Mirror, camera, l
     m = mirror.matrix
     if t.stencil:
         with stencil.state("ALWAYS", 1, zpass="REPLACE"):
-            renderer.draw(mirror.surface, camera, (), state=STENCIL_PASS, label="1 mirror -> stencil (ALWAYS, REPLACE 1)")
+            renderer.draw(_stencil_surface(mirror.surface), camera, (), state=STENCIL_PASS,
+                          label="1 mirror -> stencil (ALWAYS, REPLACE 1)")
     st = mirror_state(m, base, flip_culling=t.flip_culling, clip_plane=behind(mirror.plane) if t.clip else None)
     lit = mirrored_lights(lights, m) if t.mirror_lights else list(lights)
     label = "2 reflection through the mirror matrix" + (" (stencil EQUAL 1)" if t.stencil else "")
@@ -268,14 +275,24 @@ def draw_reflected_frame(renderer: scene.Renderer, objects, mirror: Mirror, came
                          reflected=None, flip_culling=True, mirror_lights=True, clip=True, use_stencil=True,
                          reflectivity=0.5, show_mirror=True, real=True, fog: scene.Fog | None = None,
                          mirror_fog: scene.Fog | None = None, background=(0.08, 0.09, 0.11, 1.0), cull="BACK",
-                         between=None, read=True):
-    """A whole reflected frame (the slides' scenario), every trick switchable dinoshade-style; the image if read."""
+                         between=None, order="scenario", read=True):
+    """A whole reflected frame (the slides' scenario), every trick switchable dinoshade-style; the image if read.
+
+    order="objects first" draws the real objects (cut at the mirror plane) before step 1: the same pixels, since
+    nothing behind a mirror can hide what stands in front of it, and less to shade behind them.
+    """
+    if order not in ORDERS:
+        raise ValueError(f"unknown order {order!r}; valid: {', '.join(ORDERS)}")
     t = Tricks(flip_culling, mirror_lights, clip, use_stencil, reflectivity, show_mirror, real)
     base = scene.RenderState(cull=cull, fog=fog)
     surface_ids = {id(o) for o in mirror.surface}
     if reflected is None:
         reflected = [o for o in objects if id(o) not in surface_ids]
+    rest = [o for o in objects if id(o) not in surface_ids]
     renderer.clear(background)
+    if t.real and order == "objects first":
+        with stencil.disabled():
+            renderer.draw(rest, camera, lights, state=base.but(clip_plane=mirror.plane), label="0 real objects first")
     draw_reflection(renderer, reflected, mirror, camera, lights, t,
                     state=base.but(fog=mirror_fog if mirror_fog is not None else fog))
     if t.show_mirror:
@@ -285,8 +302,7 @@ def draw_reflected_frame(renderer: scene.Renderer, objects, mirror: Mirror, came
                           state=base.but(blend=blend), label=f"3 mirror blended (reflectivity {t.reflectivity:.2f})")
     if between is not None:
         between(renderer)
-    if t.real:
-        rest = [o for o in objects if id(o) not in surface_ids]
+    if t.real and order == "scenario":
         with stencil.disabled():
             renderer.draw(rest, camera, lights, state=base, label="5 real objects")
     return renderer.read() if read else None
@@ -369,7 +385,7 @@ def floor_figure_render(size=(512, 512)):
     sphere = sc.objects[0]
 
     def render(flip_culling=True, mirror_lights=True, clip=True, stencil_on=True, reflectivity=0.5, sink=0.0,
-               mirror_size=3.0, fog="off", fog_density=0.12, camera=None):
+               mirror_size=3.0, fog="off", fog_density=0.12, order="objects first", camera=None):
         if not 0.5 <= float(mirror_size) <= 8:
             raise ValueError(f"mirror_size must be in [0.5, 8], got {mirror_size}")
         sphere.model = T.translate(0, -float(sink), 0) @ models[id(sphere)]
@@ -379,7 +395,43 @@ def floor_figure_render(size=(512, 512)):
         bg = f.color if f is not None else sc.background
         return draw_reflected_frame(rd, sc.everything, Mirror.of(sc.floor), camera or sc.camera, sc.lights,
                                     flip_culling=flip_culling, mirror_lights=mirror_lights, clip=clip,
-                                    use_stencil=stencil_on, reflectivity=reflectivity, fog=f, background=bg)
+                                    use_stencil=stencil_on, reflectivity=reflectivity, fog=f, background=bg,
+                                    order=order)
 
     render.renderer, render.scene = rd, sc
+    return render
+
+
+TILTED_CAMERA = scene.Camera.orbit(-28, 16, 5.2, (0, 0.6, -0.4))
+
+
+def tilted_figure_render(size=(512, 512)):
+    """The render function of the tilted-mirror figure: a mirror standing behind the objects, tilted by a slider."""
+    rd = scene.Renderer(size)
+    sc = reflection_scene()
+
+    def render(tilt=0.0, reflectivity=0.75, flip_culling=True, mirror_lights=True, clip=True, stencil_on=True,
+               camera=None):
+        mirror = standing_mirror(tilt)
+        return draw_reflected_frame(rd, [*sc.everything, *mirror.surface], mirror, camera or TILTED_CAMERA,
+                                    sc.lights, flip_culling=flip_culling, mirror_lights=mirror_lights, clip=clip,
+                                    use_stencil=stencil_on, reflectivity=reflectivity, background=sc.background)
+
+    render.renderer, render.scene = rd, sc
+    return render
+
+
+def facing_figure_render(size=(512, 512)):
+    """The render function of the facing-mirrors figure: reflections of reflections to a chosen depth."""
+    rd = scene.Renderer(size)
+    sc = facing_scene()
+    mirrors = facing_mirrors()
+
+    def render(depth=3, reflectivity=0.85, fog="off", fog_density=0.1, camera=None):
+        f = _fog(fog, fog_density, sc.background[:3])
+        bg = f.color if f is not None else sc.background
+        return draw_facing_mirrors(rd, sc.everything, mirrors, camera or FACING_CAMERA, sc.lights, depth=depth,
+                                   reflectivity=reflectivity, fog=f, background=bg)
+
+    render.renderer, render.scene, render.mirrors = rd, sc, mirrors
     return render
