@@ -118,7 +118,7 @@ def final_scene(detail: int = 1, sinking: bool = True, floor_size: float = 3.0) 
 
 def default_fog() -> Fog:
     """The scene's fog: EXP2 by radial distance, the colour of the background."""
-    return Fog(mode="exp2", color=BACKGROUND, density=0.16, coordinate="radial")
+    return Fog(mode="exp2", color=BACKGROUND, density=0.12, coordinate="radial")
 
 
 BACKGROUND = (0.62, 0.66, 0.72, 1.0)
@@ -334,3 +334,40 @@ def floor_footprint(scene: DemoScene, camera: Camera, size) -> np.ndarray:
         s = np.sign((x1 - x0) * (px[(i + 2) % 4][1] - y0) - (y1 - y0) * (px[(i + 2) % 4][0] - x0))
         inside &= e * s >= 0
     return inside
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# The interactive figure
+# ---------------------------------------------------------------------------------------------------------------
+TOGGLES = ("stencil", "flip_cull", "mirror_lights", "clip", "polygon_offset", "double_blend_guard", "fog",
+           "fog_shadows")
+
+
+def figure_controls() -> list:
+    """The figure's controls: the light dragged by two sliders, the blend amounts, one toggle per trick."""
+    from . import viewer
+
+    d = Switches()
+    return [
+        viewer.slider("light_azimuth", 0.0, 360.0, LIGHT_AZIMUTH, 1.0),
+        viewer.slider("light_elevation", 15.0, 90.0, LIGHT_ELEVATION, 1.0),
+        viewer.slider("reflectivity", 0.0, 1.0, d.reflectivity, 0.01),
+        viewer.slider("shadow_alpha", 0.05, 0.9, d.shadow_alpha, 0.01),
+        *[viewer.toggle(name, getattr(d, name)) for name in TOGGLES],
+        viewer.choice("reflection_fog", REFLECTION_FOG, d.reflection_fog),
+    ]
+
+
+def figure_render(renderer, scene: DemoScene, *, count: bool = True):
+    """render(light_azimuth, light_elevation, **switches, camera=None) -> image, for glfx.viewer.Figure.
+
+    The last Frame (passes, counts, masks) is kept as ``render.last``.
+    """
+    def render(light_azimuth=LIGHT_AZIMUTH, light_elevation=LIGHT_ELEVATION, camera=None, **switches):
+        light = light_from_angles(light_azimuth, light_elevation)
+        f = final_frame(renderer, scene, camera=camera, light=light, count=count, **switches)
+        render.last = f
+        return f.image
+
+    render.last = None
+    return render
