@@ -145,6 +145,14 @@ def test_polygon_offset_prevents_z_fighting(renderer, final):
     assert off < 0.9 * on, f"without offset, shadows fight the floor: {off} vs {on} shadow pixels"
 
 
+def test_a_light_below_the_floor_casts_no_shadow_on_it(renderer, final):
+    f = result.final_frame(renderer, final, light=(0.2, 1.0, 0.1))
+    assert f.counts["shadow"] == 0 and "skipped" in f.passes[3]
+    assert [p.split()[0] for p in f.passes] == ["1", "2", "3", "4", "5"]
+    assert result.final_frame(renderer, final, light=(0.5, 3.0, 0.2, 1.0)).counts["shadow"] > 50
+    assert result.final_frame(renderer, final, light=(0.5, -3.0, 0.2, 1.0)).counts["shadow"] == 0
+
+
 # -- bad input -------------------------------------------------------------------------------------------------
 def test_unknown_switch_is_refused_with_the_valid_names(renderer, final):
     with pytest.raises(ValueError, match="unknown switch 'stencl'.*stencil"):

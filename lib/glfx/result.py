@@ -92,7 +92,7 @@ class Switches:
 
 @dataclass
 class Frame:
-    """One final frame: the image, the passes as drawn, the artefact pixel counts and the masks behind them."""
+    """One final frame: the image, the passes as drawn (and skipped), the artefact pixel counts and their masks."""
 
     image: np.ndarray
     passes: list
@@ -146,6 +146,13 @@ def _as_light(light) -> Light:
     if not np.all(np.isfinite(v)):
         raise ValueError(f"the light must be finite numbers, got {v.tolist()}")
     return Light.directional(v) if v.shape == (3,) else Light(tuple(v))
+
+
+def light_above(plane, light: Light) -> bool:
+    """Does the light shine on the plane's front (its normal's side)? Otherwise the floor casts no shadow on top."""
+    p, v = np.asarray(plane, np.float64), np.asarray(light.vector, np.float64)
+    k = float(p @ v)
+    return k < 0 if light.is_directional else k > 0
 
 
 def _cull_for(matrix, flip: bool) -> str:
@@ -242,7 +249,10 @@ def final_frame(renderer, scene: DemoScene, *, switches: Switches | None = None,
         passes.append(label)
 
     # 4. the shadows: flattened objects, once per floor pixel, darkening what is there.
-    if upto >= 4 and sw.shadows:
+    if upto >= 4 and sw.shadows and not light_above(plane, lights[0]):
+        label = "4 shadows skipped: the light is below the floor, its top is not lit"
+        passes.append(label)          # listed, not drawn: renderer.log keeps only the passes drawn
+    elif upto >= 4 and sw.shadows:
         fogged = fog_state is not None and sw.fog_shadows
         src = "ONE_MINUS_SRC_ALPHA" if fogged else "ZERO"
         # RGB: the slide's ZERO, SRC_ALPHA (with fog: add back the fog the shadow must not darken);
