@@ -110,7 +110,11 @@ def execute(nb, cwd: Path, *, timeout: int = 600, on_cell=None):
     client = NotebookClient(nb, km=km, timeout=timeout, allow_errors=False, record_timing=False,
                             resources={"metadata": {"path": str(cwd)}}, on_cell_executed=hook)
     env = {**os.environ, "GLFX_FLIPBOOK": "1", "MPLBACKEND": "module://matplotlib_inline.backend_inline"}
-    client.execute(env=env, cwd=str(cwd))
+    try:
+        client.execute(env=env, cwd=str(cwd))
+    finally:  # the client does not own a kernel manager it was given: stop the kernel here
+        if km.has_kernel:
+            km.shutdown_kernel(now=True)
     return nb
 
 
@@ -230,8 +234,23 @@ def check_deck(path: Path) -> list:
 # ---------------------------------------------------------------------------------------------------------------
 # Size: flipbook frames re-encoded smaller when a deck would pass the limit
 # ---------------------------------------------------------------------------------------------------------------
-_FLIPBOOK = re.compile(r'(<img class="glfx-flipbook-view" src=")[^"]*(".*?value="(\d+)".*?'
-                       r'<script type="application/json" class="glfx-flipbook-data">)(.*?)(</script>)', re.S)
+_BOOK = re.compile(r'<div class="glfx-flipbook"[^>]*>.*?<script[^>]*class="glfx-flipbook-data"[^>]*>.*?</script>', re.S)
+_BOOK_DATA = re.compile(r'(<script[^>]*class="glfx-flipbook-data"[^>]*>)(.*?)(</script>)', re.S)
+_BOOK_VIEW = re.compile(r'<img[^>]*class="glfx-flipbook-view"[^>]*>')
+_BOOK_START = re.compile(r'<input[^>]*\svalue="(\d+)"')
+
+
+def flipbooks(text: str) -> list:
+    """[(data-frames, data dict, start index, the still's src)] for every flipbook in a page, attributes in any order."""
+    out = []
+    for m in _BOOK.finditer(text):
+        seg = m.group(0)
+        count = int(re.search(r'data-frames="(\d+)"', seg[:seg.index(">")]).group(1))
+        data = json.loads(_BOOK_DATA.search(seg).group(2).replace("<\\/", "</"))
+        start = int(_BOOK_START.search(seg).group(1))
+        still = re.search(r'\ssrc="([^"]*)"', _BOOK_VIEW.search(seg).group(0)).group(1)
+        out.append((count, data, start, still))
+    return out
 
 
 def shrink(text: str, limit: int = MAX_DECK_BYTES) -> str:
@@ -246,7 +265,9 @@ def shrink(text: str, limit: int = MAX_DECK_BYTES) -> str:
             break
 
         def again(m):
-            data = json.loads(m.group(4).replace("<\\/", "</"))
+            seg = m.group(0)
+            dm = _BOOK_DATA.search(seg)
+            data = json.loads(dm.group(2).replace("<\\/", "</"))
             frames = []
             for uri in data["frames"]:
                 raw = base64.b64decode(uri.split(",", 1)[1])
@@ -254,9 +275,12 @@ def shrink(text: str, limit: int = MAX_DECK_BYTES) -> str:
                 frames.append("data:image/jpeg;base64," + base64.b64encode(encode_jpeg(rgb, quality)).decode())
             data["frames"], data["quality"] = frames, quality
             payload = json.dumps(data, separators=(",", ":")).replace("</", "<\\/")
-            return m.group(1) + frames[int(m.group(3))] + m.group(2) + payload + m.group(5)
+            seg = seg[:dm.start(2)] + payload + seg[dm.end(2):]
+            still = frames[int(_BOOK_START.search(seg).group(1))]
+            return _BOOK_VIEW.sub(lambda im: re.sub(r'\ssrc="[^"]*"', lambda _: f' src="{still}"', im.group(0)),
+                                  seg, count=1)
 
-        text = _FLIPBOOK.sub(again, text)
+        text = _BOOK.sub(again, text)
     return text
 
 

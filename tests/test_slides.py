@@ -1,0 +1,441 @@
+"""Instructor editions: offline reveal.js decks (tools/slides.py), flipbooks (glfx.flipbook), student editions.
+
+Decks are built for small notebooks generated here, in temporary folders; one test builds the real
+00_introduction deck when that chapter exists. The browser test opens a deck from file:// in headless Chromium
+inside a network namespace with no network at all, and fails (never skips) when Chromium is missing.
+"""
+import base64
+import io
+import json
+import os
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+import nbformat
+import numpy as np
+import pytest
+from PIL import Image
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "tools"))
+
+import slides  # noqa: E402
+import student  # noqa: E402
+
+from glfx import flipbook, viewer  # noqa: E402
+
+CHROMIUM_FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
+                  "--disable-component-update", "--disable-sync", "--no-first-run", "--hide-scrollbars",
+                  "--window-size=1024,768", "--virtual-time-budget=30000"]
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# Helpers
+# ---------------------------------------------------------------------------------------------------------------
+def _cell(kind, src, slide_type="-", tags=()):
+    c = nbformat.v4.new_markdown_cell(src) if kind == "md" else nbformat.v4.new_code_cell(src)
+    c.metadata["slideshow"] = {"slide_type": slide_type}
+    if tags:
+        c.metadata["tags"] = list(tags)
+    return c
+
+
+RENDER = (
+    "def render(t, mode, camera=None):\n"
+    "    img = np.zeros((96, 128, 4), np.uint8); img[..., 3] = 255\n"
+    "    img[:, : int(t * 127) + 1, 0] = 250\n"
+    "    img[..., 2] = 200 if mode == 'b' else 0\n"
+    "    return img\n"
+    "fig = viewer.Figure(render, [viewer.slider('t', 0, 1, 0.5), viewer.choice('mode', ['a', 'b'])],\n"
+    "                    title='Sweep of t', main='t')\n"
+    "fig"
+)
+
+SOLUTION = 'def double(x):\n    """Twice x."""\n    return 2 * x\nanswer = double(21)\n'
+CHECK = "assert double(3) == 6\nassert answer == 42\n"
+
+
+def tiny_notebook():
+    """Every convention at once: title, setup, notes, equations, a fragment, a figure, a skip, an exercise."""
+    nb = nbformat.v4.new_notebook()
+    nb.cells = [
+        _cell("md", "# Tiny chapter\nMade for the deck test.", "slide"),
+        _cell("code", "import numpy as np\nfrom glfx import viewer\nanswer = 42  # an old value\nprint('SETUP-RAN')",
+              "-", ["setup"]),
+        _cell("md", "SPEAKER-NOTE: greet the room.", "notes"),
+        _cell("md", "## The fog blend\n$$C = f\\,C_s + (1 - f)\\,C_{fog}$$", "slide"),
+        _cell("md", "Inline too: $f = e^{-(d z)^2}$.", "fragment"),
+        _cell("code", RENDER, "subslide"),
+        _cell("md", "SKIPPED-CELL", "skip"),
+        _cell("code", "import matplotlib\nmatplotlib.use('Agg')\nimport matplotlib.pyplot as plt\n"
+                      "from IPython.display import display\nf, ax = plt.subplots(figsize=(2, 2)); ax.plot([0, 1]);\n"
+                      "display(f); plt.close(f)", "slide"),
+        _cell("md", "## Exercise\nWrite `double(x)`.", "slide"),
+        _cell("code", SOLUTION, "-", ["solution"]),
+        _cell("code", CHECK, "-", ["check"]),
+    ]
+    nb.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3", "language": "python"}
+    return nb
+
+
+def starts(nb):
+    return [i for i, c in enumerate(nb.cells) if slides.slide_type(c) in ("slide", "subslide")]
+
+
+def flipbook_data(text):
+    return [(count, data) for count, data, _, _ in slides.flipbooks(text)]
+
+
+def decode(uri):
+    assert uri.startswith("data:image/jpeg;base64,"), uri[:40]
+    return np.asarray(Image.open(io.BytesIO(base64.b64decode(uri.split(",", 1)[1]))).convert("RGB"))
+
+
+def run_notebook(nb, cwd):
+    """Execute with errors allowed; the error name of every cell (None where it ran)."""
+    from nbclient import NotebookClient
+
+    NotebookClient(nb, timeout=300, allow_errors=True, kernel_name="python3",
+                   resources={"metadata": {"path": str(cwd)}}).execute()
+    return [next((o.get("ename") for o in c.get("outputs", []) if o.get("output_type") == "error"), None)
+            if c.cell_type == "code" else None for c in nb.cells]
+
+
+def chromium():
+    exe = shutil.which("chromium") or shutil.which("chromium-browser") or shutil.which("google-chrome")
+    if exe is None:
+        pytest.fail("headless Chromium is needed to check that decks open offline and is not installed: "
+                    "apt-get install -y chromium (.ci/run installs it with the browser tests)")
+    return exe
+
+
+def offline_prefix():
+    """A command prefix that takes the network away: a fresh network namespace (unshare -n) as root."""
+    if shutil.which("unshare") and subprocess.run(["unshare", "-n", "true"], capture_output=True).returncode == 0:
+        return ["unshare", "-n"], []
+    # No namespaces here: send every request to a dead proxy and resolve no host name.
+    return [], ["--proxy-server=127.0.0.1:9", "--host-resolver-rules=MAP * ~NOTFOUND"]
+
+
+def dump_dom(url):
+    exe = chromium()
+    prefix, extra = offline_prefix()
+    with tempfile.TemporaryDirectory() as profile:
+        res = subprocess.run(prefix + [exe, *CHROMIUM_FLAGS, *extra, f"--user-data-dir={profile}", "--dump-dom", url],
+                             capture_output=True, text=True, timeout=180)
+    assert res.returncode == 0, res.stderr[-2000:]
+    return res.stdout
+
+
+def body_attrs(dom):
+    body = re.search(r"<body([^>]*)>", dom).group(1)
+    return dict(re.findall(r'(data-glfx-[\w-]+)="([^"]*)"', body))
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# Flipbooks
+# ---------------------------------------------------------------------------------------------------------------
+def _figure(controls, main=None):
+    def render(camera=None, **values):
+        img = np.zeros((64, 80, 4), np.uint8)
+        img[..., 3] = 255
+        for k, (name, v) in enumerate(sorted(values.items())):
+            if isinstance(v, tuple):
+                v = v[0]
+            img[..., k % 3] = int(round(sum(map(ord, v)) if isinstance(v, str) else float(v) * 20)) % 251
+        return img
+    return viewer.Figure(render, controls, main=main)
+
+
+@pytest.mark.parametrize("controls, main, expected", [
+    ([viewer.slider("density", 0.0, 2.0, 0.5)], None, 24),
+    ([viewer.int_slider("steps", 0, 5, 2), viewer.slider("x", 0, 1)], "steps", 6),
+    ([viewer.choice("mode", ["linear", "exp", "exp2"], "exp")], None, 3),
+    ([viewer.toggle("fog", True), viewer.slider("x", 0, 1)], "fog", 2),
+])
+def test_flipbook_holds_every_frame_of_the_sweep(controls, main, expected):
+    fig = _figure(controls, main)
+    text = flipbook.html(fig)
+    (count, data), = flipbook_data(text)
+    sweep = fig.sweep(flipbook.DEFAULT_FRAMES)
+    assert count == len(data["frames"]) == len(data["values"]) == len(sweep) == expected
+    assert data["values"] == [flipbook._jsonable(v) for v, _ in sweep]
+    for uri, (_, frame) in zip(data["frames"], sweep):
+        got = decode(uri).astype(int)
+        assert got.shape == frame[..., :3].shape
+        # JPEG is lossy: flat test frames come back within 6 levels on average
+        assert np.abs(got - frame[..., :3]).mean() < 6
+    # the still shown before the slider moves is the frame of the control's current value
+    (_, _, start, still), = slides.flipbooks(text)
+    assert still == data["frames"][start]
+    current = fig.values[fig.main]
+    if isinstance(current, float):
+        assert abs(sweep[start][0] - current) == min(abs(v - current) for v, _ in sweep)
+    else:
+        assert sweep[start][0] == current
+    assert "http:" not in text and "https:" not in text
+
+
+def test_flipbook_fits_its_budget_by_quality_then_size_never_by_frames():
+    rng = np.random.default_rng(7)
+    noise = rng.integers(0, 256, (256, 256, 4), dtype=np.uint8)
+    fig = viewer.Figure(lambda t, camera=None: np.roll(noise, int(t * 50), axis=1), [viewer.slider("t", 0, 1)])
+    big = flipbook.html(fig, 8, budget=50_000_000)
+    small = flipbook.html(fig, 8, budget=200_000)
+    (nb_, d_big), = flipbook_data(big)
+    (ns_, d_small), = flipbook_data(small)
+    assert nb_ == ns_ == 8
+    assert len(small) < len(big)
+    assert sum(len(u) for u in d_small["frames"]) <= 200_000 or decode(d_small["frames"][0]).shape[0] == 192
+
+
+def test_flipbook_refuses_bad_settings(monkeypatch):
+    fig = _figure([viewer.slider("t", 0, 1)])
+    with pytest.raises(ValueError, match="at least 2 frames"):
+        flipbook.html(fig, 1)
+    monkeypatch.setenv("GLFX_FLIPBOOK_FRAMES", "many")
+    with pytest.raises(ValueError, match="GLFX_FLIPBOOK_FRAMES"):
+        flipbook.html(fig)
+
+
+def test_figure_shows_a_flipbook_when_glfx_flipbook_is_set(monkeypatch):
+    fig = _figure([viewer.slider("t", 0, 1)])
+    monkeypatch.delenv("GLFX_FLIPBOOK", raising=False)
+    assert "glfx-flipbook" not in fig._repr_mimebundle_().get("text/html", "")
+    monkeypatch.setenv("GLFX_FLIPBOOK", "1")
+    assert 'class="glfx-flipbook"' in fig._repr_mimebundle_()["text/html"]
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# Decks
+# ---------------------------------------------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def deck(tmp_path_factory):
+    src = tmp_path_factory.mktemp("nb")
+    nb = tiny_notebook()
+    nbformat.write(nb, src / "tiny.ipynb")
+    out = tmp_path_factory.mktemp("slides")
+    log = io.StringIO()
+    decks = slides.build([src / "tiny.ipynb"], out, stream=log)
+    return {"nb": nb, "out": out, "info": decks[0], "html": (out / "tiny.html").read_text(), "log": log.getvalue()}
+
+
+def test_deck_builds_with_an_index_and_a_progress_bar(deck):
+    assert deck["info"]["path"].is_file()
+    index = (deck["out"] / "index.html").read_text()
+    assert 'href="tiny.html"' in index and "Tiny chapter" in index
+    assert re.search(r"slides \[#+\] 1/1 decks", deck["log"]), deck["log"]
+
+
+def test_deck_follows_the_notebook_order(deck):
+    text, nb = deck["html"], deck["nb"]
+    sections = [int(v) for v in re.findall(r'<section[^>]*data-glfx-cell="(\d+)"', text)]
+    # a slide opens two nested <section>s (slide, then its first subslide); a subslide opens one
+    seen = list(dict.fromkeys(sections))
+    assert seen == starts(nb)
+    marks = ["Tiny chapter", "The fog blend", "Inline too", "Sweep of t", "Exercise", "double"]
+    positions = [text.index(m) for m in marks]
+    assert positions == sorted(positions)
+    assert re.search(r'<div class="fragment"[^>]*data-glfx-cell="4"', text)
+
+
+def test_deck_hides_setup_and_skip_and_keeps_notes_for_the_speaker_view(deck):
+    text = deck["html"]
+    assert "SETUP-RAN" not in text and "an old value" not in text
+    assert "SKIPPED-CELL" not in text
+    notes = re.findall(r'<aside class="notes">(.*?)</aside>', text, re.S)
+    assert len(notes) == 1 and "SPEAKER-NOTE" in notes[0]
+    assert "SPEAKER-NOTE" not in re.sub(r'<aside class="notes">.*?</aside>', "", text, flags=re.S)
+    assert re.search(r'<script src="_static/reveal.js/plugin/notes/notes.js">', text)
+    assert (deck["out"] / "_static/reveal.js/plugin/notes/notes.js").is_file()
+
+
+def test_deck_loads_nothing_from_the_network(deck):
+    text = deck["html"]
+    assert slides.check_deck(deck["info"]["path"]) == []
+    for tag, attr, url in re.findall(r"<(script|link|img)\b[^>]*?\s(src|href)=\"([^\"]*)\"", text):
+        assert not re.match(r"(https?:)?//", url), f"<{tag} {attr}={url}>"
+    assert not re.search(r"url\(\s*['\"]?(https?:)?//", text)
+    for banned in ("require.js", "jquery", "mermaid", "unpkg.com", "cdnjs", "cdn.jsdelivr", "fonts.googleapis"):
+        assert banned not in text.lower(), banned
+    # every image is embedded
+    for src in re.findall(r'<img[^>]*\ssrc="([^"]*)"', text):
+        assert src.startswith("data:image/"), src[:60]
+    assert text.count("data:image/png;base64,") >= 1  # the matplotlib figure
+
+
+def test_offline_check_catches_a_cdn(tmp_path):
+    page = tmp_path / "cdn.html"
+    page.write_text('<script src="https://unpkg.com/reveal.js@4.0.2/dist/reveal.js"></script>'
+                    '<link rel="stylesheet" href="//cdn.example/x.css"><img src="missing.png">'
+                    "<style>@import url(https://fonts.googleapis.com/css?family=X);</style>")
+    problems = slides.check_deck(page)
+    assert len([p for p in problems if p.startswith("remote URL")]) == 3
+    assert "missing local file missing.png" in problems
+
+
+def test_mathjax_is_local(deck):
+    text = deck["html"]
+    srcs = re.findall(r'<script[^>]*\ssrc="([^"]*MathJax[^"]*)"', text)
+    assert srcs == ["_static/mathjax/MathJax.js?config=TeX-AMS-MML_HTMLorMML-full,Safe"]
+    base = deck["out"] / "_static/mathjax"
+    for part in ("MathJax.js", "config/TeX-AMS-MML_HTMLorMML-full.js", "config/Safe.js", "extensions/Safe.js",
+                 "jax/output/HTML-CSS/fonts/STIX-Web/fontdata.js", "fonts/HTML-CSS/STIX-Web/woff"):
+        assert (base / part).exists(), part
+    assert r"$$C = f\,C_s + (1 - f)\,C_{fog}$$" in text
+
+
+def test_deck_flipbooks_have_all_their_frames_and_the_deck_fits(deck):
+    books = flipbook_data(deck["html"])
+    assert len(books) == 1
+    count, data = books[0]
+    assert count == len(data["frames"]) == flipbook.DEFAULT_FRAMES
+    assert data["control"] == "t"
+    first, last = decode(data["frames"][0]), decode(data["frames"][-1])
+    assert first[:, 64:, 0].mean() < 30 and last[:, 64:, 0].mean() > 200  # t = 0 vs t = 1
+    assert deck["info"]["bytes"] < slides.MAX_DECK_BYTES
+    assert "application/vnd.jupyter.widget" not in deck["html"]
+
+
+def test_shrink_keeps_every_frame(deck):
+    text = deck["html"]
+    smaller = slides.shrink(text, limit=len(text) // 2)
+    assert len(smaller) < len(text)
+    (count, data), = flipbook_data(smaller)
+    assert count == len(data["frames"]) == flipbook.DEFAULT_FRAMES and data["quality"] < 80
+    (_, _, start, still), = slides.flipbooks(smaller)
+    assert still == data["frames"][start]
+
+
+def test_deck_opens_offline_in_chromium_with_slides_notes_math_and_flipbooks(deck):
+    out, nb = deck["out"], deck["nb"]
+    text = deck["html"]
+    # drive every flipbook's slider to its last frame once the page has loaded, and record what the image shows
+    probe = text.replace("</body>", """<script>
+window.addEventListener("load", function () {
+  var ok = [];
+  document.querySelectorAll(".glfx-flipbook").forEach(function (root) {
+    var data = JSON.parse(root.querySelector(".glfx-flipbook-data").textContent);
+    var range = root.querySelector("input"), img = root.querySelector("img");
+    range.value = String(data.frames.length - 1);
+    range.dispatchEvent(new Event("input"));
+    ok.push(img.getAttribute("src") === data.frames[data.frames.length - 1] ? "flipped" : "stuck");
+  });
+  document.body.setAttribute("data-glfx-flipbooks", ok.join(","));
+});
+</script></body>""")
+    (out / "probe.html").write_text(probe)
+    dom = dump_dom((out / "probe.html").as_uri())
+    attrs = body_attrs(dom)
+    assert attrs.get("data-glfx-reveal") == "ready", attrs
+    assert int(attrs["data-glfx-slides"]) == len(starts(nb))
+    assert "notes" in attrs["data-glfx-plugins"].split(",")
+    assert attrs.get("data-glfx-mathjax") == "done", attrs
+    assert attrs.get("data-glfx-mathjax-errors") == ""
+    assert "data-glfx-errors" not in attrs, attrs
+    assert attrs.get("data-glfx-flipbooks") == "flipped"
+    # MathJax typeset both equations with its local STIX web fonts
+    assert len(re.findall(r'class="MathJax(?:_Display)?"', dom)) >= 2
+    assert "STIXMathJax_Main" in dom and "Math Processing Error" not in dom
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# Student editions
+# ---------------------------------------------------------------------------------------------------------------
+def _solution_statements(source):
+    """The solution's own lines: everything but def lines, docstrings, imports and blanks."""
+    import ast
+
+    tree = ast.parse(source)
+    keep = set()
+    for node in ast.walk(tree):
+        if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+            body = node.body[1:] if student._docstring(node) else node.body
+            for stmt in body:
+                keep.add(ast.unparse(stmt).splitlines()[0])
+        elif isinstance(node, (ast.Assign, ast.AnnAssign, ast.AugAssign)) and node in tree.body:
+            keep.add(ast.unparse(node).splitlines()[0])
+    return {k for k in keep if k.strip() and "NotImplementedError" not in k}
+
+
+def test_stub_keeps_signatures_and_drops_every_answer():
+    src = ('import numpy as np\n\n@np.vectorize\ndef fog_exp2(z, density=1.0):\n    """f for EXP2."""\n'
+           '    # the formula: exp(-(d z)^2)\n    return np.exp(-(density * z) ** 2)\n\nfog_color, f_half = (0.5, 0.5, 0.5), 0.5\n')
+    out = student.stub(src)
+    compile(out, "stub", "exec")
+    assert "def fog_exp2(z, density=1.0):" in out and "f for EXP2." in out and "import numpy as np" in out
+    assert "np.exp" not in out and "formula" not in out and "0.5" not in out
+    assert "fog_color = ..." in out and "f_half = ..." in out
+    ns = {}
+    with pytest.raises(NotImplementedError):
+        exec(out, ns)
+    with pytest.raises(NotImplementedError):
+        ns["fog_exp2"](1.0)
+
+
+def test_student_edition_fails_its_checks_and_the_original_passes(tmp_path):
+    nb = tiny_notebook()
+    nb.cells = [c for c in nb.cells if c.cell_type == "code" and "viewer.Figure" not in c.source]
+    nbformat.write(nb, tmp_path / "ex.ipynb")
+    written = student.build([tmp_path / "ex.ipynb"], tmp_path / "student")
+    stud = nbformat.read(written[0], as_version=4)
+    text = json.dumps(stud.cells)
+    assert "return 2 * x" not in text and "double(21)" not in text
+    assert [c.source for c in stud.cells if "check" in student.tags(c)] == [CHECK]
+    assert not student.solution_cells(stud)
+
+    errors_original = run_notebook(nbformat.read(tmp_path / "ex.ipynb", as_version=4), tmp_path)
+    errors_student = run_notebook(stud, tmp_path)
+    checks = [i for i, c in enumerate(stud.cells) if "check" in student.tags(c)]
+    assert all(e is None for e in errors_original), errors_original
+    # the setup cell already set answer = 42: the stub must not let that old value pass the check
+    assert [errors_student[i] for i in checks] == ["NotImplementedError"]
+
+
+REAL = sorted((ROOT / "notebooks").glob("*.ipynb"))
+
+
+@pytest.mark.parametrize("path", REAL, ids=[p.name for p in REAL])
+def test_student_edition_of_each_chapter_holds_no_solution(path, tmp_path):
+    nb = nbformat.read(path, as_version=4)
+    stud = student.student_edition(nb)
+    nbformat.validate(stud)
+    assert len(stud.cells) == len(nb.cells)
+    text = "\n".join(c.source for c in stud.cells if c.cell_type == "code")
+    for cell in student.solution_cells(nb):
+        for line in _solution_statements(cell.source):
+            assert line not in text, f"{path.name}: solution line {line!r} is still in the student edition"
+    for a, b in zip(nb.cells, stud.cells):
+        if "check" in student.tags(a):
+            assert a.source == b.source
+        if "solution" in student.tags(a):
+            compile(b.source, path.name, "exec")
+
+
+FIRST = [p for p in REAL if p.name == "00_introduction.ipynb"]
+
+
+@pytest.mark.parametrize("path", FIRST, ids=[p.name for p in FIRST])
+def test_real_chapter_deck_builds_offline_and_its_student_checks_fail(path, tmp_path):
+    decks = slides.build([path], tmp_path / "slides", stream=io.StringIO())
+    info = decks[0]
+    text = info["path"].read_text()
+    nb = nbformat.read(path, as_version=4)
+    assert slides.check_deck(info["path"]) == []
+    assert info["bytes"] < slides.MAX_DECK_BYTES
+    assert list(dict.fromkeys(int(v) for v in re.findall(r'<section[^>]*data-glfx-cell="(\d+)"', text))) == starts(nb)
+    for count, data in flipbook_data(text):
+        assert count == len(data["frames"]) >= 2
+    attrs = body_attrs(dump_dom(info["path"].as_uri()))
+    assert attrs.get("data-glfx-reveal") == "ready" and attrs.get("data-glfx-mathjax") == "done", attrs
+    assert "data-glfx-errors" not in attrs, attrs
+
+    checks = [i for i, c in enumerate(nb.cells) if "check" in student.tags(c)]
+    if checks:
+        stud = student.student_edition(nb)
+        errors = run_notebook(stud, path.parent)
+        assert all(errors[i] is not None for i in checks), [(i, errors[i]) for i in checks]
