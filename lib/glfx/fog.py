@@ -483,3 +483,53 @@ class FogDemo:
                                culled=culled, cutoff=rep.cutoff if fg is not None else math.inf, lines=text)
         return np.concatenate([frame, plot], axis=1)
 
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# The fog factor as an image, and the eye-plane minus radial heat-map
+# ---------------------------------------------------------------------------------------------------------------
+def gpu_fog_factor(renderer: scene.Renderer, objects, camera: scene.Camera, fg: scene.Fog, *,
+                   extra=None) -> np.ndarray:
+    """The GPU's fog factor per pixel, (H, W) floats: white unlit surfaces under black fog; NaN where nothing is."""
+    black = scene.Fog(fg.mode, color=(0, 0, 0, 1), density=fg.density, start=fg.start, end=fg.end,
+                      coordinate=fg.coordinate, per_vertex=fg.per_vertex, height=fg.height)
+    renderer.clear((0, 0, 0, 0))
+    renderer.draw(objects, camera, (), extra=extra, label=f"fog factor ({fg.coordinate})",
+                  state=scene.RenderState(lighting=False, color_override=(1, 1, 1, 1), fog=black))
+    img = renderer.read()
+    f = img[..., 0] / 255.0
+    f[img[..., 3] == 0] = np.nan
+    return f
+
+
+_LUTS: dict[str, np.ndarray] = {}
+
+
+def heat_image(values, vmax, *, cmap="magma", legend=True, label="f(eye) - f(radial)") -> np.ndarray:
+    """Values in [0, vmax] as an RGBA uint8 heat-map (NaN grey), with a colour bar strip on the right."""
+    from matplotlib import colormaps
+
+    if not (math.isfinite(vmax) and vmax > 0):
+        raise ValueError(f"vmax must be a positive number, got {vmax!r}")
+    lut = _LUTS.get(cmap)
+    if lut is None:
+        lut = _LUTS[cmap] = (colormaps[cmap](np.linspace(0, 1, 256)) * 255).round().astype(np.uint8)
+    v = np.asarray(values, np.float64)
+    idx = np.clip(np.nan_to_num(v / vmax, nan=0.0) * 255, 0, 255).astype(np.intp)
+    img = lut[idx]
+    img[~np.isfinite(v)] = (60, 60, 64, 255)
+    if not legend:
+        return img
+    h = img.shape[0]
+    bar = np.full((h, 110, 4), 255, np.uint8)
+    ramp = lut[np.linspace(255, 0, h - 40).astype(np.intp)]
+    bar[20:h - 20, 8:30] = ramp[:, None, :]
+    from PIL import Image, ImageDraw
+
+    pil = Image.fromarray(bar)
+    draw = ImageDraw.Draw(pil)
+    font = CurvePlot._font()
+    draw.text((34, 14), f"{vmax:.3g}", fill=(0, 0, 0, 255), font=font)
+    draw.text((34, h - 30), "0", fill=(0, 0, 0, 255), font=font)
+    draw.multiline_text((34, h // 2 - 14), label.replace(" - ", "\n- "), fill=(0, 0, 0, 255), font=font)
+    return np.concatenate([img, np.asarray(pil)], axis=1)

@@ -1,0 +1,57 @@
+"""Chapter 01 fog: the figure's frame cost at 512 x 512 (render + readback + f(z) panel + JPEG), and its variants."""
+from __future__ import annotations
+
+import numpy as np
+
+from common import frame_row, table, time_frames
+
+TARGET_MS = 10.0
+FRAMES = 200
+
+
+def main() -> None:
+    from glfx import fog, viewer
+
+    demo = fog.FogDemo(size=(512, 512))
+    fig = viewer.Figure(demo.render, demo.controls(), main="density")   # the notebook's figure, as built there
+    densities = np.linspace(0.02, 0.3, FRAMES)
+    turns = np.linspace(-40, 40, FRAMES)
+
+    def sweep(name, **values):
+        """A slider (density) or the camera (turn) moving every frame, through the figure's render function."""
+        i = [0]
+
+        def frame():
+            k = i[0] % FRAMES
+            i[0] += 1
+            moving = {"turn": turns[k]} if name == "turn" else {"density": float(densities[k])}
+            viewer.encode_jpeg(fig.render_direct(**values, **moving))
+
+        return frame
+
+    cases = [
+        ("fog figure: density slider (EXP2)", "density", {}),
+        ("fog figure: camera turning (EXP2)", "turn", {}),
+        ("fog figure: culling on, pixel count", "density", {"cull": True}),
+        ("fog figure: per vertex, 80 x 80 floor", "turn", {"per_vertex": True, "fine_floor": True}),
+        ("fog figure: radial distance", "turn", {"distance": "radial"}),
+        ("fog figure: height fog", "density", {"distance": "height", "mode": "GL_EXP"}),
+    ]
+    rows = []
+    for label, moving, values in cases:
+        ms = time_frames(sweep(moving, **values), n=FRAMES)
+        rows.append(frame_row(label, ms, TARGET_MS))
+
+    def render_only():
+        demo.render(panel=False, turn=0.0)
+        demo.renderer.ctx.finish()
+
+    ms = time_frames(render_only, n=FRAMES)
+    rows.append(frame_row("fog scene alone (render + readback)", ms, TARGET_MS))
+    table(f"01 fog: frame cost, {FRAMES} frames at 512x512 render + 384x512 f(z) panel, JPEG included "
+          f"(target: median <= {TARGET_MS:g} ms on 2 CPU cores, llvmpipe)",
+          rows, ("figure", "median ms", "p95 ms", "target ms", "within"))
+
+
+if __name__ == "__main__":
+    main()
