@@ -405,10 +405,13 @@ def test_student_edition_of_each_chapter_holds_no_solution(path, tmp_path):
     stud = student.student_edition(nb)
     nbformat.validate(stud)
     assert len(stud.cells) == len(nb.cells)
-    text = "\n".join(c.source for c in stud.cells if c.cell_type == "code")
-    for cell in student.solution_cells(nb):
-        for line in _solution_statements(cell.source):
-            assert line not in text, f"{path.name}: solution line {line!r} is still in the student edition"
+    whole = "\n".join(c.source for c in stud.cells)
+    for a, b in zip(nb.cells, stud.cells):
+        if "solution" not in student.tags(a):
+            continue
+        assert a.source.strip() not in whole
+        for line in _solution_statements(a.source):  # the same line may occur in other cells; not in the stub
+            assert line not in b.source, f"{path.name}: solution line {line!r} is still in the student edition"
     for a, b in zip(nb.cells, stud.cells):
         if "check" in student.tags(a):
             assert a.source == b.source
