@@ -48,8 +48,25 @@ class Face:
         object.__setattr__(self, "writemask", _check_int("write mask", self.writemask, 0, 0xFFFFFFFF) & 0xFFFFFFFF)
 
 
+_INT = None
+
+
+def _get_int(gl, e) -> int:
+    """glGetIntegerv through PyOpenGL's raw binding (no wrapper: state() is called several times a frame)."""
+    global _INT
+    if _INT is None:
+        import ctypes
+
+        from OpenGL.raw.GL.VERSION.GL_1_0 import glGetIntegerv as raw
+
+        _INT = (raw, (ctypes.c_int * 16)())
+    raw, buf = _INT
+    raw(e, buf)
+    return int(buf[0])
+
+
 def _read_face(gl, back: bool) -> Face:
-    g = lambda e: int(gl.glGetIntegerv(e))  # noqa: E731
+    g = lambda e: _get_int(gl, e)  # noqa: E731
     pre = "GL_STENCIL_BACK_" if back else "GL_STENCIL_"
     get = lambda name: g(getattr(gl, pre + name))  # noqa: E731
     names = {v: k for k, v in enums.COMPARE_FUNCS.items()}
@@ -69,7 +86,7 @@ def current() -> dict:
         "enabled": bool(gl.glIsEnabled(gl.GL_STENCIL_TEST)),
         "front": _read_face(gl, back=False),
         "back": _read_face(gl, back=True),
-        "clear": int(gl.glGetIntegerv(gl.GL_STENCIL_CLEAR_VALUE)),
+        "clear": _get_int(gl, gl.GL_STENCIL_CLEAR_VALUE),
     }
 
 
