@@ -404,3 +404,12 @@ def test_fog_demo_figure_renders_and_reacts_to_its_controls():
     assert demo.last_report.draws_skipped >= 1 and demo.last_report.pixels_saved is not None
     with pytest.raises(ValueError):
         fig.set(mode="GL_LINEAR", start=5.0, end=5.0)   # the render refuses end == start: the error is shown
+
+
+def test_huge_arguments_clamp_without_warnings():
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        np.testing.assert_array_equal(fog.fog_factor([1e300, -1e300], "exp2", density=10.0), [0.0, 0.0])
+        np.testing.assert_array_equal(fog.fog_factor([-1e300, 1e300], "exp", density=10.0), [1.0, 0.0])

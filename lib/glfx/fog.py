@@ -14,6 +14,7 @@ The GPU side lives in shaders/fog.glsl and scene.Fog (glEnable(GL_FOG) + glFog*)
 from __future__ import annotations
 
 import math
+import weakref
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -66,12 +67,13 @@ def fog_factor(distance, mode, *, density=1.0, start=0.0, end=1.0) -> np.ndarray
         raise ValueError(f"fog distance must be numbers, got {distance!r}") from None
     if not np.all(np.isfinite(z)):
         raise ValueError("fog distance must be finite numbers (found NaN or infinity)")
-    if mode == "linear":
-        f = (end - z) / (end - start)
-    elif mode == "exp":
-        f = np.exp(-(density * z))
-    else:
-        f = np.exp(-((density * z) ** 2))
+    with np.errstate(over="ignore"):     # huge arguments overflow to inf, and clamp to 0 or 1 as they should
+        if mode == "linear":
+            f = (end - z) / (end - start)
+        elif mode == "exp":
+            f = np.exp(-(density * z))
+        else:
+            f = np.exp(-((density * z) ** 2))
     return np.clip(f, 0.0, 1.0)
 
 
@@ -182,6 +184,7 @@ def cutoff_distance(mode, *, density=1.0, start=0.0, end=1.0, threshold=THRESHOL
     return math.sqrt(-math.log(t)) / density
 
 
+_QUERIES: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()   # renderer -> its samples query
 _SPHERES: dict[int, tuple] = {}   # mesh -> local sphere
 _PLACED: dict[int, tuple] = {}    # object -> world sphere for its current model matrix
 
@@ -264,7 +267,9 @@ def shaded_pixels(renderer: scene.Renderer, objects, camera: scene.Camera, *, st
         return 0
     base = state or scene.RenderState()
     masked = base.but(color_mask=(False, False, False, False), blend=None, fog=None, lighting=False)
-    query = renderer.ctx.query(samples=True)
+    query = _QUERIES.get(renderer)
+    if query is None:                        # one occlusion query per renderer, reused every frame
+        query = _QUERIES[renderer] = renderer.ctx.query(samples=True)
     with query:
         renderer.draw(objects, camera, (), extra=extra, state=masked, label=label)
     return int(query.samples)
