@@ -1,6 +1,8 @@
 """Chapter 01 fog: the figure's frame cost at 512 x 512 (render + readback + f(z) panel + JPEG), and its variants."""
 from __future__ import annotations
 
+import os
+
 import numpy as np
 
 from common import frame_row, table, time_frames
@@ -40,17 +42,25 @@ def main() -> None:
     rows = []
     for label, moving, values in cases:
         ms = time_frames(sweep(moving, **values), n=FRAMES)
-        rows.append(frame_row(label, ms, TARGET_MS))
+        rows.append(_row(label, ms))
 
     def render_only():
         demo.render(panel=False, turn=0.0)
         demo.renderer.ctx.finish()
 
     ms = time_frames(render_only, n=FRAMES)
-    rows.append(frame_row("fog scene alone (render + readback)", ms, TARGET_MS))
+    rows.append(_row("fog scene alone (render + readback)", ms))
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     table(f"01 fog: frame cost, {FRAMES} frames at 512x512 render + 384x512 f(z) panel, JPEG included "
-          f"(target: median <= {TARGET_MS:g} ms on 2 CPU cores, llvmpipe)",
-          rows, ("figure", "median ms", "p95 ms", "target ms", "within"))
+          f"(target: median <= {TARGET_MS:g} ms on 2 CPU cores, llvmpipe; load average {load:.1f} "
+          f"on {os.cpu_count()} cores)",
+          rows, ("figure", "median ms", "p95 ms", "best ms", "target ms", "within"))
+
+
+def _row(name, ms):
+    """frame_row with the best frame added: on a shared machine the median also measures the neighbours."""
+    name, med, p95, target, ok = frame_row(name, ms, TARGET_MS)
+    return (name, med, p95, float(np.min(ms)), target, ok)
 
 
 if __name__ == "__main__":
