@@ -147,15 +147,15 @@ class ReflectionScene:
 
 
 def reflection_scene(floor_size: float = 3.0, sink: float = 0.0) -> ReflectionScene:
-    """A checkered mirror floor (y = 0) with a sphere (lowered by sink into the floor), a cube and a torus."""
+    """A checkered mirror floor (y = 0) with a sphere, a cube and a torus (lowered by sink into the floor)."""
     floor = scene.Object(meshes.floor(floor_size), material=scene.Material((1, 1, 1, 1), specular=0.2),
                          texture=scene.checker(6), name="floor")
     objs = [
-        scene.Object(meshes.sphere(0.45, 24, 48), T.translate(-0.8, 0.55 - sink, 0.3),
+        scene.Object(meshes.sphere(0.45, 24, 48), T.translate(-0.8, 0.55, 0.3),
                      scene.Material((0.85, 0.25, 0.2, 1.0), specular=0.5), name="sphere"),
         scene.Object(meshes.cube(0.7), T.translate(0.3, 0.5, -0.7) @ T.rotate(30, (0, 1, 0)) @ T.rotate(20, (1, 0, 0)),
                      scene.Material((0.25, 0.55, 0.85, 1.0)), name="cube"),
-        scene.Object(meshes.torus(0.4, 0.14, 48, 24), T.translate(0.85, 0.75, 0.55) @ T.rotate(60, (1, 0, 0)),
+        scene.Object(meshes.torus(0.4, 0.14, 48, 24), T.translate(0.85, 0.75 - sink, 0.55) @ T.rotate(60, (1, 0, 0)),
                      scene.Material((0.95, 0.75, 0.2, 1.0)), name="torus"),
     ]
     return ReflectionScene(objs, floor, scene.Camera.orbit(-25, 24, 5.0, (0, 0.25, 0)),
@@ -367,9 +367,10 @@ def draw_facing_mirrors(renderer: scene.Renderer, objects, mirrors, camera, ligh
 # Figures
 # ---------------------------------------------------------------------------------------------------------------
 FOG_CHOICES = ("off", "eye-plane", "radial (path length)")
+FOG_COLOR = (0.72, 0.76, 0.82)
 
 
-def _fog(choice, density, color):
+def _fog(choice, density, color=FOG_COLOR):
     if choice not in FOG_CHOICES:
         raise ValueError(f"unknown fog choice {choice!r}; valid: {', '.join(FOG_CHOICES)}")
     if choice == "off":
@@ -382,16 +383,16 @@ def floor_figure_render(size=(512, 512)):
     rd = scene.Renderer(size)
     sc = reflection_scene()
     models = {id(o): o.model.copy() for o in sc.everything}
-    sphere = sc.objects[0]
+    sinking = sc.objects[2]   # the torus
 
     def render(flip_culling=True, mirror_lights=True, clip=True, stencil_on=True, reflectivity=0.5, sink=0.0,
                mirror_size=3.0, fog="off", fog_density=0.12, order="objects first", camera=None):
         if not 0.5 <= float(mirror_size) <= 8:
             raise ValueError(f"mirror_size must be in [0.5, 8], got {mirror_size}")
-        sphere.model = T.translate(0, -float(sink), 0) @ models[id(sphere)]
+        sinking.model = T.translate(0, -float(sink), 0) @ models[id(sinking)]
         s = float(mirror_size) / 3.0
         sc.floor.model = T.scale(s, 1.0, s) @ models[id(sc.floor)]
-        f = _fog(fog, fog_density, sc.background[:3])
+        f = _fog(fog, fog_density)
         bg = f.color if f is not None else sc.background
         return draw_reflected_frame(rd, sc.everything, Mirror.of(sc.floor), camera or sc.camera, sc.lights,
                                     flip_culling=flip_culling, mirror_lights=mirror_lights, clip=clip,
@@ -428,10 +429,48 @@ def facing_figure_render(size=(512, 512)):
     mirrors = facing_mirrors()
 
     def render(depth=3, reflectivity=0.85, fog="off", fog_density=0.1, camera=None):
-        f = _fog(fog, fog_density, sc.background[:3])
+        f = _fog(fog, fog_density)
         bg = f.color if f is not None else sc.background
         return draw_facing_mirrors(rd, sc.everything, mirrors, camera or FACING_CAMERA, sc.lights, depth=depth,
                                    reflectivity=reflectivity, fog=f, background=bg)
 
     render.renderer, render.scene, render.mirrors = rd, sc, mirrors
     return render
+
+
+def floor_figure_controls() -> list:
+    """The main figure's controls: reflectivity, one switch per trick, the sinking sphere, mirror size, fog."""
+    from . import viewer as V
+
+    return [V.slider("reflectivity", 0.0, 1.0, 0.5, 0.01),
+            V.toggle("flip_culling", True, "flip culling (glFrontFace(GL_CW))"),
+            V.toggle("mirror_lights", True, "mirror the lights"),
+            V.toggle("clip", True, "clip below the mirror (gl_ClipDistance)"),
+            V.toggle("stencil_on", True, "limit to the mirror (stencil)"),
+            V.slider("sink", -0.2, 0.6, 0.0, 0.01, "torus sinks into the floor by"),
+            V.slider("mirror_size", 0.8, 3.0, 3.0, 0.05, "mirror size"),
+            V.choice("fog", FOG_CHOICES, "off"),
+            V.slider("fog_density", 0.0, 0.5, 0.12, 0.01, "fog density (GL_EXP)"),
+            V.choice("order", ORDERS, "objects first", "drawing order")]
+
+
+def tilted_figure_controls() -> list:
+    """The tilted-mirror figure's controls."""
+    from . import viewer as V
+
+    return [V.slider("tilt", -40.0, 40.0, 15.0, 0.5, "tilt (degrees, + leans back)"),
+            V.slider("reflectivity", 0.0, 1.0, 0.75, 0.01),
+            V.toggle("flip_culling", True, "flip culling from det(M)"),
+            V.toggle("mirror_lights", True, "mirror the lights"),
+            V.toggle("clip", True, "clip at the mirror"),
+            V.toggle("stencil_on", True, "limit to the mirror (stencil)")]
+
+
+def facing_figure_controls() -> list:
+    """The facing-mirrors figure's controls."""
+    from . import viewer as V
+
+    return [V.int_slider("depth", 0, 6, 3, 1, "recursion depth"),
+            V.slider("reflectivity", 0.0, 1.0, 0.85, 0.01),
+            V.choice("fog", FOG_CHOICES, "off"),
+            V.slider("fog_density", 0.0, 0.4, 0.1, 0.01, "fog density (GL_EXP)")]
