@@ -503,7 +503,7 @@ def tree_texture(size=128) -> np.ndarray:
 def disc_texture(size=64, color=(1.0, 0.8, 0.3), softness=0.5) -> np.ndarray:
     """A round puff: colour with alpha falling off from the centre; straight (not premultiplied), black outside."""
     y, x = (np.mgrid[0:size, 0:size] + 0.5) / size
-    r = np.hypot(x - 0.5, y - 0.5) / 0.5
+    r = np.hypot(x - 0.5, y - 0.5) / 0.4   # the disc fills 80 % of the texture; a transparent margin around
     a = np.clip((1 - r) / max(softness, 1e-6), 0, 1)
     rgb = np.where(a[..., None] > 0, np.array(color, float), 0.0)
     return to_uint8(np.dstack([rgb * np.ones_like(a)[..., None], a]))
@@ -825,13 +825,12 @@ class GlassDemo:
             raise ValueError(f"unknown view {view!r}; valid: {', '.join(GLASS_VIEWS)}")
         if view == "frame":
             return self.frame(alpha, order, translucent_last, depth_write, additive, intersecting, camera)
+        if view == "weighted OIT":
+            return self.oit(alpha, intersecting, camera)
         _, ref = self.reference(alpha, intersecting, camera)
         if view == "reference":
             return to_uint8(ref)
-        img = (self.oit(alpha, intersecting, camera) if view == "weighted OIT" else
-               self.frame(alpha, order, translucent_last, depth_write, False, intersecting, camera))
-        if view == "weighted OIT":
-            return img
+        img = self.frame(alpha, order, translucent_last, depth_write, False, intersecting, camera)
         return heat(error_map(img, ref), 48.0)
 
     def wrong_pixels(self, threshold=8.0, **settings) -> int:
