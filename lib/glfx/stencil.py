@@ -453,13 +453,14 @@ def planar_shadow_y(direction, y: float = 0.0):
 
 
 def chapter_scene(floor_size: float = 3.0):
-    """The demo scene on a smaller floor (so reflections and shadows would spill) with lighter meshes (fast frames)."""
+    """The demo scene on a smaller floor (so reflections and shadows would spill), lighter meshes, a closer camera."""
     from . import meshes, scene as S
 
     sc = S.demo_scene(floor_size=floor_size)
     lighter = {"sphere": meshes.sphere(0.5, 24, 48), "torus": meshes.torus(0.45, 0.16, 48, 24)}
     for obj in sc.objects:
         obj.mesh = lighter.get(obj.name, obj.mesh)
+    sc.camera = S.Camera.orbit(20, 28, 5.6, target=(0.0, 0.3, 0.0))
     return sc
 
 
@@ -566,17 +567,23 @@ class Scenario:
 
     def render(self, step: int = 5, use_stencil: bool = True, color_mask: bool = True,
                plain_stencil_pass: bool = True, shadow_incr: bool = True, camera=None) -> np.ndarray:
-        """The figure's frame: colour and stencil buffers side by side after the chosen step."""
+        """The figure's frame after the chosen step: colour, and beside it stencil (top) over depth (bottom)."""
         self.draw(int(step), camera=camera, use_stencil=use_stencil, color_mask=color_mask,
                   plain_stencil_pass=plain_stencil_pass, shadow_incr=shadow_incr)
         t = self.renderer.target
-        return side_by_side(t.read(), stencil_image(t.read_stencil(), vmax=2))
+        color = t.read()
+        color[..., 3] = 255
+        h = color.shape[0]
+        small = (slice(None, None, 2), slice(None, None, 2))
+        column = np.vstack([stencil_image(t.read_stencil()[small], vmax=2), depth_image(t.read_depth()[small])])[:h]
+        return side_by_side(color, column)
 
     def controls(self) -> list:
         """The figure's controls: the step, and one switch per precaution."""
         from . import viewer as V
 
-        return [V.int_slider("step", 1, 5, 5), V.toggle("use_stencil", True, "stencil test in steps 2 and 4"),
+        return [V.int_slider("step", 1, 5, 5, label="step (colour | stencil over depth)"),
+                V.toggle("use_stencil", True, "stencil test in steps 2 and 4"),
                 V.toggle("color_mask", True, "colour mask in step 1 (glDrawBuffer(GL_NONE))"),
                 V.toggle("plain_stencil_pass", True, "step 1 without depth test or lighting"),
                 V.toggle("shadow_incr", True, "INCR in step 4 (no double blending)")]
