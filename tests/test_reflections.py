@@ -205,31 +205,55 @@ def test_unflipped_culling_loses_the_front_faces():
     assert behind.mean() > 0.95, f"only {behind.mean():.0%} of the pixels show the far faces"
 
 
-def test_no_reflected_pixel_outside_the_mirror_with_the_stencil():
-    r = scene.Renderer((128, 128))
-    sc = R.reflection_scene(floor_size=1.2)
-    mirror = R.Mirror.of(sc.floor)
-    cam = scene.Camera.orbit(-25, 24, 5.0, (0, 0.25, 0))
-    kw = dict(reflectivity=1.0, show_mirror=False, real=False, background=BG)
-    spill = _drawn(R.draw_reflected_frame(r, sc.everything, mirror, cam, sc.lights, use_stencil=False, **kw))
-    held = _drawn(R.draw_reflected_frame(r, sc.everything, mirror, cam, sc.lights, use_stencil=True, **kw))
-    # the mirror's footprint from its projected corners (a convex quad), with 1 px of tolerance at its edges
-    corners = np.array([[-0.6, 0, -0.6], [0.6, 0, -0.6], [0.6, 0, 0.6], [-0.6, 0, 0.6]])
-    px = _pixels(cam, (128, 128), corners)
-    ys, xs = np.mgrid[0:128, 0:128] + 0.5
-    inside_grown = np.ones((128, 128), bool)
-    e0, e1 = px[1] - px[0], px[2] - px[1]
-    sign = np.sign(e0[0] * e1[1] - e0[1] * e1[0])
+def _footprint(camera, size, obj, grow=1.0):
+    """Pixels within grow px of a flat 4-vertex mirror's projected outline (a convex quad), from numpy."""
+    px = _pixels(camera, size, T.apply(obj.model, obj.mesh.positions.astype(float)))
+    c = px.mean(0)
+    px = px[np.argsort(np.arctan2(px[:, 1] - c[1], px[:, 0] - c[0]))]   # around the centre
+    ys, xs = np.mgrid[0:size[1], 0:size[0]] + 0.5
+    inside = np.ones((size[1], size[0]), bool)
     for i in range(4):
         a, b = px[i], px[(i + 1) % 4]
         e = b - a
-        dist = sign * (e[0] * (ys - a[1]) - e[1] * (xs - a[0])) / np.linalg.norm(e)
-        inside_grown &= dist >= -1.0
+        side = (e[0] * (c[1] - a[1]) - e[1] * (c[0] - a[0]))          # the centre's side of this edge
+        dist = np.sign(side) * (e[0] * (ys - a[1]) - e[1] * (xs - a[0])) / np.linalg.norm(e)
+        inside &= dist >= -grow
+    return inside
+
+
+@pytest.mark.parametrize("kind", ["floor", "tilted"])
+def test_no_reflected_pixel_outside_the_mirror_with_the_stencil(kind):
+    size = (128, 128)
+    r = scene.Renderer(size)
+    if kind == "floor":
+        sc = R.reflection_scene(floor_size=1.2)
+        mirror, objects = R.Mirror.of(sc.floor), sc.everything
+        cam = scene.Camera.orbit(-25, 24, 5.0, (0, 0.25, 0))
+    else:
+        sc = R.reflection_scene()
+        mirror = R.standing_mirror(tilt=20, width=1.2, height=0.9)
+        objects = [*sc.everything, *mirror.surface]
+        cam = R.TILTED_CAMERA
+    kw = dict(reflectivity=1.0, show_mirror=False, real=False, background=BG)
+    spill = _drawn(R.draw_reflected_frame(r, objects, mirror, cam, sc.lights, use_stencil=False, **kw))
+    held = _drawn(R.draw_reflected_frame(r, objects, mirror, cam, sc.lights, use_stencil=True, **kw))
+    inside_grown = _footprint(cam, size, mirror.surface[0], grow=1.0)   # 1 px of tolerance at the edges
     assert held.sum() > 100, "some reflection must show inside the mirror"
     assert (spill & ~inside_grown).sum() > 100, "without the stencil the reflection must spill (else no test)"
     assert (held & ~inside_grown).sum() == 0, "a reflected pixel outside the mirror with the stencil on"
-    stencil_img = r.target.read_stencil()
-    assert np.array_equal(held, held & (stencil_img == 1))
+    assert np.array_equal(held, held & (r.target.read_stencil() == 1))
+
+
+def test_the_between_hook_comes_after_the_mirror_and_before_the_objects():
+    r = scene.Renderer((32, 32))
+    sc = R.reflection_scene()
+    seen = []
+    R.draw_reflected_frame(r, sc.everything, R.Mirror.of(sc.floor), sc.camera, sc.lights,
+                           between=lambda rd: seen.append(list(rd.log)), read=False)
+    assert seen == [["1 mirror -> stencil (ALWAYS, REPLACE 1)",
+                     "2 reflection through the mirror matrix (stencil EQUAL 1)",
+                     "3 mirror blended (reflectivity 0.50)"]]
+    assert r.log[-1] == "5 real objects"
 
 
 def test_clipping_keeps_the_reflection_behind_the_mirror():
