@@ -1,6 +1,9 @@
 """Chapter 03 frame cost: the shadow figure's render function at 512x512, readback and JPEG encode included."""
 from __future__ import annotations
 
+import os
+import time
+
 from common import frame_row, table, time_frames
 
 TARGET_MS = 10.0  # issue 5: median 10 ms or less on 2 CPU cores with llvmpipe
@@ -16,17 +19,20 @@ def main(n: int = 200) -> None:
     cases = [
         ("03 shadows figure: all tricks on", defaults),
         ("03 shadows figure: point light", {**defaults, "light": "point"}),
-        ("03 shadows figure: every trick off", {**defaults, "fix_w": True, "zfight": "none", "stencil_floor": False,
-                                                "stencil_once": False, "skip_behind": False}),
+        ("03 shadows figure: every trick off", {**defaults, "zfight": "none", "stencil_floor": False,
+                                                "stencil_once": False, "skip_behind": False, "cull_back": False}),
         ("03 shadows figure: translucent", {**defaults, "style": "translucent"}),
     ]
     rows = []
     for name, values in cases:
-        ms = time_frames(lambda: viewer.encode_jpeg(render(**values)), n=n)
-        rows.append(frame_row(name, ms, TARGET_MS))
-    tris = r.stats["triangles"]
-    table(f"Chapter 03 shadows, 512x512, {n} frames, {tris} triangles a frame ({gpu.info().get('renderer', '?')})",
-          rows, ("figure", "median ms", "p95 ms", "target ms", "within"))
+        cpu = time.process_time()
+        ms = time_frames(lambda: viewer.encode_jpeg(render(**values)), n=n, warmup=10)
+        cpu_ms = (time.process_time() - cpu) * 1000 / (n + 10)   # all threads of this process, llvmpipe's included
+        rows.append((*frame_row(name, ms, TARGET_MS), cpu_ms))
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+    table(f"Chapter 03 shadows, 512x512, {n} frames, {r.stats['triangles']} triangles a frame, "
+          f"{gpu.info().get('renderer', '?')}, {os.cpu_count()} CPUs, load average {load:.1f} at the end",
+          rows, ("figure", "median ms", "p95 ms", "target ms", "within", "CPU ms/frame"))
 
 
 if __name__ == "__main__":
