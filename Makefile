@@ -38,9 +38,13 @@ clean:
 	rm -rf build .pytest_cache
 
 # Instructor editions: offline reveal.js decks (build/slides/index.html) and student notebooks (build/student/)
-.PHONY: slides student
+.PHONY: slides student present
 slides: $(STAMP)
 	$(BIN)/python tools/slides.py notebooks --out build/slides
 
 student: $(STAMP)
 	$(BIN)/python tools/student.py notebooks --out build/student
+
+# the decks on 127.0.0.1 for reveal's speaker view (S), which browsers refuse to file:// pages
+present: $(STAMP)
+	$(BIN)/python tools/slides.py --serve --out build/slides

@@ -343,6 +343,75 @@ window.addEventListener("load", function () {
     assert "STIXMathJax_Main" in dom and "Math Processing Error" not in dom
 
 
+SPEAKER_PROBE = """<script>
+window.addEventListener("load", function () { setTimeout(function () {
+  var log = [], open = window.open, popup = null;
+  window.open = function () { popup = open.apply(window, arguments); return popup; };
+  window.addEventListener("message", function (e) { log.push("in " + String(e.data)); });
+  Reveal.getPlugin("notes").open();
+  if (!popup) { document.body.setAttribute("data-glfx-speaker", "no window"); return; }
+  var post = popup.postMessage.bind(popup);
+  popup.postMessage = function (m, o) { log.push("out " + String(m)); return post(m, o); };
+  setTimeout(function () {
+    var connected = log.some(function (l) { return l.indexOf('"type":"connected"') >= 0; });
+    var notes = log.filter(function (l) { return l.indexOf('"type":"state"') >= 0 && l.indexOf("SPEAKER-NOTE") >= 0; });
+    document.body.setAttribute("data-glfx-speaker", (connected ? "connected" : "alone") + "," + notes.length);
+  }, 1500);
+}, 500); });
+</script></html>"""
+
+SERVE_AND_DUMP = """
+import functools, http.server, subprocess, sys, threading
+if sys.argv[4] == "lo-up":
+    subprocess.run(["ip", "link", "set", "lo", "up"], check=True)
+class Quiet(http.server.SimpleHTTPRequestHandler):
+    def log_message(self, *a):
+        pass
+srv = http.server.ThreadingHTTPServer(("127.0.0.1", 0), functools.partial(Quiet, directory=sys.argv[1]))
+threading.Thread(target=srv.serve_forever, daemon=True).start()
+url = "http://127.0.0.1:%d/%s" % (srv.server_address[1], sys.argv[2])
+res = subprocess.run([sys.argv[3]] + sys.argv[5:] + ["--dump-dom", url], capture_output=True, text=True, timeout=170)
+srv.shutdown()
+sys.stdout.write(res.stdout)
+sys.exit(res.returncode)
+"""
+
+
+def test_speaker_view_gets_the_notes_over_the_loopback_server(deck, tmp_path):
+    """make present: reveal's own speaker view connects and receives the slide's notes, with no network."""
+    out = deck["out"]
+    (out / "speaker.html").write_text(deck["html"].replace("</html>", SPEAKER_PROBE))
+    (tmp_path / "serve.py").write_text(SERVE_AND_DUMP)
+    exe = chromium()
+    prefix, extra = offline_prefix()
+    with tempfile.TemporaryDirectory() as profile:
+        cmd = prefix + [sys.executable, str(tmp_path / "serve.py"), str(out), "speaker.html", exe,
+                        "lo-up" if prefix else "-", *CHROMIUM_FLAGS, *extra, "--disable-popup-blocking",
+                        f"--user-data-dir={profile}"]
+        res = subprocess.run(cmd, capture_output=True, text=True, timeout=200)
+    assert res.returncode == 0, res.stderr[-2000:]
+    attrs = body_attrs(res.stdout)
+    assert attrs.get("data-glfx-reveal") == "ready", attrs
+    connected, notes = attrs["data-glfx-speaker"].split(",")
+    assert connected == "connected" and int(notes) >= 1, attrs
+
+
+def test_from_disk_s_shows_the_notes_on_the_slide(deck):
+    out = deck["out"]
+    probe = deck["html"].replace("</html>", """<script>
+window.addEventListener("load", function () { setTimeout(function () {
+  Reveal.triggerKey(83);
+  setTimeout(function () {
+    var box = document.querySelector(".reveal .speaker-notes");
+    document.body.setAttribute("data-glfx-onslide", box && box.textContent.indexOf("SPEAKER-NOTE") >= 0 ? "shown" : "absent");
+  }, 300);
+}, 500); });
+</script></html>""")
+    (out / "onslide.html").write_text(probe)
+    attrs = body_attrs(dump_dom((out / "onslide.html").as_uri()))
+    assert attrs.get("data-glfx-onslide") == "shown", attrs
+
+
 # ---------------------------------------------------------------------------------------------------------------
 # Student editions
 # ---------------------------------------------------------------------------------------------------------------

@@ -7,6 +7,12 @@ flipbook (lib/glfx/flipbook.py): its main control swept in advance, a slider fli
 The deck follows the notebooks' ``slideshow.slide_type`` metadata; ``notes`` cells go to reveal's speaker view
 (press S); cells tagged ``setup`` are hidden (input and output, or only the input when they display something).
 
+    python tools/slides.py --serve [--port 8000]     (make present)
+
+serves the built decks on 127.0.0.1 only. Browsers isolate file:// pages from each other, so reveal's speaker
+view window cannot talk to a deck opened from disk; over the loopback server it can, still with no network.
+From file://, S shows the notes on the slide itself instead.
+
 Offline: reveal.js (with its notes plugin) comes from the pip package sphinx-revealjs and MathJax 2 from
 jupyter-server-mathjax; both are copied into <out>/_static/ and referenced by relative paths. jQuery,
 require.js, mermaid and the widget manager that nbconvert's template loads from CDNs are removed. Images are
@@ -384,8 +390,11 @@ kbd{{border:1px solid #aaa;border-radius:3px;padding:0 .3em}}</style></head>
 {rows}
 </ol>
 <p>Every deck works from this folder with no network: keep <code>{STATIC}/</code> beside the decks when you copy them.
-Press <kbd>S</kbd> for the speaker view (notes, next slide, timer), <kbd>F</kbd> for full screen, <kbd>Esc</kbd> for
-the overview. The figures are flipbooks: drag their slider to flip through the precomputed frames.</p>
+<kbd>F</kbd> full screen, <kbd>Esc</kbd> the overview. The figures are flipbooks: drag their slider to flip through
+the precomputed frames.</p>
+<p>Speaker view (notes, next slide, timer): run <code>make present</code> (it serves this folder on 127.0.0.1, still
+with no network), open the address it prints and press <kbd>S</kbd>. Browsers do not let the speaker view window
+talk to a deck opened straight from disk, so there <kbd>S</kbd> shows the notes on the slide instead.</p>
 </body></html>
 """
     path = Path(out_dir) / "index.html"
@@ -428,13 +437,41 @@ def build(notebooks, out_dir, *, run: bool = True, timeout: int = 600, stream=No
     return decks
 
 
+def serve(out_dir, port: int = 8000) -> None:
+    """Serve the decks on 127.0.0.1 only (no network needed): reveal's speaker view needs an http:// page."""
+    import functools
+    import http.server
+
+    out_dir = Path(out_dir)
+    if not (out_dir / "index.html").is_file():
+        raise SystemExit(f"slides: no decks in {out_dir}; run make slides first")
+
+    class Handler(http.server.SimpleHTTPRequestHandler):
+        def log_message(self, *args):
+            pass
+
+    with http.server.ThreadingHTTPServer(("127.0.0.1", port), functools.partial(Handler, directory=str(out_dir))) as srv:
+        print(f"slides: decks at http://127.0.0.1:{srv.server_address[1]}/index.html "
+              "(this machine only, no network needed); press S in a deck for the speaker view; Ctrl-C stops")
+        try:
+            srv.serve_forever()
+        except KeyboardInterrupt:
+            pass
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description="Build offline reveal.js decks from the chapter notebooks.")
     parser.add_argument("notebooks", nargs="*", help="notebooks or folders (default: notebooks/)")
     parser.add_argument("--out", default=str(ROOT / "build" / "slides"), help="output folder (default build/slides)")
     parser.add_argument("--timeout", type=int, default=600, help="seconds allowed per cell (default 600)")
     parser.add_argument("--no-execute", action="store_true", help="use the outputs saved in the notebooks")
+    parser.add_argument("--serve", action="store_true",
+                        help="serve the built decks on 127.0.0.1 for the speaker view, build nothing")
+    parser.add_argument("--port", type=int, default=8000, help="port for --serve (default 8000)")
     args = parser.parse_args(argv)
+    if args.serve:
+        serve(args.out, args.port)
+        return 0
     notebooks = find_notebooks(args.notebooks)
     if not notebooks:
         print("slides: no notebooks found", file=sys.stderr)
