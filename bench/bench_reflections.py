@@ -41,7 +41,8 @@ def main() -> None:
     renderer = gpu.info()["renderer"]
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     table(f"Chapter 04 reflections: frame cost at {SIZE[0]}x{SIZE[1]}, {FRAMES} frames, readback + JPEG "
-          f"included ({renderer}, load average {load:.1f} on {os.cpu_count()} cores)", rows, ("figure", "median ms", "p95 ms", "target ms", "within target"))
+          f"included ({renderer}, load average {load:.1f} on {os.cpu_count()} cores)",
+          rows, ("figure", "median ms", "p95 ms", "target ms", "within target"))
 
 
 if __name__ == "__main__":

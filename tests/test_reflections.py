@@ -309,7 +309,8 @@ def test_radial_fog_on_the_mirror_pass_is_fog_over_the_whole_path():
     # eye-plane fog on the same pass gives another answer: |z_eye| < radial distance off the view axis
     r.clear(BG)
     R.draw_reflection(r, [board], mirror, cam, [], R.Tricks(stencil=False),
-                      state=scene.RenderState(lighting=False, fog=scene.Fog("exp", fog.color, density=0.35, coordinate="eye")))
+                      state=scene.RenderState(lighting=False,
+                                              fog=scene.Fog("exp", fog.color, density=0.35, coordinate="eye")))
     eye_img = r.read()[..., :3].astype(float) / 255
     assert np.abs(eye_img - want).max(-1)[inside].max() > 4 / 255
 
@@ -319,9 +320,11 @@ def test_reflected_frame_follows_the_scenario_and_blends_by_reflectivity():
     sc = R.reflection_scene()
     mirror = R.Mirror.of(sc.floor)
     opaque = R.draw_reflected_frame(r, sc.everything, mirror, sc.camera, sc.lights, reflectivity=0.0)
-    assert r.log == ["1 mirror -> stencil (ALWAYS, REPLACE 1)", "2 reflection through the mirror matrix (stencil EQUAL 1)",
+    assert r.log == ["1 mirror -> stencil (ALWAYS, REPLACE 1)",
+                     "2 reflection through the mirror matrix (stencil EQUAL 1)",
                      "3 mirror blended (reflectivity 0.00)", "5 real objects"]
-    plain = r.render(sc.everything, sc.camera, sc.lights, background=sc.background, state=scene.RenderState(cull="BACK"))
+    plain = r.render(sc.everything, sc.camera, sc.lights, background=sc.background,
+                     state=scene.RenderState(cull="BACK"))
     assert np.abs(opaque.astype(int) - plain.astype(int)).max() <= 1, "reflectivity 0 is a plain floor"
     # reflectivity r: floor pixels are (1 - r) floor + r reflection, as the blend equation says (2/255)
     refl_only = R.draw_reflected_frame(r, sc.everything, mirror, sc.camera, sc.lights, reflectivity=1.0, real=False)

@@ -39,6 +39,16 @@ def _plane(plane, name="mirror plane") -> np.ndarray:
     return a
 
 
+def _number(v, name) -> float:
+    try:
+        x = float(v)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a number, got {v!r}") from None
+    if not np.isfinite(x):
+        raise ValueError(f"{name} must be a finite number, got {v!r}")
+    return x
+
+
 def reflection_matrix(plane) -> np.ndarray:
     """The 4x4 symmetry across the plane ax + by + cz + d = 0 (any plane); (0, 1, 0, 0) gives glScalef(1, -1, 1)."""
     p = _plane(plane)
@@ -90,8 +100,8 @@ def path_length(eye, plane, points) -> np.ndarray:
 def project(camera: scene.Camera, size, points) -> np.ndarray:
     """Pixel coordinates (x right, y down, pixel centres at .5) of world points seen by a camera on a size image."""
     w, h = int(size[0]), int(size[1])
-    clip = (camera.projection(w / h) @ camera.view() @ np.c_[np.asarray(points, np.float64).reshape(-1, 3),
-                                                              np.ones(len(np.asarray(points).reshape(-1, 3)))].T).T
+    p = np.asarray(points, np.float64).reshape(-1, 3)
+    clip = np.c_[p, np.ones(len(p))] @ (camera.projection(w / h) @ camera.view()).T
     ndc = clip[:, :3] / clip[:, 3:4]
     return np.c_[(ndc[:, 0] + 1) * w / 2, (1 - ndc[:, 1]) * h / 2]
 
@@ -116,7 +126,7 @@ class Mirror:
 
     @classmethod
     def of(cls, obj: scene.Object) -> "Mirror":
-        """The mirror made by a flat object (a floor, a quad): its plane from its first triangle, front side reflecting."""
+        """The mirror made by a flat object (a floor, a quad): its first triangle gives the plane, the front reflects."""
         m = obj.model
         p = T.apply(m, obj.mesh.positions[obj.mesh.indices[0]].astype(np.float64))
         n = np.cross(p[1] - p[0], p[2] - p[0])
@@ -153,7 +163,8 @@ def reflection_scene(floor_size: float = 3.0, sink: float = 0.0) -> ReflectionSc
     objs = [
         scene.Object(meshes.sphere(0.45, 24, 48), T.translate(-0.8, 0.55, 0.3),
                      scene.Material((0.85, 0.25, 0.2, 1.0), specular=0.5), name="sphere"),
-        scene.Object(meshes.cube(0.7), T.translate(0.3, 0.5, -0.7) @ T.rotate(30, (0, 1, 0)) @ T.rotate(20, (1, 0, 0)),
+        scene.Object(meshes.cube(0.7),
+                     T.translate(0.3, 0.5, -0.7) @ T.rotate(30, (0, 1, 0)) @ T.rotate(20, (1, 0, 0)),
                      scene.Material((0.25, 0.55, 0.85, 1.0)), name="cube"),
         scene.Object(meshes.torus(0.4, 0.14, 48, 24), T.translate(0.85, 0.75 - sink, 0.55) @ T.rotate(60, (1, 0, 0)),
                      scene.Material((0.95, 0.75, 0.2, 1.0)), name="torus"),
@@ -170,12 +181,12 @@ def _quad(width: float, height: float) -> meshes.Mesh:
 def standing_mirror(tilt: float = 0.0, width: float = 2.6, height: float = 1.8, z: float = -1.4,
                     color=(0.55, 0.6, 0.65)) -> Mirror:
     """A mirror standing on the floor at z, facing +z, tilted by tilt degrees about its bottom edge (+ leans back)."""
-    tilt = float(T._vec([tilt], 1, "tilt")[0])
+    tilt = _number(tilt, "tilt")
     if not -80 <= tilt <= 80:
         raise ValueError(f"tilt must be in [-80, 80] degrees, got {tilt}")
     model = T.translate(0, 0, z) @ T.rotate(-tilt, (1, 0, 0)) @ T.translate(0, height / 2, 0)
-    quad = scene.Object(_quad(float(width), float(height)), model, scene.Material((*color, 1.0), ambient=0.6, specular=0.8),
-                        name="mirror")
+    material = scene.Material((*color, 1.0), ambient=0.6, specular=0.8)
+    quad = scene.Object(_quad(float(width), float(height)), model, material, name="mirror")
     return Mirror.of(quad)
 
 
@@ -184,8 +195,8 @@ def facing_mirrors(half_gap: float = 1.6, width: float = 3.2, height: float = 1.
     """Two upright mirrors facing each other across z = 0, at z = -half_gap (facing +z) and z = +half_gap."""
     mat = scene.Material((*color, 1.0), ambient=0.6, specular=0.8)
     a = scene.Object(_quad(float(width), float(height)), T.translate(0, height / 2, -half_gap), mat, name="mirror A")
-    b = scene.Object(_quad(float(width), float(height)), T.translate(0, height / 2, half_gap) @ T.rotate(180, (0, 1, 0)),
-                     mat, name="mirror B")
+    b = scene.Object(_quad(float(width), float(height)),
+                     T.translate(0, height / 2, half_gap) @ T.rotate(180, (0, 1, 0)), mat, name="mirror B")
     return [Mirror.of(a), Mirror.of(b)]
 
 
@@ -218,7 +229,7 @@ class Tricks:
     real: bool = True           # draw the real objects (step 5)
 
     def __post_init__(self):
-        r = float(T._vec([self.reflectivity], 1, "reflectivity")[0])
+        r = _number(self.reflectivity, "reflectivity")
         if not 0.0 <= r <= 1.0:
             raise ValueError(f"reflectivity must be in [0, 1], got {r}")
         self.reflectivity = r
