@@ -126,7 +126,7 @@ class Mirror:
 
     @classmethod
     def of(cls, obj: scene.Object) -> "Mirror":
-        """The mirror made by a flat object (a floor, a quad): its first triangle gives the plane, the front reflects."""
+        """The mirror made by a flat object (a floor, a quad): the plane of its first triangle, front side out."""
         m = obj.model
         p = T.apply(m, obj.mesh.positions[obj.mesh.indices[0]].astype(np.float64))
         n = np.cross(p[1] - p[0], p[2] - p[0])
