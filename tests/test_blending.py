@@ -193,6 +193,16 @@ def test_draw_order_matters_exactly_where_translucent_objects_overlap(glass):
     assert (differ[overlap] > 8).mean() > 0.9               # two or more: the colour depends on the order
 
 
+def test_blending_off_makes_alpha_irrelevant(ctx):
+    demo = B.GlassDemo(SIZE)
+    off = [demo.frame(alpha=a, blending=False) for a in (0.2, 0.9)]
+    on = [demo.frame(alpha=a) for a in (0.2, 0.9)]
+    # Without blending the alpha is stored in the framebuffer but changes no colour.
+    assert np.array_equal(off[0][..., :3], off[1][..., :3]) and not np.array_equal(on[0][..., :3], on[1][..., :3])
+    demo.cache_opaque = False
+    assert np.array_equal(demo.frame(alpha=0.2), on[0])  # the cached opaque pass changes no pixel
+
+
 def test_additive_blending_does_not_depend_on_order(glass):
     r, gs, _ = glass
     a = _frame(r, gs, order="back to front", blend=B.ADDITIVE)

@@ -780,10 +780,10 @@ class GlassDemo:
         return self._cache
 
     def frame(self, alpha=0.5, order="back to front", translucent_last=True, depth_write=False, additive=False,
-              intersecting=False, camera=None) -> np.ndarray:
-        """One frame of the translucent pass as configured (uint8, top-down)."""
+              intersecting=False, camera=None, blending=True) -> np.ndarray:
+        """One frame of the translucent pass as configured (uint8, top-down); blending=False is glDisable(GL_BLEND)."""
         gs = self.scene(alpha, intersecting)
-        blend_ = ADDITIVE if additive else ALPHA_BLEND
+        blend_ = None if not blending else ADDITIVE if additive else ALPHA_BLEND
         if translucent_last and self.cache_opaque:
             # The opaque pass depends on the camera alone: drawn once per view, then copied (colour and depth,
             # glBlitFramebuffer) under the translucent pass at every slider move.
@@ -819,18 +819,18 @@ class GlassDemo:
         return self.renderer.read()
 
     def render(self, alpha=0.5, order="back to front", translucent_last=True, depth_write=False, additive=False,
-               intersecting=False, view="frame", camera=None) -> np.ndarray:
+               intersecting=False, view="frame", camera=None, blending=True) -> np.ndarray:
         """The figure's render function: the frame, its error map against the sorted reference, the reference, or OIT."""
         if view not in GLASS_VIEWS:
             raise ValueError(f"unknown view {view!r}; valid: {', '.join(GLASS_VIEWS)}")
         if view == "frame":
-            return self.frame(alpha, order, translucent_last, depth_write, additive, intersecting, camera)
+            return self.frame(alpha, order, translucent_last, depth_write, additive, intersecting, camera, blending)
         if view == "weighted OIT":
             return self.oit(alpha, intersecting, camera)
         _, ref = self.reference(alpha, intersecting, camera)
         if view == "reference":
             return to_uint8(ref)
-        img = self.frame(alpha, order, translucent_last, depth_write, False, intersecting, camera)
+        img = self.frame(alpha, order, translucent_last, depth_write, additive, intersecting, camera, blending)
         return heat(error_map(img, ref), 48.0)
 
     def wrong_pixels(self, threshold=8.0, **settings) -> int:
