@@ -297,7 +297,7 @@ def render_culled(renderer: scene.Renderer, objects, camera: scene.Camera, light
 DARK = (0.08, 0.08, 0.1)
 
 
-def fog_row(count=9, spacing=4.0, first=3.0, detail=16) -> list:
+def fog_row(count=9, spacing=4.0, first=3.0, detail=12) -> list:
     """A row of objects (sphere, cube, torus, ...) at growing depth along -z, alternating left and right."""
     kinds = [("sphere", meshes.sphere(0.6, detail, 2 * detail), (0.85, 0.25, 0.2, 1.0)),
              ("cube", meshes.cube(1.0), (0.25, 0.55, 0.85, 1.0)),
