@@ -2,8 +2,9 @@
 from __future__ import annotations
 
 import itertools
+import os
 
-from common import frame_row, table, time_frames
+from common import frame_row, stats, table, time_frames
 
 from glfx import stencil, viewer
 
@@ -19,6 +20,17 @@ def _cycle(render, settings):
     return frame
 
 
+def cpu_ms(fn, n: int = 100) -> float:
+    """CPU time of the whole process (every llvmpipe thread) per frame, ms: less sensitive to a busy machine."""
+    import time
+
+    fn()
+    t = time.process_time()
+    for _ in range(n):
+        fn()
+    return (time.process_time() - t) * 1000 / n
+
+
 def main(n: int = 200) -> None:
     ex = stencil.Explorer(size=(512, 512))
     ex_settings = [dict(func=f, ref=r, zpass=op, pattern=p)
@@ -30,20 +42,21 @@ def main(n: int = 200) -> None:
     for name, fn in (("05 stencil explorer (func/op/ref/mask)", _cycle(ex.render, ex_settings)),
                      ("05 five-step scenario", _cycle(sc.render, sc_settings)),
                      ("05 scenario, step 5 only", _cycle(sc.render, [dict(step=5)]))):
-        rows.append(frame_row(name, time_frames(fn, n=n), TARGET_MS))
+        rows.append(frame_row(name, time_frames(fn, n=n), TARGET_MS) + (cpu_ms(fn, n // 2),))
     parts = {}
     t = sc.renderer.target
     parts["scenario draw, 5 steps"] = time_frames(lambda: (sc.draw(5), t.read()), n=n // 2)
     frame = sc.render(step=5)
-    parts["read colour + stencil"] = time_frames(lambda: (t.read(), t.read_stencil()), n=n // 2)
+    parts["read colour + stencil + depth"] = time_frames(lambda: (t.read(), t.read_stencil(), t.read_depth()),
+                                                         n=n // 2)
     s = t.read_stencil()
     parts["stencil_image"] = time_frames(lambda: stencil.stencil_image(s, vmax=2), n=n // 2)
-    parts["JPEG encode (1028x512)"] = time_frames(lambda: viewer.encode_jpeg(frame), n=n // 2)
+    parts[f"JPEG encode ({frame.shape[1]}x{frame.shape[0]})"] = time_frames(lambda: viewer.encode_jpeg(frame), n=n // 2)
     table("Chapter 05 figures at 512x512 (ms per frame, including readback and JPEG encode)", rows,
-          ("figure", "median", "p95", "target", "within"))
-    table("Chapter 05 scenario frame, by part (ms)",
-          [(k, float(v.__array__().mean()), float(sorted(v)[int(0.95 * (len(v) - 1))])) for k, v in parts.items()],
-          ("part", "mean", "p95"))
+          ("figure", "median", "p95", "target", "within", "cpu ms"))
+    table("Chapter 05 scenario frame, by part (ms)", [(k, *stats(v)) for k, v in parts.items()],
+          ("part", "median", "p95"))
+    print(f"(load average while measuring: {' '.join(f'{x:.1f}' for x in os.getloadavg())} on {os.cpu_count()} cores)")
 
 
 if __name__ == "__main__":
