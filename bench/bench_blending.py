@@ -8,12 +8,21 @@ Target from the issue: median 10 ms or less on 2 CPU cores with llvmpipe, for th
 from __future__ import annotations
 
 import itertools
+import os
 
-from common import frame_row, table, time_frames
+import numpy as np
+
+from common import stats, table, time_frames
 
 SIZE = (512, 512)
 TARGET_MS = 10.0
 N = 200
+
+
+def _row(name, ms, target):
+    """(figure, median, p95, best, target, within): the best frame shows the cost without the neighbours' load."""
+    med, p95 = stats(ms)
+    return (name, med, p95, float(np.min(ms)), target, "yes" if med <= target else "NO")
 
 
 def main():
@@ -47,15 +56,18 @@ def main():
         viewer.encode_jpeg(trees.render(mode="blend + alpha test", threshold=next(thresholds)))
 
     rows = [
-        frame_row("glass figure, slider move (main)", time_frames(slider, N), TARGET_MS),
-        frame_row("glass figure, orbit (opaque redrawn)", time_frames(orbit, N), TARGET_MS),
-        frame_row("glass figure, weighted OIT view", time_frames(oit, N), TARGET_MS),
-        frame_row("blend explorer, 225 pairs", time_frames(explore, N), TARGET_MS),
-        frame_row("billboards, blend + alpha test", time_frames(billboards, N), TARGET_MS),
+        _row("glass figure, slider move (main)", time_frames(slider, N), TARGET_MS),
+        _row("glass figure, orbit (opaque redrawn)", time_frames(orbit, N), TARGET_MS),
+        _row("glass figure, weighted OIT view", time_frames(oit, N), TARGET_MS),
+        _row("blend explorer, 225 pairs", time_frames(explore, N), TARGET_MS),
+        _row("billboards, blend + alpha test", time_frames(billboards, N), TARGET_MS),
     ]
     info = gpu.info()
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     table(f"02 blending: frame cost at {SIZE[0]}x{SIZE[1]}, {N} frames, render + readback + JPEG "
-          f"({info['renderer']})", rows, ("figure", "median ms", "p95 ms", "target ms", "within"))
+          f"({info['renderer']}; target median <= {TARGET_MS:g} ms on 2 CPU cores for the main row; "
+          f"load average {load:.1f} on {os.cpu_count()} CPUs)", rows,
+          ("figure", "median ms", "p95 ms", "best ms", "target ms", "within"))
 
 
 if __name__ == "__main__":
