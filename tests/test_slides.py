@@ -7,7 +7,6 @@ inside a network namespace with no network at all, and fails (never skips) when 
 import base64
 import io
 import json
-import os
 import re
 import shutil
 import subprocess
@@ -384,6 +383,8 @@ def test_speaker_view_gets_the_notes_over_the_loopback_server(deck, tmp_path):
     (tmp_path / "serve.py").write_text(SERVE_AND_DUMP)
     exe = chromium()
     prefix, extra = offline_prefix()
+    if prefix and not shutil.which("ip"):  # a namespace without `ip` cannot bring its loopback up
+        prefix, extra = [], ["--proxy-server=127.0.0.1:9", "--host-resolver-rules=MAP * ~NOTFOUND, EXCLUDE 127.0.0.1"]
     with tempfile.TemporaryDirectory() as profile:
         cmd = prefix + [sys.executable, str(tmp_path / "serve.py"), str(out), "speaker.html", exe,
                         "lo-up" if prefix else "-", *CHROMIUM_FLAGS, *extra, "--disable-popup-blocking",
