@@ -48,3 +48,17 @@ student: $(STAMP)
 # the decks on 127.0.0.1 for reveal's speaker view (S), which browsers refuse to file:// pages
 present: $(STAMP)
 	$(BIN)/python tools/slides.py --serve --out build/slides
+
+# Real-browser tests and the latency benchmark: JupyterLab in headless Chromium (Debian: apt-get install chromium
+# chromium-driver), driven by Playwright. Not part of `make test`, which stays the fast suite.
+BROWSER_STAMP := $(VENV)/.glfx-browser-installed
+.PHONY: test-browser bench-browser
+$(BROWSER_STAMP): $(STAMP)
+	$(BIN)/python -m pip install --quiet -e '.[test,slides,browser]'
+	@touch $@
+
+test-browser: $(BROWSER_STAMP)
+	$(BIN)/python -m pytest -p no:cacheprovider browser
+
+bench-browser: $(BROWSER_STAMP)
+	$(BIN)/python browser/bench_browser.py

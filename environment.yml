@@ -26,4 +26,5 @@ dependencies:
       - nbval==0.11.0
       - sphinx-revealjs==3.2.1
       - jupyter-server-mathjax==0.2.6
+      - playwright==1.66.0
       - -e .

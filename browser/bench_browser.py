@@ -1,0 +1,113 @@
+"""Latency benchmark in a real browser: from the slider's input event to the new frame painted in the viewport.
+
+For every figure shown by every chapter notebook, on the viewer's route and on the other one (ipywidgets.Image
+vs jupyter_rfb, the same figure rebuilt in a new cell): 100 single mouse moves of the main slider, each timed
+in the page with performance.now() from the mousemove that noUiSlider acts on to the animation frame after the
+new image has decoded (a MutationObserver on the <img> src); then a 5-second continuous drag paced in the page
+at 60 mouse events per second, counting frames painted; then the final frame compared with a direct render.
+
+    make bench-browser                       # every figure of every notebook, both routes
+    python browser/bench_browser.py --first  # the first figure of each notebook only
+    python browser/bench_browser.py 01_fog   # notebooks whose name contains 01_fog
+
+Prints tables; asserts nothing about time. Targets: median <= 30 ms, p95 <= 60 ms, >= 25 frames/s, never stale.
+"""
+from __future__ import annotations
+
+import os
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+sys.path.insert(0, str(HERE.parent / "bench"))
+
+import lab  # noqa: E402
+from common import table  # noqa: E402
+
+TARGET_MEDIAN, TARGET_P95, TARGET_FPS = 30.0, 60.0, 25.0
+OTHER = {"image": "rfb", "rfb": "image"}
+
+
+def measure(nb, fig, moves):
+    ms, missed = lab.step_latencies(nb, fig, moves, "mouse")
+    fps, rate = lab.drag_fps(nb, fig, seconds=5.0, hz=60.0)
+    final = lab.final_check(nb, fig)
+    med, p95 = (float(np.median(ms)), float(np.percentile(ms, 95))) if len(ms) else (float("nan"),) * 2
+    return dict(n=len(ms), missed=missed, median=med, p95=p95, fps=fps, rate=rate, fresh=final["equal"])
+
+
+def _short(title, n=34):
+    title = title or "figure"
+    return title if len(title) <= n else title[:n - 1] + "…"
+
+
+def main(argv=None):
+    argv = list(sys.argv[1:] if argv is None else argv)
+    first_only = "--first" in argv
+    moves = 100
+    pick = [a for a in argv if not a.startswith("--")]
+    books = lab.chapter_notebooks()
+    if pick:
+        books = [b for b in books if any(p in b.name for p in pick)]
+    if not books:
+        books = [lab.FIXTURE]
+        print("no chapter notebook found: measuring the fixture figure only")
+    rows = []
+    t_start = time.time()
+    srv = lab.LabServer(books)
+    try:
+        with lab.chromium() as ctx:
+            for book in books:
+                nb = lab.Notebook(srv, ctx, book.name)
+                try:
+                    t = time.time()
+                    nb.run_all()
+                    errors = nb.errors()
+                    if errors:
+                        print(f"{book.name}: cells show errors {errors}; measuring anyway")
+                    figs = [f for f in nb.figures() if "route]" not in (f["title"] or "")]
+                    print(f"{book.name}: ran in {time.time() - t:.0f} s, {len(figs)} figure(s)", flush=True)
+                    for fig in figs[:1] if first_only else figs:
+                        if fig["type"] not in ("float", "int"):
+                            print(f"  {fig['title']!r}: main control {fig['main']!r} is not a slider, skipped")
+                            continue
+                        size = f"{fig['shape'][1]}x{fig['shape'][0]}"
+                        own = measure(nb, fig, moves)
+                        other = measure(nb, lab.twin(nb, fig, OTHER[fig["route"]]), moves)
+                        for route, m in ((fig["route"], own), (OTHER[fig["route"]], other)):
+                            ok = m["median"] <= TARGET_MEDIAN and m["p95"] <= TARGET_P95 and m["fps"] >= TARGET_FPS \
+                                and m["fresh"]
+                            rows.append((book.stem, _short(fig["title"]), size,
+                                         route + (" (viewer's)" if route == fig["route"] else ""), m["n"],
+                                         m["median"], m["p95"], m["fps"], m["rate"],
+                                         "yes" if m["fresh"] else "STALE", "yes" if ok else "NO"))
+                            print("  " + "  ".join(str(c) if not isinstance(c, float) else f"{c:.1f}"
+                                                   for c in rows[-1]), flush=True)
+                finally:
+                    nb.close()
+    finally:
+        srv.close()
+    load = os.getloadavg()
+    table(f"Slider input -> painted frame in headless Chromium ({os.cpu_count()} CPUs, load {load[0]:.1f} "
+          f"{load[1]:.1f} {load[2]:.1f}; targets: median <= {TARGET_MEDIAN:.0f} ms, p95 <= {TARGET_P95:.0f} ms, "
+          f">= {TARGET_FPS:.0f} frames/s, final frame fresh)", rows,
+          ("notebook", "figure", "size", "route", "moves", "median ms", "p95 ms", "drag fps", "events/s",
+           "final fresh", "target"))
+    by_route = {}
+    for r in rows:
+        by_route.setdefault(r[3].split()[0], []).append(r)
+    summary = [(route, len(rs), float(np.median([r[5] for r in rs])), float(np.median([r[6] for r in rs])),
+                float(np.median([r[7] for r in rs])), sum(r[9] == "yes" for r in rs))
+               for route, rs in sorted(by_route.items())]
+    table("By route (medians over the figures)", summary,
+          ("route", "figures", "median ms", "p95 ms", "drag fps", "fresh"))
+    print(f"\n{time.time() - t_start:.0f} s in all; drag events are paced in the page (60 a second); latencies "
+          f"are timed in the page, from the mousemove to the animation frame after the new image decoded.")
+
+
+if __name__ == "__main__":
+    main()
