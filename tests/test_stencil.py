@@ -342,7 +342,9 @@ def test_stencil_image_one_colour_per_value():
 def test_explorer_frames_and_binoculars_mask():
     ex = stencil.Explorer(size=(96, 96))
     frame = ex.render(func="EQUAL", ref=1, pattern="binoculars")
-    assert frame.shape == (96, 96 * 2 + 4, 4)
+    assert frame.shape == (96, 96 + 4 + 48, 4)  # colour | stencil after (top) over stencil before (bottom)
+    before = stencil.stencil_image(ex.renderer.target.read_stencil()[::2, ::2], vmax=4)
+    assert np.array_equal(frame[48:, 100:], before)  # EQUAL / KEEP leaves the mask as it was
     ex.write_pattern("binoculars")
     s = ex.renderer.target.read_stencil()
     t = (np.arange(96) + 0.5) / 96

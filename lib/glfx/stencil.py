@@ -652,21 +652,34 @@ class Explorer:
                 r.draw(self._pattern_objects(pattern, cam), cam, (), state=mask_only, label="binoculars")
 
     def draw(self, func="EQUAL", ref=1, mask=0xFF, fail="KEEP", zfail="KEEP", zpass="KEEP", writemask=0xFF,
-             pattern="bars", enabled=True, clear_value=0, camera=None) -> None:
-        """The pattern, then the whole scene drawn with this stencil state (glStencilFunc, glStencilOp, glStencilMask)."""
+             pattern="bars", enabled=True, clear_value=0, camera=None, before: list | None = None) -> None:
+        """The pattern, then the whole scene drawn with this stencil state (glStencilFunc, glStencilOp, glStencilMask).
+
+        With a list as `before`, the stencil buffer between the two is read back and appended to it.
+        """
         cam = camera or self.camera
+        face = Face(func, ref, mask, fail, zfail, zpass, writemask)  # refuse bad values before drawing anything
         self.write_pattern(pattern, clear_value, cam)
-        with state(func, ref, mask, fail, zfail, zpass, writemask=writemask, enabled=enabled):
+        if before is not None:
+            before.append(self.renderer.target.read_stencil())
+        with state(face.func, face.ref, face.mask, face.fail, face.zfail, face.zpass, writemask=face.writemask,
+                   enabled=enabled):
             self.renderer.draw(self.scene.everything, cam, self.scene.lights, state=self.S.RenderState(cull="BACK"),
-                               label=f"scene, {func} {ref} {mask:#x}")
+                               label=f"scene, {face.func} {face.ref} {face.mask:#x}")
 
     def render(self, func="EQUAL", ref=1, mask=255, fail="KEEP", zfail="KEEP", zpass="KEEP", writemask=255,
                pattern="bars", enabled=True, camera=None) -> np.ndarray:
-        """The figure's frame: the colour buffer beside the stencil buffer after the pass."""
-        self.draw(func, ref, mask, fail, zfail, zpass, writemask, pattern, enabled, camera=camera)
+        """The figure's frame: the colour buffer, and beside it the stencil after the pass (top) and before (bottom)."""
+        before = []
+        self.draw(func, ref, mask, fail, zfail, zpass, writemask, pattern, enabled, camera=camera, before=before)
         t = self.renderer.target
-        s = t.read_stencil()
-        return side_by_side(t.read(), stencil_image(s, vmax=max(4, int(s.max()))))
+        color = t.read()
+        color[..., 3] = 255
+        after = t.read_stencil()
+        vmax = max(4, int(after.max()), int(before[0].max()))
+        small = (slice(None, None, 2), slice(None, None, 2))
+        column = np.vstack([stencil_image(after[small], vmax=vmax), stencil_image(before[0][small], vmax=vmax)])
+        return side_by_side(color, column[: color.shape[0]])
 
     def controls(self) -> list:
         """The figure's controls: glStencilFunc's three arguments, glStencilOp's three, glStencilMask, the pattern."""
