@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import itertools
 import os
+import time
 
 import numpy as np
 from common import frame_row, stats, table, time_frames
@@ -27,9 +28,9 @@ def _timed(render, key, values, **fixed):
 def main() -> None:
     floor = reflections.floor_figure_render(SIZE)
     ms = _timed(floor, "reflectivity", np.linspace(0.2, 0.8, 37))
-    rows = [frame_row("04 reflecting floor, all tricks on (main figure, real objects first)", ms, TARGET_MS)]
-    ms = _timed(floor, "reflectivity", np.linspace(0.2, 0.8, 37), order="scenario")
-    rows.append(frame_row("04 reflecting floor, the slides' order", ms, TARGET_MS))
+    rows = [frame_row("04 reflecting floor, all tricks on (main figure, the slides' order)", ms, TARGET_MS)]
+    ms = _timed(floor, "reflectivity", np.linspace(0.2, 0.8, 37), order="objects first")
+    rows.append(frame_row("04 reflecting floor, real objects first", ms, TARGET_MS))
     tilted = reflections.tilted_figure_render(SIZE)
     med, p95 = stats(_timed(tilted, "tilt", np.linspace(-30, 30, 41)))
     rows.append(("04 tilted mirror (slider)", med, p95, "-", "-"))
@@ -40,9 +41,21 @@ def main() -> None:
         rows.append((f"04 two facing mirrors, depth {depth}", med, p95, "-", "-"))
     renderer = gpu.info()["renderer"]
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+    # CPU time per frame, which other processes on the machine do not inflate (llvmpipe shades in worker threads)
+    vals = itertools.cycle(np.linspace(0.2, 0.8, 37))
+    cpu_rows = []
+    for order in reflections.ORDERS:
+        t, p = time.thread_time(), time.process_time()
+        for _ in range(FRAMES // 2):
+            viewer.encode_jpeg(floor(reflectivity=next(vals), order=order))
+        n = FRAMES // 2
+        cpu_rows.append((f"04 reflecting floor, order: {order}", (time.thread_time() - t) * 1000 / n,
+                         (time.process_time() - p) * 1000 / n))
     table(f"Chapter 04 reflections: frame cost at {SIZE[0]}x{SIZE[1]}, {FRAMES} frames, readback + JPEG "
           f"included ({renderer}, load average {load:.1f} on {os.cpu_count()} cores)",
           rows, ("figure", "median ms", "p95 ms", "target ms", "within target"))
+    table("Chapter 04 reflections: CPU per frame (main thread: Python, vertices, binning; all threads: + shading)",
+          cpu_rows, ("figure", "main thread ms", "all threads ms"))
 
 
 if __name__ == "__main__":

@@ -290,7 +290,7 @@ def draw_reflected_frame(renderer: scene.Renderer, objects, mirror: Mirror, came
     """A whole reflected frame (the slides' scenario), every trick switchable dinoshade-style; the image if read.
 
     order="objects first" draws the real objects (cut at the mirror plane) before step 1: the same pixels, since
-    nothing behind a mirror can hide what stands in front of it, and less to shade behind them.
+    nothing behind a mirror can hide what stands in front of it (a GPU with early depth tests then shades less).
     """
     if order not in ORDERS:
         raise ValueError(f"unknown order {order!r}; valid: {', '.join(ORDERS)}")
@@ -397,7 +397,7 @@ def floor_figure_render(size=(512, 512)):
     sinking = sc.objects[2]   # the torus
 
     def render(flip_culling=True, mirror_lights=True, clip=True, stencil_on=True, reflectivity=0.5, sink=0.0,
-               mirror_size=3.0, fog="off", fog_density=0.12, order="objects first", camera=None):
+               mirror_size=3.0, fog="off", fog_density=0.12, order="scenario", camera=None):
         if not 0.5 <= float(mirror_size) <= 8:
             raise ValueError(f"mirror_size must be in [0.5, 8], got {mirror_size}")
         sinking.model = T.translate(0, -float(sink), 0) @ models[id(sinking)]
@@ -462,7 +462,7 @@ def floor_figure_controls() -> list:
             V.slider("mirror_size", 0.8, 3.0, 3.0, 0.05, "mirror size"),
             V.choice("fog", FOG_CHOICES, "off"),
             V.slider("fog_density", 0.0, 0.5, 0.12, 0.01, "fog density (GL_EXP)"),
-            V.choice("order", ORDERS, "objects first", "drawing order")]
+            V.choice("order", ORDERS, "scenario", "drawing order")]
 
 
 def tilted_figure_controls() -> list:
