@@ -3,6 +3,11 @@
 moderngl has no stencil API, so this module sets the state through PyOpenGL on moderngl's context.
 ``state(...)`` is a context manager: it applies a stencil configuration and, on exit, restores exactly what
 it found, so a pass cannot leak its stencil settings into the next one.
+
+The slides' two settings also exist as a numpy reference: ``stencil_test(func, ref, mask, value)`` and
+``stencil_op(op, value, ref, bits=8, writemask=0xFF)``; ``simulate`` predicts a whole draw from coverage masks
+and depth results. ``stencil_image`` shows the buffer as a picture; ``Scenario`` runs the slides' five steps
+(floor, reflections, floor, shadows, objects) and ``Explorer`` is chapter 05's interactive figure.
 """
 from __future__ import annotations
 
