@@ -183,6 +183,10 @@ def encode_jpeg(frame: np.ndarray, quality: int = 85) -> bytes:
     """A frame as JPEG bytes (libjpeg-turbo through simplejpeg)."""
     import simplejpeg
 
+    frame = np.asarray(frame)
+    if frame.ndim == 3 and frame.shape[2] == 4 and frame.dtype == np.uint8 and frame.flags.c_contiguous:
+        # RGBA as it comes from read(): libjpeg-turbo skips the 4th byte itself (same bytes, no RGB copy)
+        return simplejpeg.encode_jpeg(frame, quality=quality, colorspace="RGBX")
     rgb = np.ascontiguousarray(frame[..., :3])
     return simplejpeg.encode_jpeg(rgb, quality=quality, colorspace="RGB")
 
