@@ -349,6 +349,7 @@ class CurvePlot:
         self.gone = ax.plot([], [], "x", color="tab:gray", ms=6, mew=2, animated=True)[0]
         self.canvas.draw()
         self.background = self.canvas.copy_from_bbox(self.fig.bbox)
+        self._text_rows = int(h * (1 - 0.82)) - 4     # the strip above the axes, where the counts are written
         self._key = None
         self._image = None
 
@@ -385,10 +386,11 @@ class CurvePlot:
         if lines:   # the counts, written with PIL: matplotlib's text layout would cost more than the render
             from PIL import Image, ImageDraw
 
-            pil = Image.fromarray(image)
+            top = image[:self._text_rows]           # only the strip above the axes
+            pil = Image.fromarray(top)
             ImageDraw.Draw(pil).multiline_text((10, 8), "\n".join(lines), fill=(20, 20, 20, 255), font=self._font(),
                                                spacing=3)
-            image = np.asarray(pil)
+            top[...] = np.asarray(pil)
         self._image, self._key = image, key
         return image
 
