@@ -321,6 +321,11 @@ def turned_camera(turn=0.0, eye=(0.0, 1.6, 4.0), pitch=-8.0, fovy=55.0, far=120.
     return scene.Camera(eye=tuple(e), target=tuple(e + d), fovy=fovy, near=0.1, far=far)
 
 
+AXES = {"eye": ("fog coordinate z: eye-plane depth |z_eye|", 40.0),
+        "radial": ("fog coordinate z: radial distance |p_eye|", 40.0),
+        "height": ("fog coordinate z: depth below the top, h - y", 3.0)}
+
+
 class CurvePlot:
     """The f(z) curves of LINEAR, EXP and EXP2 as a matplotlib panel, redrawn by blitting (a few ms a change)."""
 
@@ -336,10 +341,11 @@ class CurvePlot:
         ax = self.ax = self.fig.add_axes((0.16, 0.1, 0.8, 0.72))
         ax.set_xlim(0, self.zmax)
         ax.set_ylim(-0.02, 1.05)
-        ax.set_xlabel("fog coordinate z")
+        ax.set_xlabel(AXES["eye"][0])
         ax.set_ylabel("f (1 = no fog)")
         ax.grid(alpha=0.3)
         self.z = np.linspace(0, self.zmax, 241)
+        self.axis = AXES["eye"] if self.zmax == AXES["eye"][1] else (AXES["eye"][0], self.zmax)
         colors = {"linear": "tab:blue", "exp": "tab:green", "exp2": "tab:red"}
         self.lines = {m: ax.plot(self.z, self.z * 0, color=colors[m], label=f"GL_{m.upper()}", animated=True)[0]
                       for m in MODES}
@@ -360,6 +366,17 @@ class CurvePlot:
                mode, density, start, end, tuple(np.round(markers, 3)), tuple(culled), cutoff, tuple(lines))
         if key == self._key:
             return self._image
+        axis = AXES.get(fog.coordinate if fog is not None else "eye")
+        if axis != self.axis:          # another kind of coordinate: new axis, one full redraw (tens of ms, once)
+            self.axis = axis
+            self.zmax = axis[1]
+            self.z = np.linspace(0, self.zmax, 241)
+            for line in self.lines.values():
+                line.set_xdata(self.z)
+            self.ax.set_xlim(0, self.zmax)
+            self.ax.set_xlabel(axis[0])
+            self.canvas.draw()
+            self.background = self.canvas.copy_from_bbox(self.fig.bbox)
         self.canvas.restore_region(self.background)
         sel = mode_name(mode)
         for m, line in self.lines.items():
@@ -436,7 +453,7 @@ class FogDemo:
 
         return [V.toggle("fog", True, "glEnable(GL_FOG)"),
                 V.choice("mode", ["GL_LINEAR", "GL_EXP", "GL_EXP2"], "GL_EXP2", "GL_FOG_MODE"),
-                V.slider("density", 0.0, 0.4, 0.08, 0.005, "GL_FOG_DENSITY"),
+                V.slider("density", 0.0, 1.5, 0.08, 0.005, "GL_FOG_DENSITY"),
                 V.slider("start", 0.0, 40.0, 2.0, 0.5, "GL_FOG_START"),
                 V.slider("end", 0.0, 60.0, 30.0, 0.5, "GL_FOG_END"),
                 V.color("fog_color", "#b8c4d0", "GL_FOG_COLOR"),
