@@ -398,6 +398,8 @@ def test_fog_demo_figure_renders_and_reacts_to_its_controls():
     a = fig.frame.copy()
     b = fig.set(mode="GL_LINEAR", start=0.0, end=8.0)
     assert np.abs(a.astype(int) - b.astype(int)).max() > 20
+    red = fig.set(fog_color="#ff0000")                    # GL_FOG_COLOR, and the clear colour that follows it
+    assert red[2, 2, :3].tolist() == [255, 0, 0]
     off = fig.set(fog=False, clear_is_fog=False)
     assert off[2, 2, :3].tolist() == [round(c * 255) for c in fog.DARK]   # sky is the clear colour
     fig.set(fog=True, clear_is_fog=True, cull=True, mode="GL_EXP", density=0.4)
