@@ -118,10 +118,20 @@ def eye_from_depth(depth, camera: scene.Camera) -> np.ndarray:
     inv = np.linalg.inv(camera.projection(w / h))
     x = (np.arange(w) + 0.5) / w * 2 - 1
     y = 1 - (np.arange(h) + 0.5) / h * 2
-    ndc = np.stack([np.broadcast_to(x[None, :], (h, w)), np.broadcast_to(y[:, None], (h, w)), 2 * d - 1,
-                    np.ones((h, w))], axis=-1)
-    p = ndc @ inv.T
-    eye = p[..., :3] / p[..., 3:4]
+    zn = 2 * d - 1
+    # inv @ (x, y, z_ndc, 1) row by row; x and y stay broadcast and zero terms are skipped, so a perspective
+    # inverse costs a few passes over the image instead of a (H, W, 4) matrix product
+    terms = (x[None, :], y[:, None], zn)
+    p = []
+    for k in range(4):
+        acc = np.float64(inv[k, 3])
+        for j in range(3):
+            if inv[k, j] != 0.0:
+                acc = acc + inv[k, j] * terms[j]
+        p.append(acc)
+    eye = np.empty((h, w, 3))
+    for k in range(3):
+        np.divide(p[k], p[3], out=eye[..., k])
     eye[d >= 1.0] = np.nan
     return eye
 
