@@ -9,6 +9,18 @@ def pytest_configure(config):
     config.addinivalue_line("markers", "slow: minutes long (make test-browser runs it too)")
 
 
+def pytest_terminal_summary(terminalreporter):
+    """List the control moves whose own direct render gave the same picture (fresh, but a student sees nothing)."""
+    import sys
+
+    mod = sys.modules.get("test_browser")
+    unchanged = getattr(mod, "UNCHANGED", None)
+    if unchanged:
+        terminalreporter.write_sep("-", "moves that left the picture unchanged (the figure's render ignores them)")
+        for line in unchanged:
+            terminalreporter.write_line(line)
+
+
 def notebooks():
     """The chapter notebooks present now, then this folder's own fixture notebook (always there)."""
     return lab.chapter_notebooks() + [lab.FIXTURE]

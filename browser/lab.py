@@ -149,44 +149,35 @@ class LabServer:
 
 
 class Kernel:
-    """A jupyter_client on a notebook's kernel: run code there and get back a JSON value."""
+    """A jupyter_client on a notebook's kernel: run code there and get back a JSON value.
+
+    Results come back in the execute reply (user_expressions), not on iopub: iopub carries every widget update
+    (ten thousand of them in the robustness test), which this client never needs to read.
+    """
 
     def __init__(self, connection_file):
         from jupyter_client import BlockingKernelClient
 
         self.client = BlockingKernelClient(connection_file=str(connection_file))
         self.client.load_connection_file()
-        self.client.start_channels()
-        self.client.wait_for_ready(timeout=60)
+        self.client.start_channels(iopub=False, stdin=False, hb=False)
+        self.client.kernel_info(reply=True, timeout=60)
 
     def run(self, code: str, timeout: float = 120):
-        """Execute code in the kernel; the value of the expression bound to `_out` comes back through JSON."""
-        code = textwrap.dedent(code) + "\nimport json as _json\nprint('<<<' + _json.dumps(_out) + '>>>')"
-        msg_id = self.client.execute(code, silent=False, store_history=False)
-        out, err = [], None
-        deadline = time.time() + timeout
-        while True:
-            left = deadline - time.time()
-            if left <= 0:
-                raise TimeoutError(f"kernel did not finish within {timeout}s: {code[:200]}")
-            try:
-                msg = self.client.get_iopub_msg(timeout=left)
-            except Exception:
-                continue
-            if msg["parent_header"].get("msg_id") != msg_id:
-                continue
-            t = msg["msg_type"]
-            if t == "stream":
-                out.append(msg["content"]["text"])
-            elif t == "error":
-                err = "\n".join(msg["content"]["traceback"])
-            elif t == "status" and msg["content"]["execution_state"] == "idle":
-                break
-        if err:
-            raise RuntimeError(f"kernel error:\n{err}")
-        text = "".join(out)
-        a, b = text.rfind("<<<"), text.rfind(">>>")
-        return json.loads(text[a + 3:b])
+        """Execute code in the kernel; the value bound to `_out` comes back through JSON."""
+        reply = self.client.execute(textwrap.dedent(code), silent=True, store_history=False,
+                                    user_expressions={"out": "__import__('json').dumps(_out)"},
+                                    reply=True, timeout=timeout)
+        content = reply["content"]
+        if content["status"] != "ok":
+            raise RuntimeError(f"kernel error: {content.get('ename')}: {content.get('evalue')}\n"
+                               + "\n".join(content.get("traceback", [])))
+        out = content["user_expressions"]["out"]
+        if out.get("status") != "ok":
+            raise RuntimeError(f"kernel error reading _out: {out.get('ename')}: {out.get('evalue')}")
+        import ast
+
+        return json.loads(ast.literal_eval(out["data"]["text/plain"]))
 
     def close(self):
         self.client.stop_channels()
@@ -210,7 +201,8 @@ for _k, _f in enumerate(_figs):
     _s = _f.specs[_f.main]
     _out.append(dict(index=_k, tag=_tag, route=_f.route, main=_f.main, type=_s['type'], min=_s['min'] if 'min' in _s else None,
                      max=_s['max'] if 'max' in _s else None, step=_f.controls[_f.main].step if hasattr(_f.controls[_f.main], 'step') else None,
-                     value=_f.values[_f.main], title=_f.title, shape=list(_f.frame.shape), model_id=_f.widget.model_id))
+                     value=_f.values[_f.main], title=_f.title, shape=list(_f.frame.shape), model_id=_f.widget.model_id,
+                     options=[str(o) for o in _s.get('options', [])]))
 """
 
 
@@ -348,7 +340,7 @@ glfx.watched = (tag) => { const w = glfx.watches[tag]; return {frames: w.frames.
 glfx.nFrames = (tag) => glfx.watches[tag].frames.length;
 glfx.readout = (tag) => {
   const el = document.querySelector('.' + tag + '-main .widget-readout');
-  return el ? el.textContent.trim() : null;
+  return el ? el.textContent.trim().replace(/\u2212/g, "-") : null;
 };
 """
 
@@ -378,14 +370,21 @@ class Notebook:
         self.page.wait_for_function("() => { const k = jupyterapp.shell.currentWidget.sessionContext.session.kernel;"
                                     " return k && k.status === 'idle'; }", timeout=timeout)
 
+    def wait_all_ran(self, timeout):
+        """Until every code cell has run, or a cell shows an error (Run All stops there) and the kernel rests."""
+        self.page.wait_for_function("""() => {
+            const k = jupyterapp.shell.currentWidget.sessionContext.session.kernel;
+            const c = glfx.counts();
+            return c.every(n => n !== null) || (k && k.status === 'idle' && glfx.errors().length > 0); }""",
+                                    timeout=timeout, polling=500)
+        self.wait_kernel_idle(timeout)
+
     def run_all(self, timeout=600_000):
         """Run > Run All Cells, through the menu bar as a student would, then wait until every cell has run."""
         self.page.locator(".jp-NotebookPanel").first.click(position={"x": 5, "y": 5})
         self.page.get_by_role("menuitem", name="Run", exact=True).click()
         self.page.get_by_role("menuitem", name="Run All Cells", exact=True).click()
-        self.page.wait_for_function("() => { const c = glfx.counts(); return c.length === 0 || c.every(n => n !== null); }",
-                                    timeout=timeout)
-        self.wait_kernel_idle(timeout)
+        self.wait_all_ran(timeout)
         if self.kernel is None:
             self.kernel = self.server.kernel(self.name)
 
@@ -403,9 +402,7 @@ class Notebook:
         self.page.get_by_role("menuitem", name="Kernel", exact=True).click()
         self.page.get_by_role("menuitem", name=re.compile(r"^Restart Kernel and Run All Cells")).click()
         self.page.locator(".jp-Dialog .jp-mod-accept").click(timeout=30_000)
-        self.page.wait_for_function("() => { const c = glfx.counts(); return c.every(n => n !== null); }",
-                                    timeout=timeout)
-        self.wait_kernel_idle(timeout)
+        self.wait_all_ran(timeout)
         self.kernel = self.server.kernel(self.name)
         return old, kernel_pid(self.kernel)
 
@@ -415,15 +412,13 @@ class Notebook:
     def figures(self) -> list:
         """Figures alive in the kernel that are shown in this page, with CSS tags on their viewport and main control."""
         figs = self.kernel.run(FIND_FIGURES)
-        shown = []
-        for f in figs:
-            try:
-                self.page.wait_for_selector(f".{f['tag']}-main", state="attached", timeout=10_000)
-                self.page.wait_for_function("(t) => { const i = glfx.viewImg(t); return i && i.src && i.complete; }",
-                                            arg=f["tag"], timeout=10_000)
-            except Exception:
-                continue  # a figure object that is not displayed (e.g. only used for sweep())
-            shown.append(f)
+        ready = "(tags) => tags.map(t => { const i = document.querySelector('.' + t + '-main') && glfx.viewImg(t); " \
+                "return !!(i && i.src && i.complete); })"
+        tags = [f["tag"] for f in figs]
+        with contextlib.suppress(Exception):  # a figure object that is never displayed (only used for sweep())
+            self.page.wait_for_function(f"(tags) => ({ready})(tags).every(x => x)", arg=tags, timeout=10_000)
+        present = self.page.evaluate(ready, tags)
+        shown = [f for f, ok in zip(figs, present) if ok]
         return shown
 
     def append_cell(self, code: str, timeout=300_000, keep: bool = True):
@@ -504,8 +499,17 @@ class Notebook:
         if not hold_end:
             self.page.mouse.up()
 
+    def control(self, fig):
+        """The main control's own input: the slider handle, the checkbox or the drop-down's <select>."""
+        sel = {"toggle": "input[type=checkbox]", "choice": "select"}.get(fig["type"])
+        if sel is None:
+            return self.handle(fig)
+        el = self.page.locator(f".{fig['tag']}-main {sel}").first
+        el.scroll_into_view_if_needed()
+        return el
+
     def keys(self, fig, key: str, n: int = 1):
-        self.handle(fig).focus()
+        self.control(fig).focus()
         for _ in range(n):
             self.page.keyboard.press(key)
 
