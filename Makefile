@@ -26,7 +26,7 @@ lab: $(STAMP)
 test: test-lib test-notebooks
 
 test-lib: $(STAMP)
-	$(BIN)/python -m pytest tests
+	$(BIN)/python -m pytest -m "not browser" tests
 
 test-notebooks: $(STAMP)
 	$(BIN)/python -m pytest --nbval-lax --nbval-current-env -p no:cacheprovider notebooks
@@ -58,6 +58,7 @@ $(BROWSER_STAMP): $(STAMP)
 	@touch $@
 
 test-browser: $(BROWSER_STAMP)
+	$(BIN)/python -m pytest -p no:cacheprovider -m browser tests
 	$(BIN)/python -m pytest -p no:cacheprovider browser
 
 bench-browser: $(BROWSER_STAMP)

@@ -2,7 +2,8 @@
 
 Decks are built for small notebooks generated here, in temporary folders; one test builds the real
 00_introduction deck when that chapter exists. The browser test opens a deck from file:// in headless Chromium
-inside a network namespace with no network at all, and fails (never skips) when Chromium is missing.
+inside a network namespace with no network at all, and fails (never skips) when Chromium is missing; those
+tests carry the `browser` marker, so `make test` leaves them to `make test-browser` (which CI runs).
 """
 import base64
 import io
@@ -310,6 +311,7 @@ def test_shrink_keeps_every_frame(deck):
     assert still == data["frames"][start]
 
 
+@pytest.mark.browser
 def test_deck_opens_offline_in_chromium_with_slides_notes_math_and_flipbooks(deck):
     out, nb = deck["out"], deck["nb"]
     text = deck["html"]
@@ -376,6 +378,7 @@ sys.exit(res.returncode)
 """
 
 
+@pytest.mark.browser
 def test_speaker_view_gets_the_notes_over_the_loopback_server(deck, tmp_path):
     """make present: reveal's own speaker view connects and receives the slide's notes, with no network."""
     out = deck["out"]
@@ -397,6 +400,7 @@ def test_speaker_view_gets_the_notes_over_the_loopback_server(deck, tmp_path):
     assert connected == "connected" and int(notes) >= 1, attrs
 
 
+@pytest.mark.browser
 def test_from_disk_s_shows_the_notes_on_the_slide(deck):
     out = deck["out"]
     probe = deck["html"].replace("</html>", """<script>

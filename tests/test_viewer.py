@@ -124,3 +124,19 @@ def test_rfb_route_renders_the_same_frame(world):
     fig = _fig(world, route="rfb")
     fig.controls["density"].value = 0.6
     assert np.array_equal(fig.view.get_frame(), fig.render_direct()[..., :3])
+
+
+def test_a_late_browser_echo_of_an_old_kernel_value_does_not_undo_the_last_one(world):
+    fig = _fig(world)
+    slider = fig.controls["density"]
+    for v in (0.455, 0.61, 0.375):                      # values set from a cell, quickly
+        slider.value = v
+    slider.set_state({"value": 0.45500000000000007})    # the browser's re-snapped echo of 0.455, arriving late
+    assert slider.value == 0.375 and fig.values["density"] == 0.375
+    assert np.array_equal(fig.frame, fig.render_direct(density=0.375))
+    slider.set_state({"value": 0.37500000000000006})    # an echo of the current value changes nothing
+    assert slider.value == 0.375
+    slider.set_state({"value": 0.6})                    # a real move in the browser is taken
+    assert slider.value == 0.6 and np.array_equal(fig.frame, fig.render_direct(density=0.6))
+    slider.set_state({"value": 0.455})                  # exactly an old value is a real move too
+    assert slider.value == 0.455

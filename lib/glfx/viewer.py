@@ -10,6 +10,7 @@ A static PNG of the current frame stays in the output, for exported HTML and nbv
 from __future__ import annotations
 
 import asyncio
+import collections
 import io
 import math
 import os
@@ -135,6 +136,8 @@ def _finite_slider(kind):
         class Finite(base):
             def __init__(self, *args, on_refuse=None, **kwargs):
                 self._on_refuse = on_refuse
+                self._from_front = False
+                self._kernel_values = collections.deque(maxlen=4096)
                 super().__init__(*args, **kwargs)
 
             @validate("value")
@@ -145,7 +148,42 @@ def _finite_slider(kind):
                     if getattr(self, "_on_refuse", None):
                         self._on_refuse(msg)
                     raise TraitError(msg)
-                return super()._validate_value(proposal)
+                v = super()._validate_value(proposal)
+                if not getattr(self, "_from_front", True):
+                    self._kernel_values.append(float(v))
+                return v
+
+            def set_state(self, sync_data):
+                # The browser's slider (noUiSlider) re-snaps a value the kernel set with its own float arithmetic
+                # (0.455 -> 0.45500000000000007) and sends it back. Behind a burst of kernel-side changes that
+                # echo can arrive after the last one and would undo it: drop echoes of the kernel's own values.
+                if "value" in sync_data and self._is_echo(sync_data["value"]):
+                    sync_data = {k: v for k, v in sync_data.items() if k != "value"}
+                    if not sync_data:
+                        return
+                self._from_front = True
+                try:
+                    super().set_state(sync_data)
+                finally:
+                    self._from_front = False
+                if "value" in sync_data:
+                    self._kernel_values.clear()
+
+            def _is_echo(self, v) -> bool:
+                try:
+                    v, current = float(v), float(self.value)
+                except (TypeError, ValueError):
+                    return False
+
+                def near(a, b):
+                    return a != b and abs(a - b) <= 1e-9 * max(1.0, abs(b))
+
+                if near(v, current):
+                    return True                      # the current value, re-snapped: nothing changes
+                if any(near(v, k) for k in self._kernel_values):
+                    self.send_state("value")         # a stale one: put the browser back on the current value
+                    return True
+                return False
 
         Finite.__name__ = f"Finite{base.__name__}"
         _SLIDERS[kind] = Finite
