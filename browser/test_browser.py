@@ -209,10 +209,6 @@ def test_ten_thousand_rapid_changes_end_on_a_fresh_frame(flood):
     assert r["frame"] == r["direct"] == r["shown"], f"stale frame after 10 000 changes: {r}"
 
 
-@pytest.mark.xfail(reason="ipywidgets 8.1.9's FloatSlider view answers a kernel-set value that noUiSlider "
-                          "rounds differently (0.455 -> 0.45500000000000007) by sending its own value back; "
-                          "behind a flood of updates that echo reaches the kernel after the cell's last value "
-                          "and replaces it. Not fixed in glfx.viewer yet.")
 def test_ten_thousand_rapid_changes_end_on_the_cells_last_value(flood):
     assert math.isclose(flood["final"]["value"], 0.375, abs_tol=1e-9), \
         f"the slider ended on {flood['final']['value']}, not the cell's last value 0.375"
