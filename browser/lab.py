@@ -626,7 +626,6 @@ def drag_fps(nb: Notebook, fig: dict, seconds: float = 5.0, hz: float = 60.0, pa
     nb.scroll_to(fig)
     nb.page.evaluate("(t) => glfx.watch(t)", tag)
     t0 = nb.page.evaluate("() => glfx.now()")
-    n_in0 = nb.page.evaluate("(t) => glfx.watches[t].inputs.length", tag)
     if paced_in_page:
         box = nb.track_box(fig)
         h = nb.handle(fig).bounding_box()

@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from glfx import meshes, reflections as R, scene, stencil, transforms as T
+from glfx import meshes, reflections as R, scene, transforms as T
 
 BG = (0.0, 0.0, 0.0, 1.0)
 SIZE = (96, 96)

@@ -39,13 +39,7 @@ def mode_name(mode) -> str:
 
 
 def _scalar(value, name) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"fog {name} must be a number, got {value!r}") from None
-    if not math.isfinite(v):
-        raise ValueError(f"fog {name} must be a finite number, got {value!r}")
-    return v
+    return T.number(value, f"fog {name}")
 
 
 def _params(mode, density, start, end):

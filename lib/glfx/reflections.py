@@ -39,16 +39,6 @@ def _plane(plane, name="mirror plane") -> np.ndarray:
     return a
 
 
-def _number(v, name) -> float:
-    try:
-        x = float(v)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a number, got {v!r}") from None
-    if not np.isfinite(x):
-        raise ValueError(f"{name} must be a finite number, got {v!r}")
-    return x
-
-
 def reflection_matrix(plane) -> np.ndarray:
     """The 4x4 symmetry across the plane ax + by + cz + d = 0 (any plane); (0, 1, 0, 0) gives glScalef(1, -1, 1)."""
     p = _plane(plane)
@@ -181,7 +171,7 @@ def _quad(width: float, height: float) -> meshes.Mesh:
 def standing_mirror(tilt: float = 0.0, width: float = 2.6, height: float = 1.8, z: float = -1.4,
                     color=(0.55, 0.6, 0.65)) -> Mirror:
     """A mirror standing on the floor at z, facing +z, tilted by tilt degrees about its bottom edge (+ leans back)."""
-    tilt = _number(tilt, "tilt")
+    tilt = T.number(tilt, "tilt")
     if not -80 <= tilt <= 80:
         raise ValueError(f"tilt must be in [-80, 80] degrees, got {tilt}")
     model = T.translate(0, 0, z) @ T.rotate(-tilt, (1, 0, 0)) @ T.translate(0, height / 2, 0)
@@ -229,7 +219,7 @@ class Tricks:
     real: bool = True           # draw the real objects (step 5)
 
     def __post_init__(self):
-        r = _number(self.reflectivity, "reflectivity")
+        r = T.number(self.reflectivity, "reflectivity")
         if not 0.0 <= r <= 1.0:
             raise ValueError(f"reflectivity must be in [0, 1], got {r}")
         self.reflectivity = r

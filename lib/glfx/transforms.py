@@ -13,6 +13,17 @@ def _vec(v, n, name):
     return a
 
 
+def number(value, name: str) -> float:
+    """One finite float, or ValueError naming the parameter (a slider's NaN, a string, an infinity)."""
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a number, got {value!r}") from None
+    if not np.isfinite(v):
+        raise ValueError(f"{name} must be a finite number, got {value!r}")
+    return v
+
+
 def identity() -> np.ndarray:
     """The 4x4 identity (glLoadIdentity)."""
     return np.eye(4)
