@@ -10,7 +10,6 @@ weighted blended order-independent transparency (McGuire & Bavoil 2013) on the G
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from importlib import resources
 
 import moderngl
 import numpy as np
@@ -610,10 +609,6 @@ def wboit_reference(ls: Layers) -> np.ndarray:
     return np.clip(out, 0, 1)
 
 
-def _glsl(name):
-    return resources.files("glfx").joinpath("shaders", name).read_text()
-
-
 _COMPOSITE_FS = """
 #version 330
 uniform sampler2D u_accum;    // rgb: sum of colour * alpha * weight, a: revealage = product of (1 - alpha)
@@ -636,7 +631,7 @@ class WeightedOIT:
         self.renderer = renderer
         self.ctx = renderer.ctx
         self.program = self.ctx.program(vertex_shader=scene._shader("scene.vert.glsl"),
-                                        fragment_shader=_glsl("blending_wboit.frag.glsl"))
+                                        fragment_shader=scene._shader("blending_wboit.frag.glsl"))
         self.composite = self.ctx.program(vertex_shader=_QUAD_VS, fragment_shader=_COMPOSITE_FS)
         self.quad = self.ctx.vertex_array(self.composite, [])
         self._vaos: dict = {}

@@ -1,7 +1,7 @@
 """Camera, lights, materials and objects, drawn in passes: one list of objects, an extra matrix, a render state."""
 from __future__ import annotations
 
-import math
+import re
 from dataclasses import dataclass, field, replace
 from importlib import resources
 
@@ -232,9 +232,9 @@ def _normal_matrix(model) -> np.ndarray:
 
 
 def _shader(name: str) -> str:
+    """A GLSL source from glfx/shaders with its `#include "x.glsl"` lines replaced by those files."""
     src = resources.files("glfx").joinpath("shaders", name).read_text()
-    fog = resources.files("glfx").joinpath("shaders", "fog.glsl").read_text()
-    return src.replace('#include "fog.glsl"', fog)
+    return re.sub(r'^#include "([\w.]+)"$', lambda m: _shader(m.group(1)), src, flags=re.M)
 
 
 # ---------------------------------------------------------------------------------------------------------------
@@ -310,7 +310,7 @@ class Renderer:
         lights = list(lights)
         if len(lights) > MAX_LIGHTS:
             raise ValueError(f"at most {MAX_LIGHTS} lights, got {len(lights)}")
-        ctx, fbo = self.ctx, self.target.fbo
+        fbo = self.target.fbo
         self._apply_state(state)
         w, h = self.target.size
         view = camera.view()
