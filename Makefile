@@ -7,6 +7,8 @@ STAMP  := $(VENV)/.glfx-installed
 NO_BROWSER ?=
 PORT ?= 8888
 LAB_FLAGS := --notebook-dir=notebooks --port=$(PORT) $(if $(NO_BROWSER),--no-browser --ip=127.0.0.1,)
+# containers and class images often run as root, where JupyterLab refuses to start without --allow-root
+LAB_FLAGS += $(if $(filter 0,$(shell id -u 2>/dev/null)),--allow-root,)
 
 .PHONY: lab test test-lib test-notebooks bench venv clean
 
