@@ -9,6 +9,12 @@ at 60 mouse events per second, counting frames painted; then the final frame com
     make bench-browser                       # every figure of every notebook, both routes
     python browser/bench_browser.py --first  # the first figure of each notebook only
     python browser/bench_browser.py 01_fog   # notebooks whose name contains 01_fog
+    python browser/bench_browser.py --no-floor   # without the floor rows (see below)
+
+After each notebook's figures, two floor rows for its first slider figure, in the same page: the figure with its
+render function replaced by a lookup in frames rendered beforehand, and a plain slider whose kernel observer only
+writes its value into an HTML widget. They show how much of the latency is JupyterLab, ipywidgets and Chromium's
+software compositing rather than glfx's rendering ("kernel render ms": one direct render in the kernel, at rest).
 
 Prints tables; asserts nothing about time. Targets: median <= 30 ms, p95 <= 60 ms, >= 25 frames/s, never stale.
 """
@@ -30,14 +36,27 @@ from common import table  # noqa: E402
 
 TARGET_MEDIAN, TARGET_P95, TARGET_FPS = 30.0, 60.0, 25.0
 OTHER = {"image": "rfb", "rfb": "image"}
+COLUMNS = ("notebook", "figure", "size", "route", "kernel render ms", "moves", "median ms", "p95 ms", "drag fps",
+           "events/s", "final fresh", "target")
 
 
-def measure(nb, fig, moves):
+def measure(nb, fig, moves, final=True):
     ms, missed = lab.step_latencies(nb, fig, moves, "mouse")
     fps, rate = lab.drag_fps(nb, fig, seconds=5.0, hz=60.0)
-    final = lab.final_check(nb, fig)
+    fresh = lab.final_check(nb, fig)["equal"] if final else None
     med, p95 = (float(np.median(ms)), float(np.percentile(ms, 95))) if len(ms) else (float("nan"),) * 2
-    return dict(n=len(ms), missed=missed, median=med, p95=p95, fps=fps, rate=rate, fresh=final["equal"])
+    return dict(n=len(ms), missed=missed, median=med, p95=p95, fps=fps, rate=rate, fresh=fresh)
+
+
+def _row(book, fig, size, route, render_ms, m, target=True):
+    ok = m["median"] <= TARGET_MEDIAN and m["p95"] <= TARGET_P95 and m["fps"] >= TARGET_FPS and m["fresh"] is not False
+    fresh = "-" if m["fresh"] is None else "yes" if m["fresh"] else "STALE"
+    return (book.stem, _short(fig["title"]), size, route, render_ms, m["n"], m["median"], m["p95"], m["fps"], m["rate"],
+            fresh, ("yes" if ok else "NO") if target else "-")
+
+
+def _print(row):
+    print("  " + "  ".join(str(c) if not isinstance(c, float) else f"{c:.1f}" for c in row), flush=True)
 
 
 def _short(title, n=34):
@@ -48,6 +67,7 @@ def _short(title, n=34):
 def main(argv=None):
     argv = list(sys.argv[1:] if argv is None else argv)
     first_only = "--first" in argv
+    with_floor = "--no-floor" not in argv
     moves = 100
     pick = [a for a in argv if not a.startswith("--")]
     books = lab.chapter_notebooks()
@@ -56,7 +76,7 @@ def main(argv=None):
     if not books:
         books = [lab.FIXTURE]
         print("no chapter notebook found: measuring the fixture figure only")
-    rows = []
+    rows, floors = [], []
     t_start = time.time()
     srv = lab.LabServer(books)
     try:
@@ -71,22 +91,30 @@ def main(argv=None):
                         print(f"{book.name}: cells show errors {errors}; measuring anyway")
                     figs = [f for f in nb.figures() if "route]" not in (f["title"] or "")]
                     print(f"{book.name}: ran in {time.time() - t:.0f} s, {len(figs)} figure(s)", flush=True)
+                    sliders = [f for f in figs if f["type"] in ("float", "int")]
                     for fig in figs[:1] if first_only else figs:
                         if fig["type"] not in ("float", "int"):
                             print(f"  {fig['title']!r}: main control {fig['main']!r} is not a slider, skipped")
                             continue
                         size = f"{fig['shape'][1]}x{fig['shape'][0]}"
+                        render_ms = lab.kernel_render_ms(nb, fig)
                         own = measure(nb, fig, moves)
                         other = measure(nb, lab.twin(nb, fig, OTHER[fig["route"]]), moves)
                         for route, m in ((fig["route"], own), (OTHER[fig["route"]], other)):
-                            ok = m["median"] <= TARGET_MEDIAN and m["p95"] <= TARGET_P95 and m["fps"] >= TARGET_FPS \
-                                and m["fresh"]
-                            rows.append((book.stem, _short(fig["title"]), size,
-                                         route + (" (viewer's)" if route == fig["route"] else ""), m["n"],
-                                         m["median"], m["p95"], m["fps"], m["rate"],
-                                         "yes" if m["fresh"] else "STALE", "yes" if ok else "NO"))
-                            print("  " + "  ".join(str(c) if not isinstance(c, float) else f"{c:.1f}"
-                                                   for c in rows[-1]), flush=True)
+                            rows.append(_row(book, fig, size, route + (" (viewer's)" if route == fig["route"] else ""),
+                                             render_ms, m))
+                            _print(rows[-1])
+                    if with_floor and sliders:
+                        # the same notebook, the same page: what is left when glfx renders nothing
+                        fig = sliders[0]
+                        pre, text = lab.floor_views(nb, fig)
+                        size = f"{fig['shape'][1]}x{fig['shape'][0]}"
+                        floors.append(_row(book, fig, size, f"{fig['route']}, precomputed frames",
+                                           lab.kernel_render_ms(nb, pre), measure(nb, pre, moves), target=False))
+                        _print(floors[-1])
+                        floors.append(_row(book, fig, "-", "text round trip, no image", "-",
+                                           measure(nb, text, moves, final=False), target=False))
+                        _print(floors[-1])
                 finally:
                     nb.close()
     finally:
@@ -94,17 +122,23 @@ def main(argv=None):
     load = os.getloadavg()
     table(f"Slider input -> painted frame in headless Chromium ({os.cpu_count()} CPUs, load {load[0]:.1f} "
           f"{load[1]:.1f} {load[2]:.1f}; targets: median <= {TARGET_MEDIAN:.0f} ms, p95 <= {TARGET_P95:.0f} ms, "
-          f">= {TARGET_FPS:.0f} frames/s, final frame fresh)", rows,
-          ("notebook", "figure", "size", "route", "moves", "median ms", "p95 ms", "drag fps", "events/s",
-           "final fresh", "target"))
+          f">= {TARGET_FPS:.0f} frames/s, final frame fresh)", rows, COLUMNS)
+    if floors:
+        table("The platform's floor in the same pages: the first figure's slider with glfx's rendering taken out "
+              "(precomputed frames), and a slider whose kernel observer only writes text", floors, COLUMNS)
     by_route = {}
-    for r in rows:
-        by_route.setdefault(r[3].split()[0], []).append(r)
-    summary = [(route, len(rs), float(np.median([r[5] for r in rs])), float(np.median([r[6] for r in rs])),
-                float(np.median([r[7] for r in rs])), sum(r[9] == "yes" for r in rs))
+    for r in rows + floors:
+        by_route.setdefault(r[3].split(" (")[0], []).append(r)
+    def _med(values):
+        values = [v for v in values if isinstance(v, float)]
+        return float(np.median(values)) if values else "-"
+
+    summary = [(route, len(rs), _med([r[4] for r in rs]), float(np.median([r[6] for r in rs])),
+                float(np.median([r[7] for r in rs])), float(np.median([r[8] for r in rs])),
+                "-" if rs[0][10] == "-" else f"{sum(r[10] == 'yes' for r in rs)}/{len(rs)}")
                for route, rs in sorted(by_route.items())]
     table("By route (medians over the figures)", summary,
-          ("route", "figures", "median ms", "p95 ms", "drag fps", "fresh"))
+          ("route", "figures", "kernel render ms", "median ms", "p95 ms", "drag fps", "fresh"))
     print(f"\n{time.time() - t_start:.0f} s in all; drag events are paced in the page (60 a second); latencies "
           f"are timed in the page, from the mousemove to the animation frame after the new image decoded.")
 

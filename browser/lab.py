@@ -32,7 +32,8 @@ ROOT = Path(__file__).resolve().parents[1]
 FIXTURE = Path(__file__).resolve().parent / "fixtures" / "fixture_figure.ipynb"
 CHROMIUM = os.environ.get("GLFX_CHROMIUM", "/usr/bin/chromium")
 # wide enough for a 1134 px frame (render and plot side by side) with its control panel beside it
-VIEWPORT = {"width": 2200, "height": 1300}
+# (GLFX_VIEWPORT=1280x800 to try another window size)
+VIEWPORT = dict(zip(("width", "height"), (int(v) for v in os.environ.get("GLFX_VIEWPORT", "2200x1300").split("x"))))
 CHROMIUM_FLAGS = ["--no-sandbox", "--disable-gpu", "--disable-background-networking", "--disable-component-update",
                   "--disable-sync", "--no-first-run", "--disable-dev-shm-usage"]
 
@@ -98,6 +99,11 @@ class LabServer:
         put("@jupyterlab/apputils-extension", "notification", {"fetchNews": "false", "checkForUpdates": False})
         put("@jupyterlab/docmanager-extension", "plugin", {"autosave": False})
         put("@jupyterlab/notebook-extension", "tracker", {"windowingMode": "none"})
+        # GLFX_LAB_SETTINGS='{"@jupyterlab/statusbar-extension:plugin": {"visible": false}}': other JupyterLab
+        # settings, to measure what a piece of JupyterLab's own interface costs (browser/README.md)
+        for key, value in json.loads(os.environ.get("GLFX_LAB_SETTINGS") or "{}").items():
+            plugin, _, name = key.partition(":")
+            put(plugin, name, value)
 
     def _wait_up(self, timeout=90):
         t0 = time.time()
@@ -295,15 +301,26 @@ glfx.imgBytes = async (tag) => {
 glfx.watch = (tag) => {
   const img = glfx.viewImg(tag);
   const w = {tag, frames: [], inputs: [], srcs: 0};
-  const onSrc = () => {
-    w.srcs += 1;
-    const src = img.src, tSrc = performance.now();
-    img.decode().catch(() => null).then(() => requestAnimationFrame(() => {
-      w.frames.push({t: performance.now(), tSrc, src});
-    }));
-  };
-  w.observer = new MutationObserver((muts) => { for (const m of muts) if (m.attributeName === 'src') onSrc(); });
-  w.observer.observe(img, {attributes: true, attributeFilter: ['src']});
+  if (img) {
+    const onSrc = () => {
+      w.srcs += 1;
+      const src = img.src, tSrc = performance.now();
+      img.decode().catch(() => null).then(() => requestAnimationFrame(() => {
+        w.frames.push({t: performance.now(), tSrc, src});
+      }));
+    };
+    w.observer = new MutationObserver((muts) => { for (const m of muts) if (m.attributeName === 'src') onSrc(); });
+    w.observer.observe(img, {attributes: true, attributeFilter: ['src']});
+  } else {
+    // a view without an image (the text round trip of the benchmark's floor): any change of its text
+    const el = document.querySelector('.' + tag + '-view');
+    w.observer = new MutationObserver(() => {
+      w.srcs += 1;
+      const tSrc = performance.now();
+      requestAnimationFrame(() => w.frames.push({t: performance.now(), tSrc, src: el.textContent}));
+    });
+    w.observer.observe(el, {subtree: true, childList: true, characterData: true});
+  }
   // the slider's input events: ipywidgets' noUiSlider follows a drag with mouse events on the whole document
   // (Chrome has no navigator.pointerEnabled), and keys on its handle
   const kinds = ['keydown', 'mousemove', 'mousedown'];
@@ -549,6 +566,55 @@ def twin(nb: Notebook, fig: dict, route: str) -> dict:
     if not found:
         raise AssertionError(f"the {route} twin of {fig['title']!r} is not shown")
     return found[-1]
+
+
+def floor_views(nb: Notebook, fig: dict) -> list:
+    """What the platform costs without glfx's rendering, beside a figure, in new cells of the same notebook.
+
+    "precomputed": the same figure on the same route, but its render function returns one of 121 frames
+    rendered beforehand (no OpenGL while the slider moves; JPEG encoding and the widget messages remain).
+    "text": a plain ipywidgets slider whose kernel-side observer writes the value into an HTML widget: the
+    smallest round trip JupyterLab and ipywidgets allow, with no image at all.
+    """
+    n = 120
+    nb.append_cell(textwrap.dedent(f"""
+        import numpy as _np, ipywidgets as _W, glfx.viewer as _gv
+        _fs = _glfx_figs[{fig['index']}]
+        _fmain, _fspec = _fs.main, _fs.specs[_fs.main]
+        _fvals = _np.linspace(_fspec['min'], _fspec['max'], {n + 1})
+        _fcache = [_fs.render_direct(**{{_fmain: int(round(v)) if _fspec['type'] == 'int' else float(v)}}) for v in _fvals]
+        _fstep = _fspec.get('step') if _fspec['type'] == 'int' else (_fspec['max'] - _fspec['min']) / {n}
+        def _flookup(**kw):
+            return _fcache[int(_np.argmin(_np.abs(_fvals - kw[_fmain])))]
+        _glfx_floor = _gv.Figure(_flookup, [dict(_fspec, step=_fstep)], route={fig['route']!r},
+                                 quality=_fs.quality, settle=_fs.settle, title='floor [precomputed]')
+        _ftext_s = _W.FloatSlider(value=_fspec['value'], min=_fspec['min'], max=_fspec['max'],
+                                  step=_fstep, description='floor',
+                                  continuous_update=True, layout=_W.Layout(width='360px'))
+        _ftext_h = _W.HTML(value=str(_ftext_s.value))
+        _ftext_s.observe(lambda c: setattr(_ftext_h, 'value', f"{{c['new']:.5f}}"), names='value')
+        _ftext_box = _W.HBox([_ftext_h, _ftext_s])
+        for _w, _suffix in ((_ftext_box, ''), (_ftext_h, '-view'), (_ftext_s, '-main')):
+            _w.add_class('glfx-floor-text' + _suffix)
+        display(_glfx_floor, _ftext_box)
+    """))
+    found = [f for f in nb.figures() if f["title"] == "floor [precomputed]"]
+    if not found:
+        raise AssertionError(f"the precomputed twin of {fig['title']!r} is not shown")
+    text = dict(found[-1], tag="glfx-floor-text", title="floor [text]", route="text", index=None)
+    return [found[-1], text]
+
+
+def kernel_render_ms(nb: Notebook, fig: dict, n: int = 30) -> float:
+    """Median time (ms) of one direct render of the figure in its kernel, at rest (no browser traffic)."""
+    return nb.kernel.run(f"""
+        import time as _t, numpy as _np
+        _f = _glfx_figs[{fig['index']}]
+        _ts = []
+        for _i in range({n}):
+            _a = _t.perf_counter(); _f.render_direct(); _ts.append((_t.perf_counter() - _a) * 1000)
+        _out = float(_np.median(_ts))
+    """)
 
 
 def _positions(n: int, seed: int = 0):

@@ -21,8 +21,8 @@ UNCHANGED = []  # moves after which a figure's own render gave the same picture 
 
 
 def _shown(nb):
-    """The figures shown in the page, not counting the twins a benchmark may have added."""
-    return [f for f in nb.figures() if "route]" not in (f["title"] or "")]
+    """The figures shown in the page, not counting the twins and floor views a benchmark may have added."""
+    return [f for f in nb.figures() if "route]" not in (f["title"] or "") and not (f["title"] or "").startswith("floor [")]
 
 
 def _fraction(fig, value):
@@ -161,6 +161,27 @@ def test_the_other_route_follows_too(opened):
     nb.keys(twin, "ArrowRight", 2)
     r2 = _assert_final(nb, twin, r["shown"], f"on the {other} route after 2 x ArrowRight")
     assert math.isclose(r2["value"], r["value"] + 2 * twin["step"], abs_tol=1e-9)
+    nb.page.evaluate("() => { const nb = glfx.nb(); nb.model.sharedModel.deleteCell(nb.model.cells.length - 1); }")
+
+
+def test_the_benchmark_floor_measures_real_frames(opened):
+    """The benchmark's floor rows (lab.floor_views): the precomputed figure and the text round trip each paint a
+    new frame for every mouse move, and the precomputed figure shows the real figure's pictures."""
+    nb = opened(FIXTURE)
+    fig = next(f for f in _shown(nb) if f["shape"][0] == 512)
+    pre, text = lab.floor_views(nb, fig)
+    for view in (pre, text):
+        ms, missed = lab.step_latencies(nb, view, 6, "mouse")
+        assert missed == 0 and len(ms) == 6, f"{view['title']}: {missed} of 6 mouse moves painted nothing"
+    r = lab.final_check(nb, pre)
+    assert r["shown"] == r["direct"] == r["frame"], "the precomputed floor figure shows a stale frame"
+    same = nb.kernel.run("""
+        _v = _glfx_floor.values[_fmain]
+        _out = bool(_np.array_equal(_glfx_floor.frame, _fs.render_direct(**{_fmain: _v})))
+    """)
+    assert same, "the precomputed floor figure does not show the real figure's render of its value"
+    shown = nb.page.evaluate("() => document.querySelector('.glfx-floor-text-view').textContent.trim()")
+    assert float(shown) == pytest.approx(nb.kernel.run("_out = _ftext_s.value"), abs=1e-5)
     nb.page.evaluate("() => { const nb = glfx.nb(); nb.model.sharedModel.deleteCell(nb.model.cells.length - 1); }")
 
 
