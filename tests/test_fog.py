@@ -415,3 +415,32 @@ def test_huge_arguments_clamp_without_warnings():
         warnings.simplefilter("error")
         np.testing.assert_array_equal(fog.fog_factor([1e300, -1e300], "exp2", density=10.0), [0.0, 0.0])
         np.testing.assert_array_equal(fog.fog_factor([-1e300, 1e300], "exp", density=10.0), [1.0, 0.0])
+
+
+def test_radial_fog_coordinate_is_the_euclidean_length():
+    eye = np.random.default_rng(3).normal(size=(64, 48, 3)) * 10
+    np.testing.assert_allclose(fog.fog_coordinate(eye, "radial"), np.linalg.norm(eye, axis=-1), rtol=1e-12)
+
+
+def test_heat_image_maps_values_to_the_colour_map_with_a_kept_legend():
+    from matplotlib import colormaps
+
+    lut = (colormaps["magma"](np.linspace(0, 1, 256)) * 255).round().astype(np.uint8)
+    v = np.array([[0.0, 0.05, 0.1, np.nan], [0.2, -1.0, np.inf, 0.025]])
+    img = fog.heat_image(v, 0.1, legend=False)
+    assert img.shape == (2, 4, 4) and img.dtype == np.uint8
+    np.testing.assert_array_equal(img[0, 0], lut[0])
+    np.testing.assert_array_equal(img[0, 1], lut[127])            # 0.05 / 0.1 * 255 = 127.5, truncated
+    np.testing.assert_array_equal(img[0, 2], lut[255])
+    np.testing.assert_array_equal(img[1, 0], lut[255])            # above the range: clamped to the top
+    np.testing.assert_array_equal(img[1, 1], lut[0])              # below: the bottom
+    np.testing.assert_array_equal(img[0, 3], (60, 60, 64, 255))   # nothing drawn there: grey
+    np.testing.assert_array_equal(img[1, 2], (60, 60, 64, 255))
+    full = fog.heat_image(np.zeros((40, 30)), 0.1)
+    again = fog.heat_image(np.ones((40, 30)), 0.1)
+    assert full.shape == (40, 140, 4)
+    np.testing.assert_array_equal(full[:, 30:], again[:, 30:])    # the same legend for the same range
+    assert not np.array_equal(fog.heat_image(np.zeros((40, 30)), 0.2)[:, 30:], full[:, 30:])
+    full[0, 0] = 0                                                 # the returned image is the caller's to change
+    with pytest.raises(ValueError, match="vmax"):
+        fog.heat_image(v, float("nan"))

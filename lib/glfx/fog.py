@@ -13,6 +13,7 @@ The GPU side lives in shaders/fog.glsl and scene.Fog (glEnable(GL_FOG) + glFog*)
 """
 from __future__ import annotations
 
+import functools
 import math
 import weakref
 from dataclasses import dataclass, field
@@ -99,7 +100,7 @@ def fog_coordinate(eye, coordinate="eye", *, world=None, height=0.5) -> np.ndarr
     if e.shape[-1] != 3:
         raise ValueError(f"eye-space positions need 3 components in the last axis, got shape {e.shape}")
     if coordinate == "radial":
-        return np.linalg.norm(e, axis=-1)
+        return np.sqrt(np.einsum("...i,...i->...", e, e))    # |p_eye|, without norm's slow pass over a 3-axis
     return np.abs(e[..., 2])
 
 
@@ -543,12 +544,19 @@ def heat_image(values, vmax, *, cmap="magma", legend=True, label="f(eye) - f(rad
     if lut is None:
         lut = _LUTS[cmap] = (colormaps[cmap](np.linspace(0, 1, 256)) * 255).round().astype(np.uint8)
     v = np.asarray(values, np.float64)
-    idx = np.clip(np.nan_to_num(v / vmax, nan=0.0) * 255, 0, 255).astype(np.intp)
-    img = lut[idx]
+    idx = np.nan_to_num(v * (255.0 / vmax), nan=0.0, posinf=255.0, neginf=0.0)
+    np.clip(idx, 0, 255, out=idx)
+    img = np.take(lut, idx.astype(np.uint8), axis=0)
     img[~np.isfinite(v)] = (60, 60, 64, 255)
     if not legend:
         return img
-    h = img.shape[0]
+    return np.concatenate([img, _legend(img.shape[0], float(vmax), cmap, label)], axis=1)
+
+
+@functools.lru_cache(maxsize=64)
+def _legend(h, vmax, cmap, label) -> np.ndarray:
+    """The colour bar strip of heat_image (kept: a slider that moves something else redraws the same one)."""
+    lut = _LUTS[cmap]
     bar = np.full((h, 110, 4), 255, np.uint8)
     ramp = lut[np.linspace(255, 0, h - 40).astype(np.intp)]
     bar[20:h - 20, 8:30] = ramp[:, None, :]
@@ -560,4 +568,6 @@ def heat_image(values, vmax, *, cmap="magma", legend=True, label="f(eye) - f(rad
     draw.text((34, 14), f"{vmax:.3g}", fill=(0, 0, 0, 255), font=font)
     draw.text((34, h - 30), "0", fill=(0, 0, 0, 255), font=font)
     draw.multiline_text((34, h // 2 - 14), label.replace(" - ", "\n- "), fill=(0, 0, 0, 255), font=font)
-    return np.concatenate([img, np.asarray(pil)], axis=1)
+    out = np.asarray(pil).copy()
+    out.flags.writeable = False     # shared between calls
+    return out
