@@ -59,6 +59,10 @@ def _print(row):
     print("  " + "  ".join(str(c) if not isinstance(c, float) else f"{c:.1f}" for c in row), flush=True)
 
 
+def _size(fig):
+    return f"{fig['shape'][1]}x{fig['shape'][0]}"
+
+
 def _short(title, n=34):
     title = title or "figure"
     return title if len(title) <= n else title[:n - 1] + "…"
@@ -89,14 +93,14 @@ def main(argv=None):
                     errors = nb.errors()
                     if errors:
                         print(f"{book.name}: cells show errors {errors}; measuring anyway")
-                    figs = [f for f in nb.figures() if "route]" not in (f["title"] or "")]
+                    figs = nb.own_figures()
                     print(f"{book.name}: ran in {time.time() - t:.0f} s, {len(figs)} figure(s)", flush=True)
                     sliders = [f for f in figs if f["type"] in ("float", "int")]
                     for fig in figs[:1] if first_only else figs:
                         if fig["type"] not in ("float", "int"):
                             print(f"  {fig['title']!r}: main control {fig['main']!r} is not a slider, skipped")
                             continue
-                        size = f"{fig['shape'][1]}x{fig['shape'][0]}"
+                        size = _size(fig)
                         render_ms = lab.kernel_render_ms(nb, fig)
                         own = measure(nb, fig, moves)
                         other = measure(nb, lab.twin(nb, fig, OTHER[fig["route"]]), moves)
@@ -108,8 +112,7 @@ def main(argv=None):
                         # the same notebook, the same page: what is left when glfx renders nothing
                         fig = sliders[0]
                         pre, text = lab.floor_views(nb, fig)
-                        size = f"{fig['shape'][1]}x{fig['shape'][0]}"
-                        floors.append(_row(book, fig, size, f"{fig['route']}, precomputed frames",
+                        floors.append(_row(book, fig, _size(fig), f"{fig['route']}, precomputed frames",
                                            lab.kernel_render_ms(nb, pre), measure(nb, pre, moves), target=False))
                         _print(floors[-1])
                         floors.append(_row(book, fig, "-", "text round trip, no image", "-",
@@ -129,6 +132,7 @@ def main(argv=None):
     by_route = {}
     for r in rows + floors:
         by_route.setdefault(r[3].split(" (")[0], []).append(r)
+
     def _med(values):
         values = [v for v in values if isinstance(v, float)]
         return float(np.median(values)) if values else "-"

@@ -438,6 +438,12 @@ class Notebook:
         shown = [f for f, ok in zip(figs, present) if ok]
         return shown
 
+    def own_figures(self) -> list:
+        """The notebook's own figures: figures() without the twins (twin) and floor views (floor_views) that a
+        benchmark or a test added in new cells."""
+        return [f for f in self.figures() if "route]" not in (f["title"] or "")
+                and not (f["title"] or "").startswith("floor [")]
+
     def append_cell(self, code: str, timeout=300_000, keep: bool = True):
         """Add a code cell at the end of the notebook and run it; its outputs as JSON (keep=False removes it after)."""
         n = self.page.evaluate("""(code) => {

@@ -22,7 +22,7 @@ UNCHANGED = []  # moves after which a figure's own render gave the same picture 
 
 def _shown(nb):
     """The figures shown in the page, not counting the twins and floor views a benchmark may have added."""
-    return [f for f in nb.figures() if "route]" not in (f["title"] or "") and not (f["title"] or "").startswith("floor [")]
+    return nb.own_figures()
 
 
 def _fraction(fig, value):
