@@ -258,17 +258,59 @@ class _Orbit:
     target: tuple
 
 
-class Figure:
-    """An interactive figure: render(**values) -> image, redrawn whenever a control or the camera moves."""
+class Custom:
+    """A figure object made from a render function and its control specs (exercises write their own render)."""
 
-    def __init__(self, render, controls, *, camera=None, route: str = "image", quality: int = 85,
+    def __init__(self, render, controls, *, camera=None, title: str | None = None, main: str | None = None):
+        if not callable(render):
+            raise ValueError("render must be a function that returns an image")
+        self._render, self._controls = render, list(controls)
+        self.camera, self.title, self.main = camera, title, main
+
+    def controls(self) -> list:
+        """The control specs."""
+        return list(self._controls)
+
+    def render(self, **values):
+        """The frame for these values."""
+        return self._render(**values)
+
+    def close(self) -> None:
+        """Nothing to release: the render function's owner keeps its GL objects."""
+
+
+def figure_object(figure, controls=None, *, camera=None, title=None, main=None):
+    """The figure protocol object behind ``Figure(...)``: a chapter figure as it is, or a render function wrapped."""
+    if controls is not None:
+        return Custom(figure, controls, camera=camera, title=title, main=main)
+    if not (callable(getattr(figure, "render", None)) and callable(getattr(figure, "controls", None))):
+        if callable(figure):
+            raise ValueError("Figure(render, controls): a render function needs its list of control specs")
+        raise ValueError("Figure takes a figure object (with controls() and render(**values)) "
+                         f"or a render function and its controls, got {figure!r}")
+    return figure
+
+
+class Figure:
+    """An interactive figure: a figure object's render(**values) -> image, redrawn whenever a control or the camera moves.
+
+    ``Figure(obj)`` takes a chapter's figure object: ``obj.controls()`` gives the control specs, ``obj.render(**values)``
+    the frame (with ``camera=`` where ``obj.camera`` is set), and ``obj.title`` / ``obj.main`` the title and the main
+    control. ``Figure(render, controls, camera=..., title=..., main=...)`` wraps a render function (exercises).
+    """
+
+    def __init__(self, figure, controls=None, *, camera=None, route: str = "image", quality: int = 85,
                  settle: float = 0.3, title: str | None = None, main: str | None = None):
         import ipywidgets as W
 
         if route not in ROUTES:
             raise ValueError(f"unknown viewer route {route!r}; valid routes: {', '.join(ROUTES)}")
-        if not callable(render):
-            raise ValueError("render must be a function that returns an image")
+        self.source = figure_object(figure, controls, camera=camera, title=title, main=main)
+        controls = self.source.controls()
+        camera = camera if camera is not None else getattr(self.source, "camera", None)
+        title = title if title is not None else getattr(self.source, "title", None)
+        main = main if main is not None else getattr(self.source, "main", None)
+        render = self.source.render
         self.specs = {}
         for spec in controls:
             spec = check_spec(spec)
