@@ -140,3 +140,31 @@ def test_a_late_browser_echo_of_an_old_kernel_value_does_not_undo_the_last_one(w
     assert slider.value == 0.6 and np.array_equal(fig.frame, fig.render_direct(density=0.6))
     slider.set_state({"value": 0.455})                  # exactly an old value is a real move too
     assert slider.value == 0.455
+
+
+def test_figure_takes_a_figure_object_with_its_title_main_camera_and_caption():
+    class Ramp:
+        title, main, camera = "ramp", "b", None
+
+        def __init__(self):
+            self.drawn = []
+
+        def controls(self):
+            return [viewer.slider("a", 0, 1, 0.5), viewer.int_slider("b", 0, 255, 10)]
+
+        def render(self, a, b):
+            self.drawn.append((a, b))
+            return np.full((4, 4, 4), b, np.uint8)
+
+        def caption(self):
+            return f"last b = {self.drawn[-1][1]}"
+
+    obj = Ramp()
+    fig = viewer.Figure(obj)
+    assert fig.source is obj and fig.main == "b" and fig.title == "ramp"
+    fig.set(b=77)
+    assert fig.frame[0, 0, 0] == 77 and fig.caption.value == "last b = 77"
+    with pytest.raises(ValueError, match="controls"):
+        viewer.Figure(lambda: np.zeros((4, 4, 4), np.uint8))
+    with pytest.raises(ValueError, match="figure object"):
+        viewer.Figure(42)

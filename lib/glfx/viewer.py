@@ -296,7 +296,7 @@ class Figure:
 
     ``Figure(obj)`` takes a chapter's figure object: ``obj.controls()`` gives the control specs, ``obj.render(**values)``
     the frame (with ``camera=`` where ``obj.camera`` is set), and ``obj.title`` / ``obj.main`` the title and the main
-    control. ``Figure(render, controls, camera=..., title=..., main=...)`` wraps a render function (exercises).
+    control; an optional ``obj.caption()`` returns HTML shown under the controls after every frame (passes, counts). ``Figure(render, controls, camera=..., title=..., main=...)`` wraps a render function (exercises).
     """
 
     def __init__(self, figure, controls=None, *, camera=None, route: str = "image", quality: int = 85,
@@ -349,6 +349,8 @@ class Figure:
             w.observe(self._on_change, names="value")
             self.controls[name] = w
         self.status = W.HTML(value="")
+        # optional part of the protocol: caption() -> HTML shown under the controls, refreshed after every frame
+        self.caption = W.HTML(value="") if callable(getattr(self.source, "caption", None)) else None
         self.frame = self._render_now()
         if self.frame is None:
             raise ValueError(f"the figure's first frame failed: {self.error}")
@@ -361,7 +363,8 @@ class Figure:
         else:
             self.view = _make_rfb(self)
         header = [W.HTML(f"<b>{title}</b>")] if title else []
-        panel = W.VBox(list(self.controls.values()) + [self.status], layout=W.Layout(padding="0 0 0 12px"))
+        extra = [self.caption] if self.caption is not None else []
+        panel = W.VBox(list(self.controls.values()) + [self.status] + extra, layout=W.Layout(padding="0 0 0 12px"))
         self.widget = W.VBox(header + [W.HBox([self.view, panel])])
 
     # -- public API -----------------------------------------------------------------
@@ -440,6 +443,8 @@ class Figure:
         self.error = None
         self.status.value = ""
         self.frames_rendered += 1
+        if self.caption is not None:
+            self.caption.value = self.source.caption()
         return frame
 
     def _refuse(self, message: str) -> None:
