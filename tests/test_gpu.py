@@ -45,3 +45,35 @@ def test_no_opengl_error_says_what_was_tried_and_what_to_install(monkeypatch):
     assert "Tried:" in msg and "egl: Exception: egl: eglGetDisplay failed" in msg
     if sys.platform.startswith("linux"):
         assert "libegl-mesa0" in msg and "libgl1-mesa-dri" in msg
+
+
+@pytest.mark.parametrize("env, words", [
+    ({"GLFX_EGL_DEVICE": "abc"}, ["GLFX_EGL_DEVICE='abc'", "valid values are whole numbers 0, 1, 2"]),
+    ({"GLFX_EGL_DEVICE": "-1"}, ["GLFX_EGL_DEVICE='-1'", "valid values are whole numbers"]),
+    ({"PYOPENGL_PLATFORM": "osmesa", "GLFX_BACKEND": "egl"}, ["PYOPENGL_PLATFORM='osmesa'", "valid values", "egl"]),
+])
+def test_bad_environment_variables_are_named_with_their_valid_values(env, words):
+    p = _run("from glfx import gpu; gpu.context()", **env)
+    assert p.returncode != 0
+    last = p.stderr.strip().splitlines()[-1]
+    assert last.startswith("ValueError"), p.stderr
+    for w in words:
+        assert w in last, last
+
+
+def test_the_context_refuses_other_threads_with_the_thread_rule():
+    import threading
+
+    gpu.context()
+    box = {}
+
+    def worker():
+        try:
+            gpu.context()
+        except RuntimeError as exc:
+            box["msg"] = str(exc)
+
+    t = threading.Thread(target=worker, name="worker-7")
+    t.start()
+    t.join()
+    assert "worker-7" in box["msg"] and "owns the OpenGL context" in box["msg"] and "MainThread" in box["msg"]

@@ -9,12 +9,15 @@ from __future__ import annotations
 
 import os
 import sys
+import threading
 
 BACKENDS = ("auto", "egl", "native")
 REQUIRE = 330
 
 _ctx = None
 _backend = None
+_owner = None          # the thread that made the context: every GL call must come from it
+PYOPENGL_PLATFORMS = {"egl": ("egl",), "native": ("glx", "wgl", "darwin", "nt", "windows")}
 
 INSTALL_HINTS = {
     "linux": (
@@ -48,34 +51,79 @@ def _attempts(name: str) -> list[str]:
     return [name]
 
 
+def _egl_device():
+    raw = os.environ.get("GLFX_EGL_DEVICE")
+    if raw is None or raw.strip() == "":
+        return None
+    try:
+        device = int(raw)
+    except ValueError:
+        device = -1
+    if device < 0:
+        raise ValueError(f"GLFX_EGL_DEVICE={raw!r} is not an EGL device index; valid values are whole numbers "
+                         "0, 1, 2, ... (0 is the first device), or leave it unset for the default device")
+    return device
+
+
+def _check_pyopengl_platform(backend: str) -> None:
+    """PyOpenGL (stencil, blend colour, clip distances) must talk to the same OpenGL as moderngl's context."""
+    raw = os.environ.get("PYOPENGL_PLATFORM")
+    valid = PYOPENGL_PLATFORMS[backend]
+    if raw is not None and raw.strip().lower() not in valid:
+        raise ValueError(
+            f"PYOPENGL_PLATFORM={raw!r} makes PyOpenGL use another OpenGL than glfx's {backend} context (stencil "
+            f"readback would be all zeros); valid values with GLFX_BACKEND={backend}: {', '.join(valid)}. "
+            "Unset PYOPENGL_PLATFORM and glfx sets it itself.")
+
+
 def _create(backend: str):
     import moderngl
 
     if backend == "egl":
         # PyOpenGL must talk to the same EGL context as moderngl (stencil and the few calls moderngl lacks).
-        os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
+        _check_pyopengl_platform("egl")
         kwargs = {"backend": "egl", "require": REQUIRE}
-        device = os.environ.get("GLFX_EGL_DEVICE")
+        device = _egl_device()
         if device is not None:
-            kwargs["device_index"] = int(device)
-        return moderngl.create_standalone_context(**kwargs)
+            kwargs["device_index"] = device
+        ctx = moderngl.create_standalone_context(**kwargs)
+        os.environ.setdefault("PYOPENGL_PLATFORM", "egl")   # before PyOpenGL is first imported (rawgl)
+        return ctx
+    _check_pyopengl_platform("native")
     return moderngl.create_standalone_context(require=REQUIRE)
 
 
+def owner_thread():
+    """The thread that made the OpenGL context (None before the first context() call)."""
+    return _owner
+
+
+def check_thread(what: str = "OpenGL") -> None:
+    """RuntimeError unless this is the thread that owns the context (GL calls elsewhere silently do nothing)."""
+    here = threading.current_thread()
+    if _owner is not None and here is not _owner:
+        raise RuntimeError(f"{what} must run on the thread that owns the OpenGL context ({_owner.name}), not on "
+                           f"{here.name}: OpenGL calls from another thread silently do nothing. Render in a "
+                           "notebook cell, or hand the work to that thread (glfx.viewer.Figure.set does).")
+
+
 def context():
-    """The process's headless moderngl context (made on first use, then reused)."""
-    global _ctx, _backend
+    """The process's headless moderngl context (made on first use, then reused, on the thread that made it)."""
+    global _ctx, _backend, _owner
     if _ctx is not None:
+        check_thread()
         return _ctx
     name = _wanted_backend()
     errors = []
     for backend in _attempts(name):
         try:
             _ctx = _create(backend)
+        except ValueError:  # a setting is wrong: say so, do not try the next backend
+            raise
         except Exception as exc:  # glcontext raises bare Exceptions with terse messages
             errors.append(f"  {backend}: {type(exc).__name__}: {exc}")
             continue
-        _backend = backend
+        _backend, _owner = backend, threading.current_thread()
         return _ctx
     platform = "linux" if sys.platform.startswith("linux") else sys.platform
     raise NoOpenGLError(

@@ -15,9 +15,13 @@ import io
 import math
 import os
 import threading
+import weakref
 from dataclasses import dataclass
 
 import numpy as np
+
+from . import gpu
+from .scene import Camera
 
 CONTROL_TYPES = ("float", "int", "choice", "toggle", "color")
 ROUTES = ("image", "rfb")
@@ -107,6 +111,9 @@ def _check_value(spec, v):
     kind, name = spec["type"], spec["name"]
     if kind in ("float", "int"):
         _finite_number(name, v)
+        if kind == "int" and not float(v).is_integer():
+            raise ValueError(f"control {name!r} refused {v!r}: it takes whole numbers "
+                             f"from {spec['min']} to {spec['max']}")
         if not spec["min"] <= v <= spec["max"]:
             raise ValueError(f"control {name!r} refused {v!r}: valid range is [{spec['min']}, {spec['max']}]")
         return int(v) if kind == "int" else float(v)
@@ -129,11 +136,14 @@ def _finite_slider(kind):
     """FloatSlider/IntSlider that refuses NaN and infinities instead of clamping them to the range."""
     if kind not in _SLIDERS:
         import ipywidgets as W
-        from traitlets import TraitError, validate
+        from traitlets import Int, TraitError, validate
 
         base = W.FloatSlider if kind == "float" else W.IntSlider
 
         class Finite(base):
+            if kind == "int":   # IntSlider's CInt would cast 2.7 to 2 without a word: refuse non-integers
+                value = Int(0, help="Int value").tag(sync=True)
+
             def __init__(self, *args, on_refuse=None, **kwargs):
                 self._on_refuse = on_refuse
                 self._from_front = False
@@ -143,8 +153,12 @@ def _finite_slider(kind):
             @validate("value")
             def _validate_value(self, proposal):
                 v = proposal["value"]
+                msg = None
                 if not math.isfinite(float(v)):
                     msg = f"control {self.description!r} refused {v!r}: the value must be a finite number"
+                elif kind == "int" and not float(v).is_integer():
+                    msg = f"control {self.description!r} refused {v!r}: it takes whole numbers"
+                if msg is not None:
                     if getattr(self, "_on_refuse", None):
                         self._on_refuse(msg)
                     raise TraitError(msg)
@@ -291,57 +305,151 @@ def figure_object(figure, controls=None, *, camera=None, title=None, main=None):
     return figure
 
 
+def _specs(controls) -> dict:
+    specs = {}
+    for spec in controls:
+        spec = check_spec(spec)
+        if spec["name"] in specs:
+            raise ValueError(f"two controls are named {spec['name']!r}")
+        specs[spec["name"]] = spec
+    return specs
+
+
+def _check_gl_thread(what: str) -> None:
+    owner = gpu.owner_thread()
+    if owner is not None and owner is not threading.current_thread():
+        raise RuntimeError(
+            f"{what} must be made on the thread that owns the OpenGL context ({owner.name}), not on "
+            f"{threading.current_thread().name}: make figures in a notebook cell; set()/orbit() may then be called "
+            "from any thread")
+
+
+def _close_tree(w) -> None:
+    """Close a widget, its children, and the layout and style widgets that ipywidgets makes for each."""
+    for child in getattr(w, "children", ()):
+        _close_tree(child)
+    for part in ("layout", "style"):
+        sub = getattr(w, part, None)
+        if sub is not None and hasattr(sub, "close"):
+            sub.close()
+    w.close()
+
+
+# Live figures by the notebook cell that made them and by their figure object: a cell run again, or a new figure of
+# the same object, closes the old figure (weak references: a figure nobody holds is not kept alive here).
+_BY_CELL: dict = {}
+_BY_SOURCE: dict = {}
+_cell_counter = {"parent": None, "n": 0}
+
+
+def _cell_key():
+    """(cell, n): the n-th figure made by the notebook cell being executed, or None outside a kernel."""
+    try:
+        from IPython import get_ipython
+    except ImportError:
+        return None
+    ip = get_ipython()
+    kernel = getattr(ip, "kernel", None)
+    try:
+        parent = kernel.get_parent() if kernel is not None else None
+    except Exception:  # older or other kernels
+        parent = None
+    if not parent:
+        return None
+    cell = (parent.get("metadata") or {}).get("cellId")      # JupyterLab sends it; nbclient sends the code only
+    if cell is None:
+        code = (parent.get("content") or {}).get("code")
+        if code is None:
+            return None
+        cell = hash(code)
+    msg_id = (parent.get("header") or {}).get("msg_id")
+    if _cell_counter["parent"] != msg_id:
+        _cell_counter.update(parent=msg_id, n=0)
+    _cell_counter["n"] += 1
+    return cell, _cell_counter["n"]
+
+
+def _replace_previous(fig) -> None:
+    old_figs = []
+    key = _cell_key()
+    fig._cell = key
+    if key is not None:
+        old_figs.append(_BY_CELL.get(key))
+        _BY_CELL[key] = weakref.ref(fig)
+    old_figs.append(_BY_SOURCE.get(id(fig.source)))
+    _BY_SOURCE[id(fig.source)] = weakref.ref(fig)
+    for ref in old_figs:
+        old = ref() if ref is not None else None
+        if old is not None and old is not fig and not old.closed:
+            old.close(source=old._owns_source and old.source is not fig.source)
+
+
+def _forget(fig) -> None:
+    for table, key in ((_BY_CELL, fig._cell), (_BY_SOURCE, id(fig.source))):
+        ref = table.get(key)
+        if ref is not None and ref() is fig:
+            del table[key]
+
+
 class Figure:
     """An interactive figure: a figure object's render(**values) -> image, redrawn whenever a control or the camera moves.
 
     ``Figure(obj)`` takes a chapter's figure object: ``obj.controls()`` gives the control specs, ``obj.render(**values)``
     the frame (with ``camera=`` where ``obj.camera`` is set), and ``obj.title`` / ``obj.main`` the title and the main
-    control; an optional ``obj.caption()`` returns HTML shown under the controls after every frame (passes, counts). ``Figure(render, controls, camera=..., title=..., main=...)`` wraps a render function (exercises).
+    control; an optional ``obj.caption()`` returns HTML shown under the controls after every frame (passes, counts).
+    ``Figure(render, controls, camera=..., title=..., main=...)`` wraps a render function (exercises).
+
+    A figure owns its widgets and, unless told otherwise, its figure object: ``close()`` (or ``with``) releases both.
+    A figure made again by the same notebook cell, or a new figure of the same figure object, closes the old one,
+    so re-running cells does not pile up widgets and OpenGL objects.
+
+    Threads: OpenGL lives on the thread that made the context (the notebook's main thread). ``set``, ``orbit`` and
+    ``refresh`` may be called from any thread: off that thread they hand the render to it and wait for the frame
+    (``timeout`` seconds), or raise when no running event loop can take it.
     """
+
+    timeout = 10.0
 
     def __init__(self, figure, controls=None, *, camera=None, route: str = "image", quality: int = 85,
                  settle: float = 0.3, title: str | None = None, main: str | None = None):
-        import ipywidgets as W
-
         if route not in ROUTES:
             raise ValueError(f"unknown viewer route {route!r}; valid routes: {', '.join(ROUTES)}")
+        _check_gl_thread("a glfx figure")
         self.source = figure_object(figure, controls, camera=camera, title=title, main=main)
-        controls = self.source.controls()
-        camera = camera if camera is not None else getattr(self.source, "camera", None)
-        title = title if title is not None else getattr(self.source, "title", None)
+        self._owns_source = controls is None
+        self.specs = _specs(self.source.controls())
         main = main if main is not None else getattr(self.source, "main", None)
-        render = self.source.render
-        self.specs = {}
-        for spec in controls:
-            spec = check_spec(spec)
-            if spec["name"] in self.specs:
-                raise ValueError(f"two controls are named {spec['name']!r}")
-            self.specs[spec["name"]] = spec
         if main is not None and main not in self.specs:
             raise ValueError(f"main={main!r} is not a control; controls: {', '.join(self.specs)}")
         sweepable = [n for n, sp in self.specs.items() if sp["type"] in ("float", "int")] or list(self.specs)
         self.main = main or (sweepable[0] if sweepable else None)
-        self.title = title
-        self.render_fn = render
+        self.title = title if title is not None else getattr(self.source, "title", None)
+        self.render_fn = self.source.render
         self.route = route
         self.quality = int(quality)
         self.settle = float(settle)
         self.values = {name: _check_value(s, s["value"]) for name, s in self.specs.items()}
-        self.camera = camera
-        self._orbit = self._orbit_from(camera) if camera is not None else None
+        self.camera = camera if camera is not None else getattr(self.source, "camera", None)
+        self._orbit = self._orbit_from(self.camera) if self.camera is not None else None
         self.frames_rendered = 0
         self.error: str | None = None
+        self.closed = False
         self._reverting = False
         self._holding = False
         self._settle_handle = None
         self._drag = None
-        # OpenGL lives on the thread that made the context (the notebook's main thread). JupyterLab 4.6 delivers
-        # widget messages on a kernel subshell thread, where GL calls silently do nothing and the read-back
-        # would return the previous frame: such updates are handed to the main thread's loop, one at a time.
+        self._events = None
+        # JupyterLab 4.6 delivers widget messages on a kernel subshell thread, where GL calls silently do nothing and
+        # the read-back would return the previous frame: such updates are handed to the GL thread's loop, one at a time.
         self._gl_thread = threading.current_thread()
         self._gl_loop = _running_loop()
         self._handoff = None
         self._handoff_lock = threading.Lock()
+        self._build_widgets()
+        _replace_previous(self)
+
+    def _build_widgets(self):
+        import ipywidgets as W
 
         self.controls = {}
         for name, spec in self.specs.items():
@@ -351,18 +459,19 @@ class Figure:
         self.status = W.HTML(value="")
         # optional part of the protocol: caption() -> HTML shown under the controls, refreshed after every frame
         self.caption = W.HTML(value="") if callable(getattr(self.source, "caption", None)) else None
+        self._good = (dict(self.values), self.camera)
         self.frame = self._render_now()
         if self.frame is None:
             raise ValueError(f"the figure's first frame failed: {self.error}")
-        if route == "image":
+        if self.route == "image":
+            h, w = self.frame.shape[:2]
             self.view = W.Image(value=encode_png(self.frame), format="png",
-                                layout=W.Layout(width=f"{self.frame.shape[1]}px", height=f"{self.frame.shape[0]}px"))
-            self._events = None
-            if camera is not None:
+                                layout=W.Layout(width=f"{w}px", height=f"{h}px"))
+            if self.camera is not None:
                 self._attach_mouse()
         else:
             self.view = _make_rfb(self)
-        header = [W.HTML(f"<b>{title}</b>")] if title else []
+        header = [W.HTML(f"<b>{self.title}</b>")] if self.title else []
         extra = [self.caption] if self.caption is not None else []
         panel = W.VBox(list(self.controls.values()) + [self.status] + extra, layout=W.Layout(padding="0 0 0 12px"))
         self.widget = W.VBox(header + [W.HBox([self.view, panel])])
@@ -370,41 +479,31 @@ class Figure:
     # -- public API -----------------------------------------------------------------
     def set(self, **values) -> np.ndarray:
         """Set several controls at once (one render); ValueError on an unknown name or a bad value."""
+        self._check_open()
         checked = {}
         for name, v in values.items():
             if name not in self.specs:
                 raise ValueError(f"no control named {name!r}; controls: {', '.join(self.specs)}")
             checked[name] = _check_value(self.specs[name], v)
-        self._holding = True
-        try:
-            for name, v in checked.items():
-                self.controls[name].value = v
-                self.values[name] = v
-        finally:
-            self._holding = False
-        self._update(lossy=False)
-        if self.error:
-            raise ValueError(self.error)
-        return self.frame
+        return self._from_any_thread(self._apply_values, checked)
 
     def orbit(self, d_azimuth: float = 0.0, d_elevation: float = 0.0) -> np.ndarray:
         """Turn the camera about its target by some degrees, as a mouse drag does."""
+        self._check_open()
         if self._orbit is None:
             raise ValueError("this figure has no camera to orbit (pass camera=... to Figure)")
-        o = self._orbit
-        o.azimuth = (o.azimuth + float(d_azimuth)) % 360
-        o.elevation = float(np.clip(o.elevation + float(d_elevation), -89.0, 89.0))
-        self.camera = self._camera_from(o)
-        self._update(lossy=True)
-        return self.frame
+        da = float(_finite_number("d_azimuth", d_azimuth))
+        de = float(_finite_number("d_elevation", d_elevation))
+        return self._from_any_thread(self._turn, da, de, False)
 
     def refresh(self) -> np.ndarray:
         """Render again with the current values."""
-        self._update(lossy=False)
-        return self.frame
+        self._check_open()
+        return self._from_any_thread(self._render_and_show, False)
 
     def render_direct(self, **values) -> np.ndarray:
         """What the render function gives for these values (the current ones by default), bypassing the widgets."""
+        self._check_open()
         return _check_frame(self.render_fn(**self._kwargs({**self.values, **values})))
 
     def sweep(self, n: int = 24) -> list:
@@ -424,7 +523,96 @@ class Figure:
             values = [spec["value"]]
         return [(v, self.render_direct(**{self.main: v})) for v in values]
 
+    def close(self, *, source: bool | None = None) -> None:
+        """Release the figure's widgets and (if it owns it) its figure object's OpenGL objects; idempotent."""
+        if self.closed:
+            return
+        self.closed = True
+        if self._settle_handle is not None:
+            self._settle_handle.cancel()
+            self._settle_handle = None
+        for w in [self.widget, self._events]:
+            if w is not None:
+                _close_tree(w)
+        owns = self._owns_source if source is None else source
+        if owns and callable(getattr(self.source, "close", None)):
+            self.source.close()
+        _forget(self)
+        # IPython's output history (Out, _) may keep this figure: let it keep nothing but the last frame
+        self.source = self.render_fn = self._events = None
+        self.controls, self.view, self.widget = {}, None, None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
     # -- internals ------------------------------------------------------------------
+    def _check_open(self):
+        if self.closed:
+            raise ValueError("this figure was closed (a newer figure replaced it, or close() was called); "
+                             "run its cell again to get a live one")
+
+    def _on_gl_thread(self) -> bool:
+        return threading.current_thread() is self._gl_thread
+
+    def _loop_alive(self) -> bool:
+        loop = self._gl_loop
+        return loop is not None and not loop.is_closed() and loop.is_running()
+
+    def _from_any_thread(self, fn, *args):
+        """Run fn(*args) on the GL thread and return the frame; raise ValueError with the render's refusal."""
+        if self._on_gl_thread():
+            fn(*args)
+        elif self._loop_alive():
+            done, box = threading.Event(), {}
+
+            def job():
+                try:
+                    fn(*args)
+                except BaseException as exc:  # handed back to the caller's thread
+                    box["exc"] = exc
+                finally:
+                    done.set()
+
+            self._gl_loop.call_soon_threadsafe(job)
+            if not done.wait(self.timeout):
+                raise TimeoutError(
+                    f"the OpenGL thread ({self._gl_thread.name}) did not render within {self.timeout:g} s: it is busy "
+                    "(a cell still running, or waiting for this thread?). Let the cell finish, or raise Figure.timeout")
+            if "exc" in box:
+                raise box["exc"]
+        else:
+            raise RuntimeError(
+                f"glfx renders on the thread that owns the OpenGL context ({self._gl_thread.name}); this is "
+                f"{threading.current_thread().name}, and no running event loop on the OpenGL thread can take the "
+                "render. Call set/orbit from the OpenGL thread, or run the figure under a running event loop "
+                "(a Jupyter kernel has one).")
+        if self.error:
+            raise ValueError(self.error)
+        return self.frame
+
+    def _apply_values(self, checked):
+        self._holding = True
+        try:
+            for name, v in checked.items():
+                self.controls[name].value = v
+                self.values[name] = v
+        finally:
+            self._holding = False
+        self._render_and_show(False)
+
+    def _turn_camera(self, d_azimuth, d_elevation):
+        o = self._orbit
+        o.azimuth = (o.azimuth + d_azimuth) % 360
+        o.elevation = float(np.clip(o.elevation + d_elevation, -89.0, 89.0))
+        self.camera = self._camera_from(o)
+
+    def _turn(self, d_azimuth, d_elevation, lossy):
+        self._turn_camera(d_azimuth, d_elevation)
+        self._render_and_show(lossy)
+
     def _kwargs(self, values):
         kw = {}
         for name, v in values.items():
@@ -437,22 +625,40 @@ class Figure:
         try:
             frame = _check_frame(self.render_fn(**self._kwargs(self.values)))
         except Exception as exc:  # a bad value must not kill the kernel nor blank the figure
-            self.error = f"{type(exc).__name__}: {exc}"
-            self._refuse(self.error)
+            message = str(exc) if isinstance(exc, ValueError) else f"{type(exc).__name__}: {exc}"
+            self._roll_back()
+            self._refuse(message)
             return None
         self.error = None
         self.status.value = ""
         self.frames_rendered += 1
+        self._good = (dict(self.values), self.camera)
         if self.caption is not None:
             self.caption.value = self.source.caption()
         return frame
+
+    def _roll_back(self):
+        """Back to the values (and camera) of the last frame rendered, so one refusal does not poison later changes."""
+        values, camera = self._good
+        self._reverting = True
+        try:
+            for name, v in values.items():
+                if self.values.get(name) != v:
+                    self.values[name] = v
+                    if name in getattr(self, "controls", {}):
+                        self.controls[name].value = v
+        finally:
+            self._reverting = False
+        if camera is not self.camera and camera is not None:
+            self.camera = camera
+            self._orbit = self._orbit_from(camera)
 
     def _refuse(self, message: str) -> None:
         self.error = message
         self.status.value = f"<span style='color:#b00'>&#9888; {_html(message)} (previous frame kept)</span>"
 
     def _on_change(self, change):
-        if self._reverting or self._holding:
+        if self._reverting or self._holding or self.closed:
             return
         name = next(n for n, w in self.controls.items() if w is change["owner"])
         try:
@@ -469,8 +675,8 @@ class Figure:
         self._update(lossy=True)
 
     def _update(self, lossy: bool):
-        if threading.current_thread() is not self._gl_thread and self._gl_loop is not None \
-                and not self._gl_loop.is_closed():
+        """A widget-driven change: render now on the GL thread, or hand it over without waiting (widget threads)."""
+        if not self._on_gl_thread() and self._loop_alive():
             # the render happens on the GL thread with the values as they are then, so the last frame matches
             # the last values; while one hand-off is pending, later changes ride on it
             with self._handoff_lock:
@@ -478,6 +684,11 @@ class Figure:
                 self._handoff = lossy if not pending else (self._handoff and lossy)
             if not pending:
                 self._gl_loop.call_soon_threadsafe(self._run_handoff)
+            return
+        self._render_and_show(lossy)
+
+    def _render_and_show(self, lossy: bool):
+        if self.closed:
             return
         frame = self._render_now()
         if frame is None:
@@ -504,6 +715,8 @@ class Figure:
 
     def _send_lossless(self):
         self._settle_handle = None
+        if self.closed:
+            return
         self.view.format = "png"
         self.view.value = encode_png(self.frame)
 
@@ -514,8 +727,6 @@ class Figure:
         return _Orbit(math.degrees(math.atan2(d[0], d[2])), math.degrees(math.asin(d[1] / dist)), dist, tuple(tgt))
 
     def _camera_from(self, o):
-        from .scene import Camera
-
         base = self.camera
         return Camera.orbit(o.azimuth, o.elevation, o.distance, o.target, up=base.up, fovy=base.fovy,
                             near=base.near, far=base.far)
@@ -529,6 +740,8 @@ class Figure:
         self._events = ev
 
     def _on_mouse(self, event):
+        if self.closed:
+            return
         kind = event.get("type")
         x, y = event.get("clientX", 0), event.get("clientY", 0)
         if kind == "mousedown":
@@ -540,13 +753,17 @@ class Figure:
         elif kind == "mousemove" and self._drag is not None and event.get("buttons", 1):
             dx, dy = x - self._drag[0], y - self._drag[1]
             self._drag = (x, y)
-            self.orbit(-0.5 * dx, 0.5 * dy)
+            self._drag_by(-0.5 * dx, 0.5 * dy)
+
+    def _drag_by(self, d_azimuth, d_elevation):
+        """A mouse drag (on a widget thread, maybe): turn now on the GL thread, or hand over without waiting."""
+        self._turn_camera(d_azimuth, d_elevation)
+        self._update(lossy=True)
 
     def _repr_mimebundle_(self, **kwargs):
-        data = self.widget._repr_mimebundle_(**kwargs) or {}
-        data = dict(data)
+        data = dict(self.widget._repr_mimebundle_(**kwargs) or {}) if not self.closed else {}
         data["image/png"] = encode_png(self.frame)
-        if os.environ.get("GLFX_FLIPBOOK"):
+        if os.environ.get("GLFX_FLIPBOOK") and not self.closed:
             # Slide decks (make slides): a precomputed sweep of the main control, pure HTML + JS, no kernel.
             from . import flipbook
 
@@ -586,7 +803,7 @@ def _make_rfb(fig: Figure):
             elif kind == "pointer_move" and fig._drag is not None:
                 dx, dy = event["x"] - fig._drag[0], event["y"] - fig._drag[1]
                 fig._drag = (event["x"], event["y"])
-                fig.orbit(-0.5 * dx, 0.5 * dy)
+                fig._drag_by(-0.5 * dx, 0.5 * dy)
 
     h, w = fig.frame.shape[:2]
     view = _FigureRFB(css_width=f"{w}px", css_height=f"{h}px", resizable=False, quality=fig.quality)
