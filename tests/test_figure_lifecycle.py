@@ -138,20 +138,26 @@ def test_set_and_orbit_from_a_worker_return_the_new_frame_inside_a_running_loop(
     assert fig.frame[0, 0, 0] == 123 and np.array_equal(fig.frame, fig.render_direct())
 
 
-def test_without_a_running_loop_a_worker_gets_the_thread_rule_not_an_old_frame():
-    fig = viewer.Figure(Gradient())
+def refusal_on_a_thread(fn, error, name="worker") -> str:
+    """Run fn() on a new thread (joined); the message of the `error` it raised there."""
     box = {}
 
     def worker():
         try:
-            fig.set(level=99)
-        except RuntimeError as exc:
+            fn()
+        except error as exc:
             box["msg"] = str(exc)
 
-    t = threading.Thread(target=worker, name="student-thread")
+    t = threading.Thread(target=worker, name=name)
     t.start()
     t.join()
-    assert "student-thread" in box["msg"] and "owns the OpenGL context" in box["msg"]
+    return box.get("msg", f"no {error.__name__} raised")
+
+
+def test_without_a_running_loop_a_worker_gets_the_thread_rule_not_an_old_frame():
+    fig = viewer.Figure(Gradient())
+    msg = refusal_on_a_thread(lambda: fig.set(level=99), RuntimeError, "student-thread")
+    assert "student-thread" in msg and "owns the OpenGL context" in msg
     assert fig.values["level"] == 10
 
 
@@ -159,35 +165,15 @@ def test_a_busy_gl_thread_times_out_with_a_clear_error():
     async def main():
         fig = viewer.Figure(Gradient())
         fig.timeout = 0.2
-        box = {}
-
-        def worker():
-            try:
-                fig.set(level=77)
-            except TimeoutError as exc:
-                box["msg"] = str(exc)
-
-        t = threading.Thread(target=worker)
-        t.start()
-        t.join()                                  # the GL thread is busy waiting: it cannot render for the worker
+        # joined at once: the GL thread is busy waiting for the worker, so it cannot render for it
+        msg = refusal_on_a_thread(lambda: fig.set(level=77), TimeoutError)
         await asyncio.sleep(0.05)
-        return box
+        return msg
 
-    box = asyncio.run(main())
-    assert "did not render within 0.2 s" in box["msg"]
+    assert "did not render within 0.2 s" in asyncio.run(main())
 
 
 def test_a_figure_made_off_the_gl_thread_names_the_thread_rule():
     scene.Renderer((8, 8))                        # the context exists, owned by this (main) thread
-    box = {}
-
-    def worker():
-        try:
-            viewer.Figure(Gradient())
-        except RuntimeError as exc:
-            box["msg"] = str(exc)
-
-    t = threading.Thread(target=worker, name="maker")
-    t.start()
-    t.join()
-    assert "maker" in box["msg"] and "thread that owns the OpenGL context" in box["msg"]
+    msg = refusal_on_a_thread(lambda: viewer.Figure(Gradient()), RuntimeError, "maker")
+    assert "maker" in msg and "thread that owns the OpenGL context" in msg
