@@ -22,6 +22,7 @@ dependencies:
       - PyOpenGL==3.1.10
       - ipyevents==2.0.4
       - jupyter_rfb==1.0.2
+      - anywidget==0.11.0
       - simplejpeg==1.9.0
       - nbval==0.11.0
       - sphinx-revealjs==3.2.1

@@ -196,10 +196,12 @@ import gc as _gc, hashlib as _hl
 import glfx.viewer as _gv
 _figs = globals().setdefault('_glfx_figs', [])  # stable indexes: figures found later are appended
 for _o in _gc.get_objects():
-    if isinstance(_o, _gv.Figure) and not any(_o is _g for _g in _figs):
+    if isinstance(_o, _gv.Figure) and not _o.closed and not any(_o is _g for _g in _figs):
         _figs.append(_o)
 _out = []
 for _k, _f in enumerate(_figs):
+    if _f.closed:   # replaced by a re-run cell: its index stays, it is not shown any more
+        continue
     _tag = f"glfx-fig-{_f.widget.model_id[:8]}"
     for _w, _suffix in ((_f.widget, ''), (_f.view, '-view'), (_f.controls[_f.main], '-main')):
         if _tag + _suffix not in _w._dom_classes:
@@ -277,8 +279,8 @@ glfx.counts = () => {
   return c;
 };
 glfx.viewImg = (tag) => {
-  // the Image route's viewport carries the tag; jupyter_rfb's (an anywidget) ignores _dom_classes, so take
-  // the first child of the figure's row (viewport, then the control panel)
+  // what shows the frames: the viewport's <canvas> (glfx-viewport, the default route), the Image route's <img>;
+  // jupyter_rfb's view (an anywidget) ignores _dom_classes, so take the first child of the figure's row
   let el = document.querySelector('.' + tag + '-view');
   if (!el) {
     const root = document.querySelector('.' + tag);
@@ -286,22 +288,40 @@ glfx.viewImg = (tag) => {
     el = row && row.firstElementChild;
   }
   if (!el) return null;
-  return el.tagName === 'IMG' ? el : el.querySelector('img');
+  if (el.tagName === 'IMG' || el.tagName === 'CANVAS') return el;
+  return el.querySelector('canvas') || el.querySelector('img');
 };
 glfx.imgBytes = async (tag) => {
   const img = glfx.viewImg(tag);
-  if (!img || !img.src) return null;
+  if (!img) return null;
+  if (img.tagName === 'CANVAS') return img.toDataURL('image/png').split(',')[1];
+  if (!img.src) return null;
   const buf = await (await fetch(img.src)).arrayBuffer();
   let s = '';
   const b = new Uint8Array(buf);
   for (let i = 0; i < b.length; i += 0x8000) s += String.fromCharCode.apply(null, b.subarray(i, i + 0x8000));
   return btoa(s);
 };
-// Every frame painted in a figure's viewport: src changes, the image decodes, then the next animation frame.
+// what the canvas shows: the format of the frame painted last (png, jpeg, or cache) and its key [generation, index]
+glfx.shown = (tag) => {
+  const img = glfx.viewImg(tag);
+  if (!img || img.tagName !== 'CANVAS') return null;
+  return {format: img.dataset.format || null, key: img.dataset.key ? JSON.parse(img.dataset.key) : null,
+          painted: Number(img.dataset.painted || 0)};
+};
+// Every frame painted in a figure's viewport: a canvas paints (data-painted), or an <img> src changes and decodes;
+// then the next animation frame.
 glfx.watch = (tag) => {
   const img = glfx.viewImg(tag);
   const w = {tag, frames: [], inputs: [], srcs: 0};
-  if (img) {
+  if (img && img.tagName === 'CANVAS') {
+    w.observer = new MutationObserver(() => {
+      w.srcs += 1;
+      const tSrc = performance.now(), src = img.dataset.key + ':' + img.dataset.format;
+      requestAnimationFrame(() => w.frames.push({t: performance.now(), tSrc, src}));
+    });
+    w.observer.observe(img, {attributes: true, attributeFilter: ['data-painted']});
+  } else if (img) {
     const onSrc = () => {
       w.srcs += 1;
       const src = img.src, tSrc = performance.now();
@@ -430,7 +450,7 @@ class Notebook:
         """Figures alive in the kernel that are shown in this page, with CSS tags on their viewport and main control."""
         figs = self.kernel.run(FIND_FIGURES)
         ready = "(tags) => tags.map(t => { const i = document.querySelector('.' + t + '-main') && glfx.viewImg(t); " \
-                "return !!(i && i.src && i.complete); })"
+                "return !!(i && (i.tagName === 'CANVAS' ? Number(i.dataset.painted || 0) > 0 : i.src && i.complete)); })"
         tags = [f["tag"] for f in figs]
         with contextlib.suppress(Exception):  # a figure object that is never displayed (only used for sweep())
             self.page.wait_for_function(f"(tags) => ({ready})(tags).every(x => x)", arg=tags, timeout=10_000)
@@ -459,6 +479,18 @@ class Notebook:
         if not keep:
             self.page.evaluate("(n) => glfx.nb().model.sharedModel.deleteCell(n)", n)
         return outs
+
+    def rerun_last_cell(self, timeout=300_000):
+        """Run the notebook's last cell again (as Shift+Enter on it would), and wait for the kernel."""
+        n = self.page.evaluate("""() => {
+            const nb = glfx.nb();
+            nb.activeCellIndex = nb.model.cells.length - 1;
+            return [nb.model.cells.length - 1, nb.widgets[nb.model.cells.length - 1].model.executionCount];
+        }""")
+        self.page.evaluate("() => jupyterapp.commands.execute('notebook:run-cell')")
+        self.page.wait_for_function("([n, c]) => glfx.nb().widgets[n].model.executionCount !== c", arg=n,
+                                    timeout=timeout)
+        self.wait_kernel_idle(timeout)
 
     # -- the figure's view and main control --------------------------------------------------------------------
     def scroll_to(self, fig):
@@ -489,6 +521,9 @@ class Notebook:
         return np.asarray(Image.open(io.BytesIO(self.image_bytes(fig))).convert("RGB"))
 
     def image_format(self, fig) -> str:
+        shown = self.page.evaluate("(t) => glfx.shown(t)", fig["tag"])
+        if shown is not None:          # a canvas: what it painted last (png, jpeg, or a cached frame)
+            return shown["format"] or "?"
         data = self.image_bytes(fig)
         return "png" if data[:4] == b"\x89PNG" else "jpeg" if data[:2] == b"\xff\xd8" else "?"
 
@@ -499,7 +534,7 @@ class Notebook:
         while time.time() - t0 < timeout:
             time.sleep(0.4)
             data = self.image_bytes(fig)
-            if data[:4] == b"\x89PNG" and data == last:
+            if self.image_format(fig) == "png" and data == last:
                 return self.image_array(fig)
             last = data
         raise AssertionError(f"figure {fig['title']!r}: the viewport never settled on a lossless (PNG) frame")
@@ -728,3 +763,34 @@ def final_check(nb: Notebook, fig: dict) -> dict:
     readout = nb.page.evaluate("(t) => glfx.readout(t)", fig["tag"])
     return dict(k, shown=rgb_hash(shown), readout=readout,
                 equal=(rgb_hash(shown) == k["direct"] == k["frame"]))
+
+
+def cache_state(nb: Notebook, fig: dict) -> dict:
+    """The kernel side of a figure's frame cache: generation, steps sent to the browser, bytes, grid size, renders."""
+    return nb.kernel.run(f"""
+        _f = _glfx_figs[{fig['index']}]
+        _g = _f._grid or {{}}
+        _out = dict(gen=_f._gen, sent=len(_f._sent), bytes=_f._sent_bytes, frames=_f.frames_rendered,
+                    count=len(__import__('glfx.viewport', fromlist=['x']).fill_order(_g, 0)) if _g else 0)
+    """)
+
+
+def wait_cache_full(nb: Notebook, fig: dict, timeout: float = 30.0) -> dict:
+    """Wait until the kernel has sent the browser every step of the main control's grid (or the byte budget)."""
+    t0 = time.time()
+    while time.time() - t0 < timeout:
+        c = cache_state(nb, fig)
+        if c["count"] and c["sent"] >= c["count"]:
+            return c
+        time.sleep(0.2)
+    raise AssertionError(f"figure {fig['title']!r}: the cache never filled: {cache_state(nb, fig)}")
+
+
+def painted_formats(nb: Notebook, fig: dict) -> dict:
+    """How many frames the watch saw painted, by format (cache: the browser's own frames; jpeg/png: the kernel's)."""
+    srcs = nb.page.evaluate("(t) => glfx.watches[t].frames.map(f => f.src)", fig["tag"])
+    out = {}
+    for s in srcs:
+        fmt = s.rsplit(":", 1)[-1]
+        out[fmt] = out.get(fmt, 0) + 1
+    return out

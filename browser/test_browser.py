@@ -150,7 +150,7 @@ def test_the_other_route_follows_too(opened):
     """The fixture's figure rebuilt on jupyter_rfb (the route the benchmark compares): drag, keys, final frame."""
     nb = opened(FIXTURE)
     fig = next(f for f in _shown(nb) if f["shape"][0] == 512)
-    other = "rfb" if fig["route"] == "image" else "image"
+    other = "image" if fig["route"] == "viewport" else "viewport"
     twin = lab.twin(nb, fig, other)
     assert twin["route"] == other
     before = lab.rgb_hash(nb.wait_lossless(twin))
@@ -269,3 +269,68 @@ def test_restart_kernel_and_run_all_again(opened, name):
         r = _assert_final(nb, fig, before, "after a restart")
         assert _same(fig, r["value"], want)
 
+
+
+def test_cached_positions_paint_in_the_browser_without_the_kernel(opened):
+    """Once the cache is full, a drag of the main slider paints the browser's own frames: the kernel renders only
+    the exact frame at rest (and maybe one when the drag pauses), and that frame ends on a direct render."""
+    nb = opened(FIXTURE)
+    fig = next(f for f in _shown(nb) if f["shape"][0] == 512)
+    nb.scroll_to(fig)
+    full = lab.wait_cache_full(nb, fig)
+    assert full["bytes"] <= 4_000_000, f"the browser holds {full['bytes']} bytes of frames (budget 4 MB)"
+    before = lab.rgb_hash(nb.wait_lossless(fig))
+    n0 = lab.cache_state(nb, fig)["frames"]
+    nb.page.evaluate("(t) => glfx.watch(t)", fig["tag"])
+    start = _fraction(fig, fig["value"])
+    nb.drag(fig, np.concatenate([np.linspace(start, 0.9, 40), np.linspace(0.9, 0.2, 60)]), hz=60)
+    time.sleep(0.8)
+    formats = lab.painted_formats(nb, fig)
+    nb.page.evaluate("(t) => glfx.watches[t].stop()", fig["tag"])
+    r = _assert_final(nb, fig, before, "after a drag over cached steps")
+    renders = lab.cache_state(nb, fig)["frames"] - n0
+    assert formats.get("cache", 0) >= 30, f"a 100-event drag painted only {formats} from the browser's cache"
+    assert renders <= 3, f"the kernel rendered {renders} frames during a drag over cached steps (expected: at rest)"
+    assert r["shown"] != before
+
+
+def test_a_cache_invalidated_mid_drag_ends_on_the_new_values(opened):
+    """Another control changes while the main slider is dragged: the cached frames are stale, the drag goes on by
+    round trips, the cache refills, and the final frame is a direct render of the new values."""
+    nb = opened(FIXTURE)
+    fig = next(f for f in _shown(nb) if f["shape"][0] == 512)
+    nb.scroll_to(fig)
+    lab.wait_cache_full(nb, fig)
+    gen0 = lab.cache_state(nb, fig)["gen"]
+    start = _fraction(fig, lab.kernel_state(nb.kernel, fig["index"])["value"])
+    nb.drag(fig, np.linspace(start, 0.7, 20), hz=60, hold_end=True)
+    nb.kernel.run(f"_glfx_figs[{fig['index']}].set(mode='exp2' if _glfx_figs[{fig['index']}].values['mode'] != 'exp2' "
+                  "else 'exp')\n_out = 0")
+    nb.drag(fig, np.linspace(0.7, 0.3, 20), hz=60)
+    r = _assert_final(nb, fig, None, "after a drag with the fog mode changed mid-drag")
+    assert lab.cache_state(nb, fig)["gen"] > gen0
+    full = lab.wait_cache_full(nb, fig)
+    assert full["sent"] == full["count"]
+    assert r["error"] is None
+
+
+def test_a_figure_run_again_while_its_cache_fills_shows_the_new_figure_exactly(opened):
+    """Re-running the figure's cell while the cache fills closes the old figure (its fill stops) and the new one
+    ends on a direct render."""
+    nb = opened(FIXTURE)
+    nb.append_cell("fig2 = viewer.Figure(render, [viewer.slider('density', 0.0, 0.6, 0.3, step=0.005), "
+                   "viewer.choice('mode', ['exp', 'exp2', 'linear'])], camera=world.camera, "
+                   "title='Fog density again', main='density')\nfig2")
+    first = [f for f in nb.figures() if f["title"] == "Fog density again"]
+    assert len(first) == 1
+    nb.kernel.run(f"_glfx_figs[{first[0]['index']}].set(density=0.4)\n_out = 0")
+    nb.rerun_last_cell()                     # at once: the first figure's cache is still filling
+    figs = [f for f in nb.figures() if f["title"] == "Fog density again"]
+    assert len(figs) == 1, f"the first figure of the re-run cell should be closed and hidden: {figs}"
+    closed = nb.kernel.run("_out = [g.closed for g in _glfx_figs if g.title == 'Fog density again']")
+    assert closed[0] is True and closed[-1] is False
+    fig = figs[0]
+    assert fig["index"] != first[0]["index"]
+    r = _assert_final(nb, fig, None, "after its cell ran again during the fill")
+    assert math.isclose(r["value"], 0.3)
+    lab.wait_cache_full(nb, fig)

@@ -38,8 +38,13 @@ def test_value_change_rerenders_and_matches_direct_render(world):
     from PIL import Image
     import io
 
-    shown = np.asarray(Image.open(io.BytesIO(fig.view.value)).convert("RGBA"))
-    assert fig.view.format == "png" and np.array_equal(shown, fig.frame)
+    shown = np.asarray(Image.open(io.BytesIO(fig.view.frame)))
+    assert fig.view.frame_format == "png" and shown.shape[2] == 3, "an opaque RGB PNG: what the framebuffer holds"
+    assert np.array_equal(shown, fig.frame[..., :3])
+    image_route = _fig(world, route="image")
+    image_route.controls["density"].value = 0.8
+    shown = np.asarray(Image.open(io.BytesIO(image_route.view.value)))
+    assert image_route.view.format == "png" and np.array_equal(shown, image_route.frame[..., :3])
 
 
 def test_set_and_orbit(world):
@@ -103,7 +108,7 @@ def test_bad_control_specs(spec, word):
 
 
 def test_bad_route_and_bad_frame():
-    with pytest.raises(ValueError, match="valid routes: image, rfb"):
+    with pytest.raises(ValueError, match="valid routes: viewport, image, rfb"):
         viewer.Figure(lambda: np.zeros((4, 4, 4), np.uint8), [], route="canvas")
     with pytest.raises(ValueError, match="uint8"):
         viewer.Figure(lambda: np.zeros((4, 4)), [])

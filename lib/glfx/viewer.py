@@ -21,10 +21,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import gpu
+from . import viewport as _vp
 from .scene import Camera
 
 CONTROL_TYPES = ("float", "int", "choice", "toggle", "color")
-ROUTES = ("image", "rfb")
+ROUTES = ("viewport", "image", "rfb")
 
 
 # ---------------------------------------------------------------------------------------------------------------
@@ -212,7 +213,7 @@ def _widget(spec, on_refuse=None):
     style = {"description_width": "initial"}
     layout = W.Layout(width="360px")
     if kind == "float":
-        step = spec.get("step") or (spec["max"] - spec["min"]) / 200
+        step = spec.get("step") or (spec["max"] - spec["min"]) / 100
         return _finite_slider("float")(value=spec["value"], min=spec["min"], max=spec["max"], step=step,
                                        description=label, continuous_update=True, readout_format=".3g",
                                        style=style, layout=layout, on_refuse=on_refuse)
@@ -410,7 +411,7 @@ class Figure:
 
     timeout = 10.0
 
-    def __init__(self, figure, controls=None, *, camera=None, route: str = "image", quality: int = 85,
+    def __init__(self, figure, controls=None, *, camera=None, route: str = "viewport", quality: int = 85,
                  settle: float = 0.3, title: str | None = None, main: str | None = None):
         if route not in ROUTES:
             raise ValueError(f"unknown viewer route {route!r}; valid routes: {', '.join(ROUTES)}")
@@ -445,6 +446,9 @@ class Figure:
         self._gl_loop = _running_loop()
         self._handoff = None
         self._handoff_lock = threading.Lock()
+        # the viewport route's frame cache of the main control (see glfx.viewport)
+        self._gen, self._sent, self._sent_bytes, self._stale = 0, set(), 0, False
+        self._ready, self._fill_handle, self._fill_task = False, None, None
         self._build_widgets()
         _replace_previous(self)
 
@@ -455,6 +459,9 @@ class Figure:
         for name, spec in self.specs.items():
             w = _widget(spec, on_refuse=self._refuse)
             w.observe(self._on_change, names="value")
+            w.add_class(f"glfx-control-{name}")
+            if name == self.main:
+                w.add_class("glfx-main")
             self.controls[name] = w
         self.status = W.HTML(value="")
         # optional part of the protocol: caption() -> HTML shown under the controls, refreshed after every frame
@@ -463,9 +470,11 @@ class Figure:
         self.frame = self._render_now()
         if self.frame is None:
             raise ValueError(f"the figure's first frame failed: {self.error}")
-        if self.route == "image":
+        if self.route == "viewport":
+            self.view = self._make_viewport()
+        elif self.route == "image":
             h, w = self.frame.shape[:2]
-            self.view = W.Image(value=encode_png(self.frame), format="png",
+            self.view = W.Image(value=encode_png(_vp.opaque_rgb(self.frame)), format="png",
                                 layout=W.Layout(width=f"{w}px", height=f"{h}px"))
             if self.camera is not None:
                 self._attach_mouse()
@@ -475,6 +484,7 @@ class Figure:
         extra = [self.caption] if self.caption is not None else []
         panel = W.VBox(list(self.controls.values()) + [self.status] + extra, layout=W.Layout(padding="0 0 0 12px"))
         self.widget = W.VBox(header + [W.HBox([self.view, panel])])
+        self.widget.add_class("glfx-figure")
 
     # -- public API -----------------------------------------------------------------
     def set(self, **values) -> np.ndarray:
@@ -528,9 +538,11 @@ class Figure:
         if self.closed:
             return
         self.closed = True
-        if self._settle_handle is not None:
-            self._settle_handle.cancel()
-            self._settle_handle = None
+        self._gen += 1                      # a fill still running stops at its next frame
+        for handle in (self._settle_handle, self._fill_handle):
+            if handle is not None:
+                handle.cancel()
+        self._settle_handle = self._fill_handle = None
         for w in [self.widget, self._events]:
             if w is not None:
                 _close_tree(w)
@@ -599,6 +611,8 @@ class Figure:
             for name, v in checked.items():
                 self.controls[name].value = v
                 self.values[name] = v
+            if set(checked) - {self.main}:
+                self._invalidate_cache()
         finally:
             self._holding = False
         self._render_and_show(False)
@@ -608,6 +622,7 @@ class Figure:
         o.azimuth = (o.azimuth + d_azimuth) % 360
         o.elevation = float(np.clip(o.elevation + d_elevation, -89.0, 89.0))
         self.camera = self._camera_from(o)
+        self._invalidate_cache()
 
     def _turn(self, d_azimuth, d_elevation, lossy):
         self._turn_camera(d_azimuth, d_elevation)
@@ -652,6 +667,7 @@ class Figure:
         if camera is not self.camera and camera is not None:
             self.camera = camera
             self._orbit = self._orbit_from(camera)
+        self._invalidate_cache()
 
     def _refuse(self, message: str) -> None:
         self.error = message
@@ -672,6 +688,8 @@ class Figure:
                 self._reverting = False
             return
         self.values[name] = v
+        if name != self.main:
+            self._invalidate_cache()
         self._update(lossy=True)
 
     def _update(self, lossy: bool):
@@ -690,22 +708,60 @@ class Figure:
     def _render_and_show(self, lossy: bool):
         if self.closed:
             return
+        if lossy and self._cached_in_browser():
+            # the browser paints this step of the main control from its cache: the exact frame follows at rest
+            self._stale = True
+            self._arm_settle()
+            return
         frame = self._render_now()
         if frame is None:
             return
-        self.frame = frame
+        self.frame, self._stale = frame, False
         if self.route == "rfb":
             self.view.request_draw()
             return
-        loop = _running_loop()
-        if lossy and loop is not None and self.settle > 0:
-            self.view.format = "jpeg"
-            self.view.value = encode_jpeg(frame, self.quality)
-            if self._settle_handle is not None:
-                self._settle_handle.cancel()
-            self._settle_handle = loop.call_later(self.settle, self._send_lossless)
+        if lossy and _running_loop() is not None and self.settle > 0:
+            self._publish(frame, lossy=True)
+            self._arm_settle()
         else:
             self._send_lossless()
+            self._schedule_fill()
+
+    def _publish(self, frame, lossy: bool):
+        """Send a frame to the viewport: JPEG while a control moves, lossless PNG at rest; opaque RGB either way."""
+        rgb = _vp.opaque_rgb(frame)
+        data = encode_jpeg(rgb, self.quality) if lossy else encode_png(rgb)
+        fmt = "jpeg" if lossy else "png"
+        if self.route == "viewport":
+            with self.view.hold_sync():
+                self.view.frame_format = fmt
+                self.view.frame = data
+                self.view.frame_key = [self._gen, self._main_index()]
+        else:
+            self.view.format = fmt
+            self.view.value = data
+
+    def _arm_settle(self):
+        loop = _running_loop()
+        if loop is None or self.settle <= 0:
+            self._settle_now()
+            return
+        if self._settle_handle is not None:
+            self._settle_handle.cancel()
+        self._settle_handle = loop.call_later(self.settle, self._settle_now)
+
+    def _settle_now(self):
+        """The controls rest: render what the cache stood in for, send the lossless frame, refill the cache."""
+        self._settle_handle = None
+        if self.closed:
+            return
+        if self._stale:
+            frame = self._render_now()
+            if frame is None:
+                return
+            self.frame, self._stale = frame, False
+        self._send_lossless()
+        self._schedule_fill()
 
     def _run_handoff(self):
         with self._handoff_lock:
@@ -717,8 +773,94 @@ class Figure:
         self._settle_handle = None
         if self.closed:
             return
-        self.view.format = "png"
-        self.view.value = encode_png(self.frame)
+        self._publish(self.frame, lossy=False)
+
+    # -- the viewport route's frame cache (glfx.viewport) ------------------------------
+    def _make_viewport(self):
+        h, w = self.frame.shape[:2]
+        self._grid = _vp.grid_for(self.specs[self.main], self.controls[self.main]) if self.main else None
+        view = _vp.Viewport(width=w, height=h, frame=encode_png(_vp.opaque_rgb(self.frame)), frame_format="png",
+                            frame_key=[0, self._main_index()], grid=self._grid or {},
+                            main=self.controls[self.main] if self._grid else None, orbit=self.camera is not None)
+        view.on_msg(self._on_view_msg)
+        return view
+
+    def _main_index(self) -> int:
+        if getattr(self, "_grid", None) is None:
+            return -1
+        return _vp.index_of(self._grid, self.specs[self.main], self.values[self.main])
+
+    def _cached_in_browser(self) -> bool:
+        return self.route == "viewport" and self._main_index() in self._sent
+
+    def _invalidate_cache(self):
+        """Anything but the main control changed: the cached frames are stale (a new generation)."""
+        self._gen += 1
+        self._sent, self._sent_bytes = set(), 0
+
+    def _on_gl(self, fn, *args):
+        if self._on_gl_thread():
+            fn(*args)
+        elif self._loop_alive():
+            self._gl_loop.call_soon_threadsafe(fn, *args)
+
+    def _on_view_msg(self, _widget, content, _buffers):
+        kind = content.get("kind")
+        if kind == "ready":
+            self._ready = True
+            self._on_gl(self._schedule_fill)
+        elif kind == "drag" and self._orbit is not None:
+            self._drag_by(-0.5 * float(content.get("dx", 0)), 0.5 * float(content.get("dy", 0)))
+        elif kind == "release":
+            self._on_gl(self._settle_now)
+
+    def _schedule_fill(self, delay: float = 0.0):
+        """Pre-render the main control's range in the background on the GL thread (nearest the current value first)."""
+        if self.route != "viewport" or not self._ready or self._grid is None or self.closed or not self._loop_alive():
+            return
+        if self._fill_handle is not None:
+            self._fill_handle.cancel()
+        self._fill_handle = self._gl_loop.call_later(delay, self._start_fill)
+
+    def _start_fill(self):
+        self._fill_handle = None
+        task = self._fill_task
+        if task is not None and not task.done() and getattr(task, "glfx_gen", None) == self._gen:
+            return
+        self._fill_task = self._gl_loop.create_task(self._fill(self._gen))
+        self._fill_task.glfx_gen = self._gen
+
+    async def _fill(self, gen: int):
+        grid, spec = self._grid, self.specs[self.main]
+        order = [i for i in _vp.fill_order(grid, self._main_index()) if i not in self._sent]
+        quality, batch, size = None, [], 2
+        for i in order:
+            if self.closed or gen != self._gen:
+                return
+            try:
+                frame = self.render_direct(**{self.main: _vp.value_at(grid, spec, i)})
+            except Exception:  # a refused combination: that step stays a round trip
+                continue
+            rgb = _vp.opaque_rgb(frame)
+            if quality is None:    # fit the whole range in the browser's budget
+                quality = _vp.cache_quality(len(encode_jpeg(rgb, self.quality)) * len(order), self.quality)
+            data = encode_jpeg(rgb, quality)
+            if self._sent_bytes + sum(len(d) for _, d in batch) + len(data) > _vp.CACHE_BUDGET:
+                break
+            batch.append((i, data))
+            if len(batch) >= size:
+                self._send_frames(gen, batch)
+                batch, size = [], 8
+            await asyncio.sleep(0)   # widget messages and interactive renders go first: they wait one frame at most
+        self._send_frames(gen, batch)
+
+    def _send_frames(self, gen, batch):
+        if not batch or gen != self._gen or self.closed:
+            return
+        self.view.send({"kind": "frames", "gen": gen, "indexes": [i for i, _ in batch]},
+                       buffers=[d for _, d in batch])
+        self._sent.update(i for i, _ in batch)
+        self._sent_bytes += sum(len(d) for _, d in batch)
 
     def _orbit_from(self, camera):
         eye, tgt = np.asarray(camera.eye, float), np.asarray(camera.target, float)
@@ -762,7 +904,7 @@ class Figure:
 
     def _repr_mimebundle_(self, **kwargs):
         data = dict(self.widget._repr_mimebundle_(**kwargs) or {}) if not self.closed else {}
-        data["image/png"] = encode_png(self.frame)
+        data["image/png"] = encode_png(_vp.opaque_rgb(self.frame))
         if os.environ.get("GLFX_FLIPBOOK") and not self.closed:
             # Slide decks (make slides): a precomputed sweep of the main control, pure HTML + JS, no kernel.
             from . import flipbook
