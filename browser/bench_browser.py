@@ -10,6 +10,11 @@ at 60 mouse events per second, counting frames painted; then the final frame com
     python browser/bench_browser.py --first  # the first figure of each notebook only
     python browser/bench_browser.py 01_fog   # notebooks whose name contains 01_fog
     python browser/bench_browser.py --no-floor   # without the floor rows (see below)
+    python browser/bench_browser.py --image      # also the Image route (the viewer's before the viewport)
+
+Viewport figures (the default route) get two rows: the main control painted from the browser's cache (once the
+kernel has filled it: "fill first s" / "fill all s" are the seconds to the first frames and to the whole range,
+"cache MB" what the browser holds), and the same figure without its cache, where every move is a round trip.
 
 After each notebook's figures, two floor rows for its first slider figure, in the same page: the figure with its
 render function replaced by a lookup in frames rendered beforehand, and a plain slider whose kernel observer only
@@ -35,9 +40,11 @@ import lab  # noqa: E402
 from common import table  # noqa: E402
 
 TARGET_MEDIAN, TARGET_P95, TARGET_FPS = 30.0, 60.0, 25.0
-OTHER = {"image": "rfb", "rfb": "image"}
+# issue 19's targets: the main control from the browser's cache, and the round trip of an uncached move
+TARGETS = {"cached": (10.0, 34.0, 40.0), "round trip": (40.0, 60.0, 25.0), "round trip, panels": (50.0, 60.0, 25.0)}
+OTHER = {"image": "rfb", "rfb": "image", "viewport": "image"}
 COLUMNS = ("notebook", "figure", "size", "route", "kernel render ms", "moves", "median ms", "p95 ms", "drag fps",
-           "events/s", "final fresh", "target")
+           "events/s", "final fresh", "target", "fill first s", "fill all s", "cache MB")
 
 
 def measure(nb, fig, moves, final=True):
@@ -48,11 +55,35 @@ def measure(nb, fig, moves, final=True):
     return dict(n=len(ms), missed=missed, median=med, p95=p95, fps=fps, rate=rate, fresh=fresh)
 
 
-def _row(book, fig, size, route, render_ms, m, target=True):
-    ok = m["median"] <= TARGET_MEDIAN and m["p95"] <= TARGET_P95 and m["fps"] >= TARGET_FPS and m["fresh"] is not False
+def _row(book, fig, size, route, render_ms, m, target=True, fill=None):
+    median, p95, fps = target if isinstance(target, tuple) else (TARGET_MEDIAN, TARGET_P95, TARGET_FPS)
+    ok = m["median"] <= median and m["p95"] <= p95 and m["fps"] >= fps and m["fresh"] is not False
     fresh = "-" if m["fresh"] is None else "yes" if m["fresh"] else "STALE"
+    fill = fill or {}
+    cache = (fill.get("first_s") or "-", fill.get("full_s") or "-",
+             fill["bytes"] / 1e6 if fill.get("bytes") else "-")
     return (book.stem, _short(fig["title"]), size, route, render_ms, m["n"], m["median"], m["p95"], m["fps"], m["rate"],
-            fresh, ("yes" if ok else "NO") if target else "-")
+            fresh, ("yes" if ok else "NO") if target else "-") + cache
+
+
+def measure_viewport(book, fig, nb, moves, render_ms, with_image):
+    """The viewport route: the main control from the browser's cache (once full), then the same figure without the
+    cache (every move a round trip), and optionally the Image route, all in the same page."""
+    size = _size(fig)
+    try:
+        fill = lab.wait_cache_full(nb, fig, timeout=60)
+    except AssertionError as exc:
+        print(f"  {exc}")
+        fill = lab.cache_state(nb, fig)
+    rows = [_row(book, fig, size, "viewport, cached (viewer's)", render_ms, measure(nb, fig, moves),
+                 TARGETS["cached"], fill)]
+    panels = fig["shape"][1] > 600
+    rt = lab.twin(nb, fig, "viewport", cache=False)
+    rows.append(_row(book, fig, size, "viewport, round trip", render_ms, measure(nb, rt, moves),
+                     TARGETS["round trip, panels" if panels else "round trip"]))
+    if with_image:
+        rows.append(_row(book, fig, size, "image", render_ms, measure(nb, lab.twin(nb, fig, "image"), moves)))
+    return rows
 
 
 def _print(row):
@@ -102,6 +133,11 @@ def main(argv=None):
                             continue
                         size = _size(fig)
                         render_ms = lab.kernel_render_ms(nb, fig)
+                        if fig["route"] == "viewport":
+                            for row in measure_viewport(book, fig, nb, moves, render_ms, "--image" in argv):
+                                rows.append(row)
+                                _print(row)
+                            continue
                         own = measure(nb, fig, moves)
                         other = measure(nb, lab.twin(nb, fig, OTHER[fig["route"]]), moves)
                         for route, m in ((fig["route"], own), (OTHER[fig["route"]], other)):

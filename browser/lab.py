@@ -593,17 +593,19 @@ def rss_mb(pid: int) -> float:
 # ---------------------------------------------------------------------------------------------------------------
 # Measurements shared by the tests and the benchmark
 # ---------------------------------------------------------------------------------------------------------------
-def twin(nb: Notebook, fig: dict, route: str) -> dict:
-    """Show, in a new cell, the same figure (same render function, controls and values) on another viewer route."""
+def twin(nb: Notebook, fig: dict, route: str, cache: bool = True) -> dict:
+    """Show, in a new cell, the same figure (same render function, controls and values) on another viewer route
+    (or on the viewport route without its frame cache: cache=False, the round trip of every move)."""
+    label = route if cache else f"{route}, no cache,"
     nb.append_cell(textwrap.dedent(f"""
         import glfx.viewer as _gv
         _s = _glfx_figs[{fig['index']}]
         _glfx_twin = _gv.Figure(_s.render_fn, [dict(sp, value=_s.values[n]) for n, sp in _s.specs.items()],
                                 camera=_s.camera, route={route!r}, main=_s.main, quality=_s.quality,
-                                settle=_s.settle, title=(_s.title or 'figure') + ' [{route} route]')
+                                settle=_s.settle, title=(_s.title or 'figure') + ' [{label} route]', cache={cache!r})
         _glfx_twin
     """))
-    found = [f for f in nb.figures() if f["route"] == route and f["title"].endswith(f"[{route} route]")]
+    found = [f for f in nb.figures() if f["route"] == route and f["title"].endswith(f"[{label} route]")]
     if not found:
         raise AssertionError(f"the {route} twin of {fig['title']!r} is not shown")
     return found[-1]
@@ -766,12 +768,16 @@ def final_check(nb: Notebook, fig: dict) -> dict:
 
 
 def cache_state(nb: Notebook, fig: dict) -> dict:
-    """The kernel side of a figure's frame cache: generation, steps sent to the browser, bytes, grid size, renders."""
+    """The kernel side of a figure's frame cache: generation, steps sent to the browser, bytes, grid size, renders,
+    and the last fill's times (seconds to the first frames and to the whole range)."""
     return nb.kernel.run(f"""
+        import glfx.viewport as _gvp
         _f = _glfx_figs[{fig['index']}]
         _g = _f._grid or {{}}
+        _st = _f.cache_stats
         _out = dict(gen=_f._gen, sent=len(_f._sent), bytes=_f._sent_bytes, frames=_f.frames_rendered,
-                    count=len(__import__('glfx.viewport', fromlist=['x']).fill_order(_g, 0)) if _g else 0)
+                    count=len(_gvp.fill_order(_g, 0)) if _g else 0, first_s=_st.get('first_s'),
+                    full_s=_st.get('full_s'))
     """)
 
 

@@ -80,6 +80,8 @@ def test_the_fill_sends_every_step_nearest_first_each_the_render_of_its_value():
             want = fig.render_direct(x=0.05 * i)[..., :3].astype(int)
             assert np.abs(decode(data) - want).mean() < 4, f"step {i}: the cached JPEG is not the render of x={0.05 * i}"
     assert fig._sent_bytes <= vp.CACHE_BUDGET
+    st = fig.cache_stats
+    assert st["frames"] == 21 and st["bytes"] == fig._sent_bytes and 0 <= st["first_s"] <= st["full_s"]
 
 
 def test_a_cached_step_paints_from_the_cache_then_the_exact_png_comes_at_rest():
@@ -134,3 +136,34 @@ def test_shown_frames_are_opaque_rgb_of_a_translucent_framebuffer(route):
     assert img.mode == "RGB"
     assert np.array_equal(np.asarray(img), fig.frame[..., :3])
     assert Image.open(io.BytesIO(fig._repr_mimebundle_()["image/png"])).mode == "RGB"
+
+
+def test_without_the_cache_the_viewport_takes_the_round_trip():
+    async def main():
+        fig = viewer.Figure(Bars(), cache=False)
+        sent = []
+        fig.view.send = lambda content, buffers=None: sent.append(content)
+        fig._on_view_msg(fig.view, {"kind": "ready"}, [])
+        await asyncio.sleep(0.3)
+        n = fig.source.renders
+        fig.controls["x"].value = 0.8
+        return fig, sent, fig.source.renders - n
+
+    fig, sent, renders = asyncio.run(main())
+    assert sent == [] and renders == 1
+
+
+def test_a_fine_main_slider_gets_the_grid_as_its_step():
+    class Fine(Bars):
+        def controls(self):
+            return [viewer.slider("x", 0.0, 1.0, 0.5, 0.001), viewer.slider("tint", 0.0, 1.0, 0.0, 0.1)]
+
+    fig = viewer.Figure(Fine())
+    g = fig._grid
+    assert g["count"] <= vp.MAX_GRID and g["every"] == 1
+    assert fig.controls["x"].step == pytest.approx(g["step"]) and g["step"] >= 0.001
+    assert len(vp.fill_order(g, 0)) == g["count"], "every reachable position is a cached frame"
+    assert g["step"] == 0.01 and vp.index_of(g, fig.specs["x"], 1.0) == g["count"] - 1, "both ends on the grid"
+    spec = viewer.check_spec(viewer.int_slider("az", 0, 360, 0, 1))
+    assert vp.grid_step(spec, 1) == 4 and vp.grid_step(viewer.check_spec(viewer.slider("d", 0, 1.5, 0, 0.001)), 0.001) == 0.02
+    assert viewer.Figure(Fine(), cache=False).controls["x"].step == 0.001

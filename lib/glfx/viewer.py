@@ -15,6 +15,7 @@ import io
 import math
 import os
 import threading
+import time
 import weakref
 from dataclasses import dataclass
 
@@ -412,7 +413,7 @@ class Figure:
     timeout = 10.0
 
     def __init__(self, figure, controls=None, *, camera=None, route: str = "viewport", quality: int = 85,
-                 settle: float = 0.3, title: str | None = None, main: str | None = None):
+                 settle: float = 0.3, title: str | None = None, main: str | None = None, cache: bool = True):
         if route not in ROUTES:
             raise ValueError(f"unknown viewer route {route!r}; valid routes: {', '.join(ROUTES)}")
         _check_gl_thread("a glfx figure")
@@ -449,6 +450,8 @@ class Figure:
         # the viewport route's frame cache of the main control (see glfx.viewport)
         self._gen, self._sent, self._sent_bytes, self._stale = 0, set(), 0, False
         self._ready, self._fill_handle, self._fill_task = False, None, None
+        self.cache = bool(cache)       # False: the viewport route without the main control's frames (measuring)
+        self.cache_stats: dict = {}    # the last fill: seconds to the first frames and to the whole range, bytes
         self._build_widgets()
         _replace_previous(self)
 
@@ -779,6 +782,11 @@ class Figure:
     def _make_viewport(self):
         h, w = self.frame.shape[:2]
         self._grid = _vp.grid_for(self.specs[self.main], self.controls[self.main]) if self.main else None
+        if self.cache and self._grid is not None and self._grid["every"] > 1:
+            # step = grid: every position the main slider can reach is a frame the browser holds
+            widget = self.controls[self.main]
+            widget.step = _vp.grid_step(self.specs[self.main], widget.step)
+            self._grid = _vp.grid_for(self.specs[self.main], widget)
         view = _vp.Viewport(width=w, height=h, frame=encode_png(_vp.opaque_rgb(self.frame)), frame_format="png",
                             frame_key=[0, self._main_index()], grid=self._grid or {},
                             main=self.controls[self.main] if self._grid else None, orbit=self.camera is not None)
@@ -816,7 +824,8 @@ class Figure:
 
     def _schedule_fill(self, delay: float = 0.0):
         """Pre-render the main control's range in the background on the GL thread (nearest the current value first)."""
-        if self.route != "viewport" or not self._ready or self._grid is None or self.closed or not self._loop_alive():
+        if self.route != "viewport" or not (self.cache and self._ready) or self._grid is None or self.closed \
+                or not self._loop_alive():
             return
         if self._fill_handle is not None:
             self._fill_handle.cancel()
@@ -834,6 +843,8 @@ class Figure:
         grid, spec = self._grid, self.specs[self.main]
         order = [i for i in _vp.fill_order(grid, self._main_index()) if i not in self._sent]
         quality, batch, size = None, [], 2
+        t0 = time.perf_counter()
+        self.cache_stats = {"gen": gen, "t0": t0, "first_s": None, "full_s": None, "frames": 0, "bytes": 0}
         for i in order:
             if self.closed or gen != self._gen:
                 return
@@ -853,6 +864,8 @@ class Figure:
                 batch, size = [], 8
             await asyncio.sleep(0)   # widget messages and interactive renders go first: they wait one frame at most
         self._send_frames(gen, batch)
+        if gen == self._gen and self.cache_stats.get("gen") == gen:
+            self.cache_stats["full_s"] = time.perf_counter() - t0
 
     def _send_frames(self, gen, batch):
         if not batch or gen != self._gen or self.closed:
@@ -861,6 +874,11 @@ class Figure:
                        buffers=[d for _, d in batch])
         self._sent.update(i for i, _ in batch)
         self._sent_bytes += sum(len(d) for _, d in batch)
+        st = self.cache_stats
+        if st.get("gen") == gen:
+            t = time.perf_counter() - st.setdefault("t0", time.perf_counter())
+            st["first_s"] = t if st["first_s"] is None else st["first_s"]
+            st.update(frames=len(self._sent), bytes=self._sent_bytes, last_s=t)
 
     def _orbit_from(self, camera):
         eye, tgt = np.asarray(camera.eye, float), np.asarray(camera.target, float)

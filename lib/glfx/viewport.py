@@ -56,6 +56,24 @@ def grid_for(spec: dict, widget) -> dict | None:
     return None
 
 
+def grid_step(spec: dict, step: float) -> float:
+    """A slider step that gives at most MAX_GRID positions: the slider's own when it does, else the smallest round
+    step (1, 2, 2.5, 4 or 5 times a power of ten) that divides the range, so both ends stay reachable."""
+    span = float(spec["max"] - spec["min"])
+    if span / step <= MAX_GRID - 1 + 1e-9:
+        return step
+    least = span / (MAX_GRID - 1)
+    exp = math.floor(math.log10(least))
+    for k in range(exp, exp + 3):
+        for m in (1, 2, 2.5, 4, 5):
+            c = m * 10.0 ** k
+            n = span / c
+            if c >= least - 1e-12 and abs(n - round(n)) < 1e-6 and (spec["type"] != "int" or c == int(c)):
+                return int(c) if spec["type"] == "int" else c
+    n = math.ceil(span / least)
+    return span / n if spec["type"] != "int" else math.ceil(span / n)
+
+
 def index_of(grid: dict, spec: dict, value) -> int:
     """The grid index of a control value, or -1 when the value is off the grid (set from a cell, say)."""
     kind = grid["kind"]
