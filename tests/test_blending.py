@@ -194,7 +194,7 @@ def test_draw_order_matters_exactly_where_translucent_objects_overlap(glass):
 
 
 def test_blending_off_makes_alpha_irrelevant(ctx):
-    demo = B.GlassDemo(SIZE)
+    demo = B.GlassFigure(SIZE)
     off = [demo.frame(alpha=a, blending=False) for a in (0.2, 0.9)]
     on = [demo.frame(alpha=a) for a in (0.2, 0.9)]
     # Without blending the alpha is stored in the framebuffer but changes no colour.

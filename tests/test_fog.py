@@ -392,8 +392,8 @@ def test_gl_calls_spell_the_slides_glfog():
 def test_fog_demo_figure_renders_and_reacts_to_its_controls():
     from glfx import viewer
 
-    demo = fog.FogDemo(size=(96, 96), panel=160, count=4)
-    fig = viewer.Figure(demo.render, demo.controls(), title="fog")
+    demo = fog.FogFigure(size=(96, 96), panel=160, count=4)
+    fig = viewer.Figure(demo)
     assert fig.frame.shape == (96, 96 + 160, 4)
     a = fig.frame.copy()
     b = fig.set(mode="GL_LINEAR", start=0.0, end=8.0)

@@ -266,7 +266,7 @@ def test_overdraw_count_with_incr(renderer):
 # ------------------------------------------------------------------------------------------------------------
 @pytest.fixture(scope="module")
 def scenario():
-    return stencil.Scenario(size=(128, 128))
+    return stencil.ScenarioFigure(size=(128, 128))
 
 
 def test_step1_stencil_is_the_floor_footprint(scenario):
@@ -318,7 +318,7 @@ def test_scenario_pitfalls_change_pixels(scenario):
 def test_bad_scenario_and_pattern_input(scenario):
     with pytest.raises(ValueError, match="step number"):
         scenario.draw(6)
-    ex = stencil.Explorer(size=(64, 64))
+    ex = stencil.ExplorerFigure(size=(64, 64))
     with pytest.raises(ValueError, match="valid patterns"):
         ex.write_pattern("stars")
 
@@ -340,7 +340,7 @@ def test_stencil_image_one_colour_per_value():
 
 
 def test_explorer_frames_and_binoculars_mask():
-    ex = stencil.Explorer(size=(96, 96))
+    ex = stencil.ExplorerFigure(size=(96, 96))
     frame = ex.render(func="EQUAL", ref=1, pattern="binoculars")
     assert frame.shape == (96, 96 + 4 + 48, 4)  # colour | stencil after (top) over stencil before (bottom)
     before = stencil.stencil_image(ex.renderer.target.read_stencil()[::2, ::2], vmax=4)

@@ -7,7 +7,7 @@ import importlib
 __version__ = "0.1.0"
 
 _SUBMODULES = ("gpu", "rawgl", "target", "transforms", "meshes", "enums", "scene", "stencil", "viewer",
-               "fog", "blending", "shadows", "reflections", "result", "plots")
+               "fog", "blending", "shadows", "reflections", "result", "plots", "intro", "switches")
 
 
 def __getattr__(name):

@@ -14,7 +14,8 @@ from dataclasses import dataclass, field
 import moderngl
 import numpy as np
 
-from . import enums, gpu, meshes, scene, target, transforms as T
+from . import enums, gpu, meshes, scene, target, transforms as T, viewer
+from .figures import RendererFigure
 
 FACTORS = tuple(enums.BLEND_FACTORS)        # every glBlendFunc factor, in the enum's order
 SLIDE_FACTORS = ("ZERO", "ONE", "SRC_ALPHA", "DST_ALPHA", "ONE_MINUS_SRC_ALPHA", "ONE_MINUS_DST_ALPHA")
@@ -747,18 +748,40 @@ class WeightedOIT:
 GLASS_VIEWS = ("frame", "error map", "reference", "weighted OIT")
 
 
-class GlassDemo:
+class GlassFigure(RendererFigure):
     """Translucent panes among opaque objects: draw order, depth writes and sorting as switches, with an error map."""
 
+    title = "Translucent objects: order, depth writes, sorting"
+    main = "alpha"
+
     def __init__(self, size=(512, 512)):
-        self.renderer = scene.Renderer(size)
+        super().__init__(size)
         self.scenes = {False: glass_scene(0.5), True: glass_scene(0.5, intersecting=True)}
+        self.camera = self.scenes[False].camera
         self._oit = None
         self._cache_key = None
         self._cache = None
         self.cache_opaque = True
         self._opaque = None
         self._opaque_key = None
+
+    @staticmethod
+    def controls() -> list:
+        """glEnable(GL_BLEND), the drawing order, when the glass is drawn, depth writes, alpha, the view shown."""
+        return [viewer.toggle("blending", True, label="glEnable(GL_BLEND)"),
+                viewer.choice("order", list(ORDERS), "as listed"),
+                viewer.toggle("translucent_last", True, label="translucent objects last"),
+                viewer.toggle("depth_write", False, label="depth writes during the translucent pass"),
+                viewer.slider("alpha", 0.05, 1.0, 0.5, 0.05, label="glass alpha"),
+                viewer.toggle("additive", False, label="additive blending (SRC_ALPHA, ONE)"),
+                viewer.toggle("intersecting", False, label="crossing panes"),
+                viewer.choice("view", list(GLASS_VIEWS), "frame")]
+
+    def close(self) -> None:
+        """Release the renderer and the cached opaque pass this figure made."""
+        super().close()
+        if self._opaque is not None:
+            self._opaque.close()
 
     def scene(self, alpha=0.5, intersecting=False) -> GlassScene:
         """The scene at this alpha, with or without the two crossing panes."""
@@ -839,12 +862,27 @@ class GlassDemo:
         return int((error_map(img, ref) > threshold).sum())
 
 
-class ExplorerDemo:
+class ExplorerFigure:
     """The blend explorer: every source × destination factor pair as one image grid, drawn by the GPU."""
+
+    title = "glBlendFunc(row, column) for every pair"
+    main = "src_alpha"
+    camera = None
 
     def __init__(self, cell=32, gap=2, factors=FACTORS):
         self.cell, self.gap, self.factors = int(cell), int(gap), tuple(factors)
-        self.compositor = compositor()
+        self.compositor = compositor()       # the module's shared compositor: not this figure's to release
+
+    @staticmethod
+    def controls() -> list:
+        """The blend equation, the source's alpha, the blend colour (glBlendColor) and its alpha."""
+        return [viewer.choice("equation", list(EQUATIONS), "ADD"),
+                viewer.slider("src_alpha", 0.0, 1.0, 0.6, 0.05, label="source alpha"),
+                viewer.color("constant", "#4d99e6", label="blend colour (RGB)"),
+                viewer.slider("constant_alpha", 0.0, 1.0, 0.5, 0.05, label="blend colour alpha")]
+
+    def close(self) -> None:
+        """Nothing to release: the grid is drawn by the module's shared compositor."""
 
     def images(self, src_alpha=0.6):
         return explorer_images(self.cell, src_alpha)
@@ -865,14 +903,26 @@ class ExplorerDemo:
         return grid[y:y + self.cell, x:x + self.cell]
 
 
-class BillboardDemo:
+class BillboardFigure(RendererFigure):
     """Tree billboards over the floor: alpha test, blending, or both; drawing order and depth writes as switches."""
 
+    title = "Billboards: alpha test or blending"
+    main = "mode"
+
     def __init__(self, size=(512, 512), n=7):
-        self.renderer = scene.Renderer(size)
+        super().__init__(size)
         self.gs = glass_scene()
+        self.camera = self.gs.camera
         self.texture = tree_texture(128)
         self.n = n
+
+    @staticmethod
+    def controls() -> list:
+        """Alpha test, blending or both; the drawing order; depth writes; the alpha test's threshold."""
+        return [viewer.choice("mode", list(BILLBOARD_MODES), "blend"),
+                viewer.choice("order", list(ORDERS), "front to back"),
+                viewer.toggle("depth_write", True, label="depth writes"),
+                viewer.slider("threshold", 0.05, 0.95, 0.5, 0.05, label="alpha test threshold")]
 
     def render(self, mode="blend", order="front to back", depth_write=True, threshold=0.5, camera=None):
         """One frame (uint8)."""

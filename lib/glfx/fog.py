@@ -8,8 +8,8 @@ The GPU side lives in shaders/fog.glsl and scene.Fog (glEnable(GL_FOG) + glFog*)
 - the optimisation the slide promises (visibility is limited, so far objects need not be drawn):
   cutoff_distance() where f falls under 1/255, cull() and render_culled() that skip those objects and
   count the draws and the pixels saved,
-- FogDemo: the chapter's scene (a row of objects at growing depth) and the interactive figure's render
-  function, with the f(z) curves drawn beside the render by matplotlib.
+- FogFigure: the chapter's scene (a row of objects at growing depth) and its interactive figure, with the
+  f(z) curves drawn beside the render; HeatFigure: eye-plane minus radial fog as a heat-map beside the render.
 """
 from __future__ import annotations
 
@@ -20,7 +20,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import enums, meshes, scene, transforms as T
+from . import enums, meshes, scene, transforms as T, viewer as V
+from .figures import RendererFigure
 
 MODES = ("linear", "exp", "exp2")
 COORDINATES = scene.FOG_COORDINATES      # ("eye", "radial", "height")
@@ -432,15 +433,19 @@ class CurvePlot:
 
 
 @dataclass
-class FogDemo:
-    """The chapter's scene and the render function of its figure: render(**controls) -> render | f(z) panel."""
+class FogFigure(RendererFigure):
+    """The chapter's figure: the fogged row of objects beside the f(z) curves, one control per glFog parameter."""
+
+    title = "Fog: glFog parameters and the f(z) curves"
+    main = "density"
+    camera = None            # the camera turns with the "turn" slider, not with the mouse
 
     size: tuple = (512, 512)
     panel: int = 384
     count: int = 9
 
     def __post_init__(self):
-        self.renderer = scene.Renderer(self.size)
+        super().__init__(self.size)
         self.row = fog_row(self.count)
         tex = scene.checker(40, 480, a=(0.8, 0.8, 0.78), b=(0.45, 0.47, 0.5))
         mat = scene.Material((1, 1, 1, 1), specular=0.05)
@@ -454,8 +459,6 @@ class FogDemo:
     @staticmethod
     def controls() -> list:
         """The figure's controls: glFog parameters, then one switch per variant and pitfall."""
-        from . import viewer as V
-
         return [V.toggle("fog", True, "glEnable(GL_FOG)"),
                 V.choice("mode", ["GL_LINEAR", "GL_EXP", "GL_EXP2"], "GL_EXP2", "GL_FOG_MODE"),
                 V.slider("density", 0.0, 1.5, 0.08, 0.005, "GL_FOG_DENSITY"),
@@ -512,6 +515,41 @@ class FogDemo:
                                culled=culled, cutoff=rep.cutoff if fg is not None else math.inf, lines=text)
         return np.concatenate([frame, plot], axis=1)
 
+
+class HeatFigure:
+    """Eye-plane minus radial fog: the fogged scene, and beside it f(|z_eye|) - f(|p_eye|) at every pixel."""
+
+    title = "eye-plane minus radial fog"
+    main = "turn"
+    camera = None
+
+    def __init__(self, size=(512, 512)):
+        self.fog_figure = FogFigure(size, panel=0)   # the same row of objects, without the curve panel
+
+    @staticmethod
+    def controls() -> list:
+        """The camera's turn, the fog mode and density, the distance the left picture uses, the heat-map range."""
+        return [V.slider("turn", -40.0, 40.0, 20.0, 1.0, "turn the camera (deg)"),
+                V.choice("mode", ["GL_LINEAR", "GL_EXP", "GL_EXP2"], "GL_EXP"),
+                V.slider("density", 0.01, 0.3, 0.08, 0.005),
+                V.choice("distance", ["eye", "radial"], "eye", "fog coordinate (left)"),
+                V.slider("scale", 0.01, 0.3, 0.05, 0.01, "heat-map range")]
+
+    def render(self, turn=20.0, mode="GL_EXP", density=0.08, distance="eye", scale=0.05) -> np.ndarray:
+        """The frame, then the heat-map computed in float64 from its depth buffer (NaN where nothing is drawn)."""
+        cam = turned_camera(turn)
+        frame = self.fog_figure.render(panel=False, turn=turn, mode=mode, density=density, distance=distance)
+        eye = eye_from_depth(self.fog_figure.renderer.target.read_depth(), cam)   # eye-space position of every pixel
+        z_plane = np.nan_to_num(fog_coordinate(eye, "eye"))
+        z_radial = np.nan_to_num(fog_coordinate(eye, "radial"))
+        params = dict(density=density, start=2.0, end=30.0)
+        diff = fog_factor(z_plane, mode, **params) - fog_factor(z_radial, mode, **params)
+        diff[np.isnan(eye[..., 0])] = np.nan                                   # nothing drawn there
+        return np.concatenate([frame, heat_image(diff, scale)], axis=1)
+
+    def close(self) -> None:
+        """Release the fog figure (and its renderer) this figure made."""
+        self.fog_figure.close()
 
 
 # ---------------------------------------------------------------------------------------------------------------

@@ -20,7 +20,8 @@ from functools import lru_cache
 
 import numpy as np
 
-from . import meshes, scene, stencil, transforms as T
+from . import meshes, scene, stencil, transforms as T, viewer as V
+from .figures import RendererFigure
 
 MAX_DEPTH = 8  # two facing mirrors: the deepest recursion drawn (a bounded loop of mirror products)
 
@@ -379,99 +380,107 @@ def _fog(choice, density, color=FOG_COLOR):
     return scene.Fog("exp", (*color, 1.0), density=density, coordinate="eye" if choice == "eye-plane" else "radial")
 
 
-def floor_figure_render(size=(512, 512)):
-    """The render function of the chapter's main figure: a reflecting floor, every trick a switch."""
-    rd = scene.Renderer(size)
-    sc = reflection_scene()
-    models = {id(o): o.model.copy() for o in sc.everything}
-    sinking = sc.objects[2]   # the torus
+class FloorFigure(RendererFigure):
+    """The chapter's main figure: a reflecting floor, every trick a switch, a torus that sinks into it, fog."""
 
-    def render(flip_culling=True, mirror_lights=True, clip=True, stencil_on=True, reflectivity=0.5, sink=0.0,
-               mirror_size=3.0, fog="off", fog_density=0.12, order="scenario", camera=None):
+    title = "Planar reflection: mirror pass, stencil, blend"
+    main = "reflectivity"
+
+    def __init__(self, size=(512, 512)):
+        super().__init__(size)
+        self.scene = reflection_scene()
+        self.camera = self.scene.camera
+        self._models = {id(o): o.model.copy() for o in self.scene.everything}
+
+    @staticmethod
+    def controls() -> list:
+        """Reflectivity, one switch per trick, the sinking torus, the mirror's size, fog, the drawing order."""
+        return [V.slider("reflectivity", 0.0, 1.0, 0.5, 0.01),
+                V.toggle("flip_culling", True, "flip culling (glFrontFace(GL_CW))"),
+                V.toggle("mirror_lights", True, "mirror the lights"),
+                V.toggle("clip", True, "clip below the mirror (gl_ClipDistance)"),
+                V.toggle("stencil_on", True, "limit to the mirror (stencil)"),
+                V.slider("sink", -0.2, 0.6, 0.0, 0.01, "torus sinks into the floor by"),
+                V.slider("mirror_size", 0.8, 3.0, 3.0, 0.05, "mirror size"),
+                V.choice("fog", FOG_CHOICES, "off"),
+                V.slider("fog_density", 0.0, 0.5, 0.12, 0.01, "fog density (GL_EXP)"),
+                V.choice("order", ORDERS, "scenario", "drawing order")]
+
+    def render(self, flip_culling=True, mirror_lights=True, clip=True, stencil_on=True, reflectivity=0.5, sink=0.0,
+               mirror_size=3.0, fog="off", fog_density=0.12, order="scenario", camera=None) -> np.ndarray:
+        """One reflected frame (the slides' scenario) with these switches."""
         if not 0.5 <= float(mirror_size) <= 8:
             raise ValueError(f"mirror_size must be in [0.5, 8], got {mirror_size}")
-        sinking.model = T.translate(0, -float(sink), 0) @ models[id(sinking)]
+        sc = self.scene
+        sinking = sc.objects[2]   # the torus
+        sinking.model = T.translate(0, -float(sink), 0) @ self._models[id(sinking)]
         s = float(mirror_size) / 3.0
-        sc.floor.model = T.scale(s, 1.0, s) @ models[id(sc.floor)]
+        sc.floor.model = T.scale(s, 1.0, s) @ self._models[id(sc.floor)]
         f = _fog(fog, fog_density)
         bg = f.color if f is not None else sc.background
-        return draw_reflected_frame(rd, sc.everything, Mirror.of(sc.floor), camera or sc.camera, sc.lights,
-                                    flip_culling=flip_culling, mirror_lights=mirror_lights, clip=clip,
+        return draw_reflected_frame(self.renderer, sc.everything, Mirror.of(sc.floor), camera or sc.camera,
+                                    sc.lights, flip_culling=flip_culling, mirror_lights=mirror_lights, clip=clip,
                                     use_stencil=stencil_on, reflectivity=reflectivity, fog=f, background=bg,
                                     order=order)
-
-    render.renderer, render.scene = rd, sc
-    return render
 
 
 TILTED_CAMERA = scene.Camera.orbit(-28, 16, 5.2, (0, 0.6, -0.4))
 
 
-def tilted_figure_render(size=(512, 512)):
-    """The render function of the tilted-mirror figure: a mirror standing behind the objects, tilted by a slider."""
-    rd = scene.Renderer(size)
-    sc = reflection_scene()
+class TiltedFigure(RendererFigure):
+    """A mirror standing behind the objects, tilted by a slider: the mirror matrix of any plane."""
 
-    def render(tilt=0.0, reflectivity=0.75, flip_culling=True, mirror_lights=True, clip=True, stencil_on=True,
-               camera=None):
-        mirror = standing_mirror(tilt)
-        return draw_reflected_frame(rd, [*sc.everything, *mirror.surface], mirror, camera or TILTED_CAMERA,
-                                    sc.lights, flip_culling=flip_culling, mirror_lights=mirror_lights, clip=clip,
-                                    use_stencil=stencil_on, reflectivity=reflectivity, background=sc.background)
+    title = "A tilted mirror (any plane)"
+    main = "tilt"
+    camera = TILTED_CAMERA
 
-    render.renderer, render.scene = rd, sc
-    return render
+    def __init__(self, size=(512, 512)):
+        super().__init__(size)
+        self.scene = reflection_scene()
+
+    @staticmethod
+    def controls() -> list:
+        """The tilt, the reflectivity, one switch per trick."""
+        return [V.slider("tilt", -40.0, 40.0, 15.0, 0.5, "tilt (degrees, + leans back)"),
+                V.slider("reflectivity", 0.0, 1.0, 0.75, 0.01),
+                V.toggle("flip_culling", True, "flip culling from det(M)"),
+                V.toggle("mirror_lights", True, "mirror the lights"),
+                V.toggle("clip", True, "clip at the mirror"),
+                V.toggle("stencil_on", True, "limit to the mirror (stencil)")]
+
+    def render(self, tilt=0.0, reflectivity=0.75, flip_culling=True, mirror_lights=True, clip=True, stencil_on=True,
+               camera=None) -> np.ndarray:
+        """One frame with the standing mirror tilted by tilt degrees."""
+        sc, mirror = self.scene, standing_mirror(tilt)
+        return draw_reflected_frame(self.renderer, [*sc.everything, *mirror.surface], mirror,
+                                    camera or TILTED_CAMERA, sc.lights, flip_culling=flip_culling,
+                                    mirror_lights=mirror_lights, clip=clip, use_stencil=stencil_on,
+                                    reflectivity=reflectivity, background=sc.background)
 
 
-def facing_figure_render(size=(512, 512)):
-    """The render function of the facing-mirrors figure: reflections of reflections to a chosen depth."""
-    rd = scene.Renderer(size)
-    sc = facing_scene()
-    mirrors = facing_mirrors()
+class FacingFigure(RendererFigure):
+    """Two facing mirrors: reflections of reflections to a chosen depth."""
 
-    def render(depth=3, reflectivity=0.85, fog="off", fog_density=0.1, camera=None):
+    title = "Two facing mirrors"
+    main = "depth"
+    camera = FACING_CAMERA
+
+    def __init__(self, size=(512, 512)):
+        super().__init__(size)
+        self.scene = facing_scene()
+        self.mirrors = facing_mirrors()
+
+    @staticmethod
+    def controls() -> list:
+        """The recursion depth, the reflectivity, fog."""
+        return [V.int_slider("depth", 0, 6, 3, 1, "recursion depth"),
+                V.slider("reflectivity", 0.0, 1.0, 0.85, 0.01),
+                V.choice("fog", FOG_CHOICES, "off"),
+                V.slider("fog_density", 0.0, 0.4, 0.1, 0.01, "fog density (GL_EXP)")]
+
+    def render(self, depth=3, reflectivity=0.85, fog="off", fog_density=0.1, camera=None) -> np.ndarray:
+        """One frame with the mirrors reflecting each other depth times."""
         f = _fog(fog, fog_density)
-        bg = f.color if f is not None else sc.background
-        return draw_facing_mirrors(rd, sc.everything, mirrors, camera or FACING_CAMERA, sc.lights, depth=depth,
-                                   reflectivity=reflectivity, fog=f, background=bg)
-
-    render.renderer, render.scene, render.mirrors = rd, sc, mirrors
-    return render
-
-
-def floor_figure_controls() -> list:
-    """The main figure's controls: reflectivity, one switch per trick, the sinking sphere, mirror size, fog."""
-    from . import viewer as V
-
-    return [V.slider("reflectivity", 0.0, 1.0, 0.5, 0.01),
-            V.toggle("flip_culling", True, "flip culling (glFrontFace(GL_CW))"),
-            V.toggle("mirror_lights", True, "mirror the lights"),
-            V.toggle("clip", True, "clip below the mirror (gl_ClipDistance)"),
-            V.toggle("stencil_on", True, "limit to the mirror (stencil)"),
-            V.slider("sink", -0.2, 0.6, 0.0, 0.01, "torus sinks into the floor by"),
-            V.slider("mirror_size", 0.8, 3.0, 3.0, 0.05, "mirror size"),
-            V.choice("fog", FOG_CHOICES, "off"),
-            V.slider("fog_density", 0.0, 0.5, 0.12, 0.01, "fog density (GL_EXP)"),
-            V.choice("order", ORDERS, "scenario", "drawing order")]
-
-
-def tilted_figure_controls() -> list:
-    """The tilted-mirror figure's controls."""
-    from . import viewer as V
-
-    return [V.slider("tilt", -40.0, 40.0, 15.0, 0.5, "tilt (degrees, + leans back)"),
-            V.slider("reflectivity", 0.0, 1.0, 0.75, 0.01),
-            V.toggle("flip_culling", True, "flip culling from det(M)"),
-            V.toggle("mirror_lights", True, "mirror the lights"),
-            V.toggle("clip", True, "clip at the mirror"),
-            V.toggle("stencil_on", True, "limit to the mirror (stencil)")]
-
-
-def facing_figure_controls() -> list:
-    """The facing-mirrors figure's controls."""
-    from . import viewer as V
-
-    return [V.int_slider("depth", 0, 6, 3, 1, "recursion depth"),
-            V.slider("reflectivity", 0.0, 1.0, 0.85, 0.01),
-            V.choice("fog", FOG_CHOICES, "off"),
-            V.slider("fog_density", 0.0, 0.4, 0.1, 0.01, "fog density (GL_EXP)")]
+        bg = f.color if f is not None else self.scene.background
+        return draw_facing_mirrors(self.renderer, self.scene.everything, self.mirrors, camera or FACING_CAMERA,
+                                   self.scene.lights, depth=depth, reflectivity=reflectivity, fog=f, background=bg)

@@ -23,12 +23,14 @@ The returned image has alpha 255 everywhere; the raw alpha is only used for the 
 """
 from __future__ import annotations
 
+import html
 import math
 from dataclasses import dataclass, field, fields, replace
 
 import numpy as np
 
-from . import stencil, transforms as T
+from . import stencil, transforms as T, viewer
+from .figures import RendererFigure
 from .scene import Blend, Camera, DemoScene, Fog, Light, RenderState, demo_scene
 from .reflections import reflection_matrix   # pinned chapter APIs: result.py composes them through the scene
 from .shadows import shadow_matrix
@@ -353,31 +355,43 @@ TOGGLES = ("stencil", "flip_cull", "mirror_lights", "clip", "polygon_offset", "d
            "fog_shadows")
 
 
-def figure_controls() -> list:
-    """The figure's controls: the light dragged by two sliders, the blend amounts, one toggle per trick."""
-    from . import viewer
+class ResultFigure(RendererFigure):
+    """The final scene's figure: the light dragged by two sliders, one toggle per trick; caption() lists the
+    passes as drawn and the artefacts counted in pixels (the last Frame is kept as ``last``)."""
 
-    d = Switches()
-    return [
-        viewer.slider("light_azimuth", 0.0, 360.0, LIGHT_AZIMUTH, 1.0),
-        viewer.slider("light_elevation", 15.0, 90.0, LIGHT_ELEVATION, 1.0),
-        viewer.slider("reflectivity", 0.0, 1.0, d.reflectivity, 0.01),
-        viewer.slider("shadow_alpha", 0.05, 0.9, d.shadow_alpha, 0.01),
-        *[viewer.toggle(name, getattr(d, name)) for name in TOGGLES],
-        viewer.choice("reflection_fog", REFLECTION_FOG, d.reflection_fog),
-    ]
+    title = "06 · the final scene: every trick switchable"
+    main = "light_azimuth"
 
+    def __init__(self, size=(512, 512), *, renderer=None, scene: DemoScene | None = None, count: bool = True):
+        super().__init__(size, renderer)
+        self.scene = scene or final_scene()
+        self.camera = self.scene.camera
+        self.count = bool(count)
+        self.last: Frame | None = None
 
-def figure_render(renderer, scene: DemoScene, *, count: bool = True):
-    """render(light_azimuth, light_elevation, **switches, camera=None) -> image, for glfx.viewer.Figure.
+    @staticmethod
+    def controls() -> list:
+        """The light's two angles, the blend amounts, one toggle per trick, the fog of the reflections."""
+        d = Switches()
+        return [
+            viewer.slider("light_azimuth", 0.0, 360.0, LIGHT_AZIMUTH, 1.0),
+            viewer.slider("light_elevation", 15.0, 90.0, LIGHT_ELEVATION, 1.0),
+            viewer.slider("reflectivity", 0.0, 1.0, d.reflectivity, 0.01),
+            viewer.slider("shadow_alpha", 0.05, 0.9, d.shadow_alpha, 0.01),
+            *[viewer.toggle(name, getattr(d, name)) for name in TOGGLES],
+            viewer.choice("reflection_fog", REFLECTION_FOG, d.reflection_fog),
+        ]
 
-    The last Frame (passes, counts, masks) is kept as ``render.last``.
-    """
-    def render(light_azimuth=LIGHT_AZIMUTH, light_elevation=LIGHT_ELEVATION, camera=None, **switches):
+    def render(self, light_azimuth=LIGHT_AZIMUTH, light_elevation=LIGHT_ELEVATION, camera=None, **switches):
+        """The final frame for these switches, lit from these angles (the Frame is kept as ``last``)."""
         light = light_from_angles(light_azimuth, light_elevation)
-        f = final_frame(renderer, scene, camera=camera, light=light, count=count, **switches)
-        render.last = f
-        return f.image
+        self.last = final_frame(self.renderer, self.scene, camera=camera, light=light, count=self.count, **switches)
+        return self.last.image
 
-    render.last = None
-    return render
+    def caption(self) -> str:
+        """The last frame's passes, one a line, and its artefact counts, as HTML."""
+        if self.last is None:
+            return ""
+        passes = "".join(f"<div>{html.escape(p)}</div>" for p in self.last.passes)
+        counts = " · ".join(f"{k.replace('_', ' ')}: <b>{v}</b>" for k, v in self.last.counts.items())
+        return f"<div style='font-family:monospace;font-size:11px'>{passes}</div><div>{counts}</div>"

@@ -16,7 +16,8 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from . import scene, stencil, transforms as T
+from . import meshes, scene, stencil, transforms as T, viewer as V
+from .figures import RendererFigure
 
 STYLES = ("opaque", "translucent")
 ZFIGHT_FIXES = ("none", "raise", "offset")
@@ -492,11 +493,9 @@ def steered_light(kind: str = "directional", azimuth: float = -30.0, elevation: 
     return scene.Light.point(pos)
 
 
-def figure_controls(**values) -> list:
-    """The controls of the chapter's figure: the light, then one switch per trick; values override defaults."""
-    from . import viewer as V
-
-    specs = [
+def _figure_controls() -> list:
+    """The controls of the chapter's figure: the light, then one switch per trick."""
+    return [
         V.choice("light", list(LIGHT_KINDS), "directional", label="light (positional vs directional)"),
         V.slider("azimuth", -180.0, 180.0, -30.0, 1.0, label="light azimuth"),
         V.slider("elevation", -60.0, 89.0, 55.0, 1.0, label="light elevation (below 0: under the floor)"),
@@ -514,12 +513,6 @@ def figure_controls(**values) -> list:
         V.toggle("cull_back", True, label="shadow of light-facing triangles only"),
         V.toggle("objects", True, label="draw the objects"),
     ]
-    for spec in specs:
-        if spec["name"] in values:
-            spec["value"] = values.pop(spec["name"])
-    if values:
-        raise ValueError(f"no figure control named {', '.join(values)}")
-    return specs
 
 
 def settings_from(values: dict) -> ShadowSettings:
@@ -534,13 +527,82 @@ def settings_from(values: dict) -> ShadowSettings:
                           cull_back=values.get("cull_back", True))
 
 
-def figure_render(renderer: scene.Renderer, demo: scene.DemoScene):
-    """The figure's render(**values, camera=...) -> frame: a whole shadowed frame from the control values."""
-    def render(camera=None, **values):
-        light = steered_light(values.get("light", "directional"), values.get("azimuth", -30.0),
-                              values.get("elevation", 55.0), values.get("distance", 4.0))
-        draw_frame(renderer, demo.floor, demo.objects, camera or demo.camera, light, settings_from(values),
-                   draw_objects=values.get("objects", True))
-        return renderer.read()
+class ShadowFigure(RendererFigure):
+    """The chapter's figure: a whole shadowed frame, the light steered by sliders, every trick a switch.
 
-    return render
+    ``show`` keeps only some controls (a pitfall's figure: its fix and that fix's parameters), ``values`` changes
+    their starting values, ``fixed`` sets values without a control; the rest keep the defaults. A renderer and a
+    scene given are borrowed (close() leaves them), the ones the figure makes are its own.
+    """
+
+    title = "Chapter 03: planar projected shadows"
+    main = "azimuth"
+
+    def __init__(self, size=(512, 512), *, renderer: scene.Renderer | None = None,
+                 demo: scene.DemoScene | None = None, show=None, values=None, fixed=None, title=None, main=None):
+        specs = _figure_controls()
+        names = [sp["name"] for sp in specs]
+        values, fixed = dict(values or {}), dict(fixed or {})
+        for name in [*(show or ()), *values, *fixed]:
+            if name not in names:
+                raise ValueError(f"no shadow figure control named {name!r}; controls: {', '.join(names)}")
+        self._base = {**self.defaults(), **fixed}
+        shown = names if show is None else list(show)
+        self._specs = [dict(sp, value=values.get(sp["name"], sp["value"])) for sp in specs if sp["name"] in shown]
+        if title is not None:
+            self.title = title
+        if show is not None or main is not None:
+            self.main = main        # a pitfall's figure: its first slider, unless told
+        super().__init__(size, renderer)
+        self.scene = demo or scene.demo_scene()
+        self.camera = self.scene.camera
+
+    @staticmethod
+    def defaults() -> dict:
+        """Every control's default value, by name."""
+        return {sp["name"]: sp["value"] for sp in _figure_controls()}
+
+    def controls(self) -> list:
+        """The control specs this figure shows."""
+        return [dict(sp) for sp in self._specs]
+
+    def render(self, camera=None, **values) -> np.ndarray:
+        """A whole shadowed frame from the control values (the others from the defaults)."""
+        v = {**self._base, **values}
+        light = steered_light(v["light"], v["azimuth"], v["elevation"], v["distance"])
+        draw_frame(self.renderer, self.scene.floor, self.scene.objects, camera or self.camera, light,
+                   settings_from(v), draw_objects=v["objects"])
+        return self.renderer.read()
+
+
+class LightDragFigure(RendererFigure):
+    """Drag the picture to move the light: the mouse orbits the light (point or sun) about the floor's centre."""
+
+    title = "Drag to move the light"
+    main = None
+
+    def __init__(self, size=(512, 512), *, renderer: scene.Renderer | None = None,
+                 demo: scene.DemoScene | None = None):
+        super().__init__(size, renderer)
+        self.scene = demo or scene.demo_scene()
+        self.camera = scene.Camera.orbit(-30, 55, 3.0, (0.0, 0.0, 0.0))    # the light's handle, not the view
+        self._bulb = meshes.sphere(0.07, 8, 16)
+
+    @staticmethod
+    def controls() -> list:
+        """The kind of light and the shadow's darkness."""
+        return [V.choice("kind", ["point", "directional"]), V.slider("darkness", 0, 1, 0.5, 0.01)]
+
+    def render(self, kind="point", darkness=0.5, camera=None) -> np.ndarray:
+        """The shadowed frame, seen from the scene's camera, with the light where the dragged handle is."""
+        handle = camera or self.camera
+        eye = np.asarray(handle.eye) - np.asarray(handle.target)
+        dist = float(np.linalg.norm(eye))
+        az, el = np.degrees(np.arctan2(eye[0], eye[2])), np.degrees(np.arcsin(eye[1] / dist))
+        light = steered_light(kind, az, el, dist)
+        sc, r = self.scene, self.renderer
+        draw_frame(r, sc.floor, sc.objects, sc.camera, light, ShadowSettings(darkness=darkness))
+        if kind == "point":
+            bulb = scene.Object(self._bulb, T.translate(*light.vector[:3]), scene.Material((1, 0.95, 0.6, 1)))
+            r.draw([bulb], sc.camera, (), state=scene.RenderState(lighting=False))
+        return r.read()

@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import enums, rawgl
+from .figures import RendererFigure
 
 BITS = 8  # the depth-stencil attachment of glfx.target is DEPTH24_STENCIL8
 FACES = ("FRONT_AND_BACK", "FRONT", "BACK")
@@ -478,16 +479,18 @@ STEPS = (
 )
 
 
-class Scenario:
+class ScenarioFigure(RendererFigure):
     """The slides' five-step scenario on the demo scene, with a switch for every precaution."""
 
     BACKGROUND = (0.10, 0.10, 0.13, 1.0)
+    title = "The five-step scenario: colour | stencil over depth"
+    main = "step"
 
     def __init__(self, size=(512, 512), scene=None, renderer=None):
         from . import scene as S
 
         self.S = S
-        self.renderer = renderer or S.Renderer(size)
+        super().__init__(size, renderer)
         self.scene = scene or chapter_scene()
         self.camera = self.scene.camera
         self.light = self.scene.lights[0]
@@ -608,16 +611,18 @@ def binoculars(size: int = 256) -> np.ndarray:
 PATTERNS = ("bars", "binoculars", "floor", "overdraw")
 
 
-class Explorer:
+class ExplorerFigure(RendererFigure):
     """The stencil explorer: write a pattern into the stencil, then draw the scene under any func, ref, mask, ops."""
 
     BACKGROUND = (0.10, 0.10, 0.13, 1.0)
+    title = "glStencilFunc(func, ref, mask) + glStencilOp(fail, zfail, zpass) + glStencilMask"
+    main = "func"
 
     def __init__(self, size=(512, 512), renderer=None, scene=None):
         from . import scene as S
 
         self.S = S
-        self.renderer = renderer or S.Renderer(size)
+        super().__init__(size, renderer)
         self.scene = scene or chapter_scene()
         self.camera = self.scene.camera
         self._mask_tex = binoculars()

@@ -1,0 +1,30 @@
+"""Chapter 00, the introduction: the first interactive figure, the demo scene lit by a light that turns around it."""
+from __future__ import annotations
+
+import numpy as np
+
+from . import scene, viewer
+from .figures import RendererFigure
+
+
+class IntroFigure(RendererFigure):
+    """The demo scene, orbited with the mouse; two sliders turn the light around it and raise it."""
+
+    title = "The demo scene (drag to orbit)"
+    main = "light_azimuth"
+
+    def __init__(self, size=(512, 512), demo: scene.DemoScene | None = None):
+        self.scene = demo or scene.demo_scene()
+        self.camera = self.scene.camera
+        super().__init__(size)
+
+    def controls(self) -> list:
+        """The light's azimuth (degrees) and height (how steeply its rays come down)."""
+        return [viewer.slider("light_azimuth", 0.0, 360.0, 30.0, step=1.0),
+                viewer.slider("light_height", 0.2, 3.0, 1.5)]
+
+    def render(self, light_azimuth=30.0, light_height=1.5, camera=None) -> np.ndarray:
+        """One frame: the whole scene under a directional light coming from that azimuth and height."""
+        a = np.radians(light_azimuth)
+        light = scene.Light.directional((-np.sin(a), -light_height, -np.cos(a)))
+        return self.renderer.render(self.scene.everything, camera or self.camera, [light])
