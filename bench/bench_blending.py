@@ -12,7 +12,7 @@ import os
 
 import numpy as np
 
-from common import stats, table, time_frames
+from common import figure, stats, table, time_frames
 
 SIZE = (512, 512)
 TARGET_MS = 10.0
@@ -28,32 +28,33 @@ def _row(name, ms, target):
 def main():
     from glfx import blending as B, gpu, scene, viewer
 
-    glass = B.GlassDemo(SIZE)
-    cam = glass.scene().camera
+    glass = figure(B.GlassFigure(SIZE))
+    cam = glass.camera
     alphas = itertools.cycle([0.2 + 0.6 * k / 50 for k in range(50)])
     azimuths = itertools.cycle(range(0, 360, 2))
 
     def slider():
-        viewer.encode_jpeg(glass.render(alpha=next(alphas), order="as listed", camera=cam))
+        viewer.encode_jpeg(glass.render_direct(alpha=next(alphas), order="as listed"))
 
     def orbit():
-        c = scene.Camera.orbit(next(azimuths), 18, 5.0, target=(0.0, 0.5, 0.0))
-        viewer.encode_jpeg(glass.render(order="back to front", camera=c))
+        glass.camera = scene.Camera.orbit(next(azimuths), 18, 5.0, target=(0.0, 0.5, 0.0))
+        viewer.encode_jpeg(glass.render_direct(order="back to front"))
+        glass.camera = cam
 
     def oit():
-        viewer.encode_jpeg(glass.render(alpha=next(alphas), view="weighted OIT", camera=cam))
+        viewer.encode_jpeg(glass.render_direct(alpha=next(alphas), view="weighted OIT"))
 
-    explorer = B.ExplorerDemo(cell=32, gap=2)
+    explorer = figure(B.ExplorerFigure(cell=32, gap=2))
     src_alphas = itertools.cycle([k / 40 for k in range(41)])
 
     def explore():
-        viewer.encode_jpeg(explorer.render("ADD", next(src_alphas)))
+        viewer.encode_jpeg(explorer.render_direct(equation="ADD", src_alpha=next(src_alphas)))
 
-    trees = B.BillboardDemo(SIZE)
+    trees = figure(B.BillboardFigure(SIZE))
     thresholds = itertools.cycle([0.1 + 0.8 * k / 40 for k in range(41)])
 
     def billboards():
-        viewer.encode_jpeg(trees.render(mode="blend + alpha test", threshold=next(thresholds)))
+        viewer.encode_jpeg(trees.render_direct(mode="blend + alpha test", threshold=next(thresholds)))
 
     rows = [
         _row("glass figure, slider move (main)", time_frames(slider, N), TARGET_MS),

@@ -5,7 +5,7 @@ import os
 
 import numpy as np
 
-from common import frame_row, table, time_frames
+from common import figure, frame_row, table, time_frames
 
 TARGET_MS = 10.0
 FRAMES = 200
@@ -14,8 +14,8 @@ FRAMES = 200
 def main() -> None:
     from glfx import fog, viewer
 
-    demo = fog.FogDemo(size=(512, 512))
-    fig = viewer.Figure(demo.render, demo.controls(), main="density")   # the notebook's figure, as built there
+    fig = figure(fog.FogFigure(size=(512, 512)))   # the notebook's figure, as built there
+    demo = fig.source
     densities = np.linspace(0.02, 0.3, FRAMES)
     turns = np.linspace(-40, 40, FRAMES)
 

@@ -7,7 +7,7 @@ import os
 import time
 
 import numpy as np
-from common import frame_row, stats, table, time_frames
+from common import figure, frame_row, stats, table, time_frames
 
 from glfx import gpu, reflections, viewer
 
@@ -26,15 +26,15 @@ def _timed(render, key, values, **fixed):
 
 
 def main() -> None:
-    floor = reflections.floor_figure_render(SIZE)
+    floor = figure(reflections.FloorFigure(SIZE)).render_direct
     ms = _timed(floor, "reflectivity", np.linspace(0.2, 0.8, 37))
     rows = [frame_row("04 reflecting floor, all tricks on (main figure, the slides' order)", ms, TARGET_MS)]
     ms = _timed(floor, "reflectivity", np.linspace(0.2, 0.8, 37), order="objects first")
     rows.append(frame_row("04 reflecting floor, real objects first", ms, TARGET_MS))
-    tilted = reflections.tilted_figure_render(SIZE)
+    tilted = figure(reflections.TiltedFigure(SIZE)).render_direct
     med, p95 = stats(_timed(tilted, "tilt", np.linspace(-30, 30, 41)))
     rows.append(("04 tilted mirror (slider)", med, p95, "-", "-"))
-    facing = reflections.facing_figure_render(SIZE)
+    facing = figure(reflections.FacingFigure(SIZE)).render_direct
     for depth in (1, 3):
         cost = time_frames(lambda: viewer.encode_jpeg(facing(depth=depth)), n=FRAMES // 4, warmup=3)
         med, p95 = stats(cost)

@@ -1,12 +1,12 @@
 """Chapter 06 benchmark: the final scene at 512x512, all five passes, plus readback and JPEG encode.
 
-Prints median and p95 over 200 frames of the figure's render function (glfx.result.figure_render), with the
+Prints median and p95 over 200 frames of the figure's render function (glfx.result.ResultFigure), with the
 tricks on, with fog over everything, and with the artefact counts (one more readback: the stencil buffer).
 Target: median 25 ms or less on 2 CPU cores with llvmpipe. Nothing is asserted.
 """
 from __future__ import annotations
 
-from common import frame_row, table, time_frames
+from common import figure, frame_row, table, time_frames
 
 SIZE = (512, 512)
 TARGET_MS = 25.0
@@ -17,8 +17,8 @@ def main(n: int = 200) -> None:
 
     sc = result.final_scene()
     renderer = scene.Renderer(SIZE)
-    fast = result.figure_render(renderer, sc, count=False)
-    counted = result.figure_render(renderer, sc, count=True)
+    fast = figure(result.ResultFigure(renderer=renderer, scene=sc, count=False)).render_direct
+    counted = figure(result.ResultFigure(renderer=renderer, scene=sc, count=True)).render_direct
     cases = [
         ("final scene, 5 passes + readback + JPEG", lambda: viewer.encode_jpeg(fast())),
         ("  ... with fog over everything", lambda: viewer.encode_jpeg(fast(fog=True))),

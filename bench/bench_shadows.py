@@ -4,18 +4,17 @@ from __future__ import annotations
 import os
 import time
 
-from common import frame_row, table, time_frames
+from common import figure, frame_row, table, time_frames
 
 TARGET_MS = 10.0  # issue 5: median 10 ms or less on 2 CPU cores with llvmpipe
 
 
 def main(n: int = 200) -> None:
-    from glfx import gpu, scene, shadows, viewer
+    from glfx import gpu, shadows, viewer
 
-    r = scene.Renderer((512, 512))
-    demo = scene.demo_scene()
-    render = shadows.figure_render(r, demo)
-    defaults = {spec["name"]: spec["value"] for spec in shadows.figure_controls()}
+    fig = figure(shadows.ShadowFigure((512, 512)))
+    r, render = fig.source.renderer, fig.render_direct
+    defaults = shadows.ShadowFigure.defaults()
     cases = [
         ("03 shadows figure: all tricks on", defaults),
         ("03 shadows figure: point light", {**defaults, "light": "point"}),

@@ -4,7 +4,7 @@ from __future__ import annotations
 import itertools
 import os
 
-from common import frame_row, stats, table, time_frames
+from common import figure, frame_row, stats, table, time_frames
 
 from glfx import stencil, viewer
 
@@ -32,16 +32,17 @@ def cpu_ms(fn, n: int = 100) -> float:
 
 
 def main(n: int = 200) -> None:
-    ex = stencil.Explorer(size=(512, 512))
+    ex = figure(stencil.ExplorerFigure(size=(512, 512)))
     ex_settings = [dict(func=f, ref=r, zpass=op, pattern=p)
                    for f, r, op, p in zip(stencil.FUNCTIONS * 4, [0, 1, 2, 3] * 8, stencil.OPERATIONS * 4,
                                           stencil.PATTERNS * 8)]
-    sc = stencil.Scenario(size=(512, 512))
+    sc_fig = figure(stencil.ScenarioFigure(size=(512, 512)))
+    sc = sc_fig.source
     sc_settings = [dict(step=s, use_stencil=u) for s in range(1, 6) for u in (True, False)]
     rows = []
-    for name, fn in (("05 stencil explorer (func/op/ref/mask)", _cycle(ex.render, ex_settings)),
-                     ("05 five-step scenario", _cycle(sc.render, sc_settings)),
-                     ("05 scenario, step 5 only", _cycle(sc.render, [dict(step=5)]))):
+    for name, fn in (("05 stencil explorer (func/op/ref/mask)", _cycle(ex.render_direct, ex_settings)),
+                     ("05 five-step scenario", _cycle(sc_fig.render_direct, sc_settings)),
+                     ("05 scenario, step 5 only", _cycle(sc_fig.render_direct, [dict(step=5)]))):
         rows.append(frame_row(name, time_frames(fn, n=n), TARGET_MS) + (cpu_ms(fn, n // 2),))
     parts = {}
     t = sc.renderer.target

@@ -39,3 +39,11 @@ def frame_row(name: str, ms: np.ndarray, target_ms: float) -> tuple:
     """A row (figure, median, p95, target, within target?) for a frame-cost table."""
     med, p95 = stats(ms)
     return (name, med, p95, target_ms, "yes" if med <= target_ms else "NO")
+
+
+def figure(obj):
+    """A chapter's figure object shown as a notebook shows it, ``viewer.Figure(obj)``: benchmarks time
+    ``fig.render_direct(**values)``, the figure's own render call (its camera included) without the widgets."""
+    from glfx import viewer
+
+    return viewer.Figure(obj)

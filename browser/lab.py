@@ -559,13 +559,18 @@ def rss_mb(pid: int) -> float:
 # Measurements shared by the tests and the benchmark
 # ---------------------------------------------------------------------------------------------------------------
 def twin(nb: Notebook, fig: dict, route: str) -> dict:
-    """Show, in a new cell, the same figure (same render function, controls and values) on another viewer route."""
+    """Show, in a new cell, the same figure (same render function, controls and values) on another viewer route.
+
+    The twin wraps the figure's render function in viewer.Custom: a second Figure of the same chapter object
+    would take that object over (and release the first figure's GL objects).
+    """
     nb.append_cell(textwrap.dedent(f"""
         import glfx.viewer as _gv
         _s = _glfx_figs[{fig['index']}]
-        _glfx_twin = _gv.Figure(_s.render_fn, [dict(sp, value=_s.values[n]) for n, sp in _s.specs.items()],
-                                camera=_s.camera, route={route!r}, main=_s.main, quality=_s.quality,
-                                settle=_s.settle, title=(_s.title or 'figure') + ' [{route} route]')
+        _glfx_twin = _gv.Figure(_gv.Custom(_s.render_fn, [dict(sp, value=_s.values[n]) for n, sp in _s.specs.items()],
+                                           camera=_s.camera, main=_s.main,
+                                           title=(_s.title or 'figure') + ' [{route} route]'),
+                                route={route!r}, quality=_s.quality, settle=_s.settle)
         _glfx_twin
     """))
     found = [f for f in nb.figures() if f["route"] == route and f["title"].endswith(f"[{route} route]")]
@@ -592,8 +597,8 @@ def floor_views(nb: Notebook, fig: dict) -> list:
         _fstep = _fspec.get('step') if _fspec['type'] == 'int' else (_fspec['max'] - _fspec['min']) / {n}
         def _flookup(**kw):
             return _fcache[int(_np.argmin(_np.abs(_fvals - kw[_fmain])))]
-        _glfx_floor = _gv.Figure(_flookup, [dict(_fspec, step=_fstep)], route={fig['route']!r},
-                                 quality=_fs.quality, settle=_fs.settle, title='floor [precomputed]')
+        _glfx_floor = _gv.Figure(_gv.Custom(_flookup, [dict(_fspec, step=_fstep)], title='floor [precomputed]'),
+                                 route={fig['route']!r}, quality=_fs.quality, settle=_fs.settle)
         _ftext_s = _W.FloatSlider(value=_fspec['value'], min=_fspec['min'], max=_fspec['max'],
                                   step=_fstep, description='floor',
                                   continuous_update=True, layout=_W.Layout(width='360px'))
