@@ -18,7 +18,7 @@ def main(n: int = 200) -> None:
     cases = [
         ("03 shadows figure: all tricks on", defaults),
         ("03 shadows figure: point light", {**defaults, "light": "point"}),
-        ("03 shadows figure: every trick off", {**defaults, "zfight": "none", "stencil_floor": False,
+        ("03 shadows figure: every trick off", {**defaults, "zfight": "none", "stencil": False,
                                                 "stencil_once": False, "skip_behind": False, "cull_back": False}),
         ("03 shadows figure: translucent", {**defaults, "style": "translucent"}),
     ]

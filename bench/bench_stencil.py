@@ -38,7 +38,7 @@ def main(n: int = 200) -> None:
                                           stencil.PATTERNS * 8)]
     sc_fig = figure(stencil.ScenarioFigure(size=(512, 512)))
     sc = sc_fig.source
-    sc_settings = [dict(step=s, use_stencil=u) for s in range(1, 6) for u in (True, False)]
+    sc_settings = [dict(step=s, stencil=u) for s in range(1, 6) for u in (True, False)]
     rows = []
     for name, fn in (("05 stencil explorer (func/op/ref/mask)", _cycle(ex.render_direct, ex_settings)),
                      ("05 five-step scenario", _cycle(sc_fig.render_direct, sc_settings)),

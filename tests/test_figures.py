@@ -52,22 +52,22 @@ def test_every_chapter_figure_follows_the_protocol(ctx, name):
 def test_a_pitfall_figure_shows_its_fix_and_keeps_every_other_value(ctx):
     r, demo = scene.Renderer(SIZE), scene.demo_scene()
     full = shadows.ShadowFigure(renderer=r, demo=demo)
-    pit = shadows.ShadowFigure(renderer=r, demo=demo, show=["stencil_floor"], values={"stencil_floor": False},
+    pit = shadows.ShadowFigure(renderer=r, demo=demo, show=["stencil"], values={"stencil": False},
                                fixed={"elevation": 22.0, "azimuth": 60.0}, title="Spill")
-    assert [sp["name"] for sp in pit.controls()] == ["stencil_floor"]
+    assert [sp["name"] for sp in pit.controls()] == ["stencil"]
     assert pit.controls()[0]["value"] is False and pit.title == "Spill" and pit.main is None
     assert full.main == "azimuth" and full.title == shadows.ShadowFigure.title
-    spilled = pit.render(stencil_floor=False).copy()
+    spilled = pit.render(stencil=False).copy()
     expected = full.render(**{**shadows.ShadowFigure.defaults(), "elevation": 22.0, "azimuth": 60.0,
-                              "stencil_floor": False})
+                              "stencil": False})
     assert np.array_equal(spilled, expected)
-    held = pit.render(stencil_floor=True)
+    held = pit.render(stencil=True)
     assert not np.array_equal(held, spilled), "the stencil switch must change the low sun's shadow"
 
 
 def test_a_pitfall_figure_refuses_an_unknown_control():
-    with pytest.raises(ValueError, match="no shadow figure control named 'stencil'.*controls: light, azimuth"):
-        shadows.ShadowFigure(SIZE, show=["stencil"])
+    with pytest.raises(ValueError, match="no shadow figure control named 'stencil_floor'.*controls: light, azimuth"):
+        shadows.ShadowFigure(SIZE, show=["stencil_floor"])
     with pytest.raises(ValueError, match="'height'"):
         shadows.ShadowFigure(SIZE, fixed={"height": 2.0})
 

@@ -92,9 +92,9 @@ def test_bad_planes_are_refused_clearly(plane, words):
 
 def test_bad_tricks_are_refused():
     with pytest.raises(ValueError, match="reflectivity"):
-        R.Tricks(reflectivity=1.5)
+        R.Switches(reflectivity=1.5)
     with pytest.raises(ValueError, match="reflectivity"):
-        R.Tricks(reflectivity=float("nan"))
+        R.Switches(reflectivity=float("nan"))
     with pytest.raises(ValueError, match="depth"):
         R.draw_facing_mirrors(scene.Renderer((16, 16)), [], R.facing_mirrors(), scene.Camera(), [], depth=99)
     with pytest.raises(ValueError, match="singular"):
@@ -144,7 +144,7 @@ def test_reflection_lands_where_the_mirrored_vertices_project(plane):
     mirrored = corners - 2 * ((corners @ n + d) / (n @ n))[:, None] * n   # independent of the code under test
     r.clear(BG)
     mirror = R.Mirror([scene.Object(meshes.quad(20, 20))], plane)
-    R.draw_reflection(r, [cube], mirror, CAM, [], R.Tricks(stencil=False), state=FLAT)
+    R.draw_reflection(r, [cube], mirror, CAM, [], R.Switches(stencil=False), state=FLAT)
     mask = _drawn(r.read())
     assert mask.sum() > 50
     ys, xs = np.nonzero(mask)
@@ -170,7 +170,7 @@ def test_eye_in_the_mirror_plane_sees_a_symmetric_image():
 
     def reflected(**tricks):
         r.clear(BG)
-        R.draw_reflection(r, objs, mirror, cam, light, R.Tricks(stencil=False, **tricks),
+        R.draw_reflection(r, objs, mirror, cam, light, R.Switches(stencil=False, **tricks),
                           state=scene.RenderState(cull="BACK"))
         return r.read().astype(int)
 
@@ -192,7 +192,7 @@ def test_unflipped_culling_loses_the_front_faces():
 
     def depth(flip, cull):
         r.clear(BG)
-        R.draw_reflection(r, [cube], mirror, CAM, [], R.Tricks(stencil=False, flip_culling=flip),
+        R.draw_reflection(r, [cube], mirror, CAM, [], R.Switches(stencil=False, flip_culling=flip),
                           state=FLAT.but(cull=cull))
         return r.target.read_depth(), _drawn(r.read())
 
@@ -235,8 +235,8 @@ def test_no_reflected_pixel_outside_the_mirror_with_the_stencil(kind):
         objects = [*sc.everything, *mirror.surface]
         cam = R.TILTED_CAMERA
     kw = dict(reflectivity=1.0, show_mirror=False, real=False, background=BG)
-    spill = _drawn(R.draw_reflected_frame(r, objects, mirror, cam, sc.lights, use_stencil=False, **kw))
-    held = _drawn(R.draw_reflected_frame(r, objects, mirror, cam, sc.lights, use_stencil=True, **kw))
+    spill = _drawn(R.draw_reflected_frame(r, objects, mirror, cam, sc.lights, stencil=False, **kw))
+    held = _drawn(R.draw_reflected_frame(r, objects, mirror, cam, sc.lights, stencil=True, **kw))
     inside_grown = _footprint(cam, size, mirror.surface[0], grow=1.0)   # 1 px of tolerance at the edges
     assert held.sum() > 100, "some reflection must show inside the mirror"
     assert (spill & ~inside_grown).sum() > 100, "without the stencil the reflection must spill (else no test)"
@@ -264,7 +264,7 @@ def test_clipping_keeps_the_reflection_behind_the_mirror():
 
     def heights(clip):
         r.clear(BG)
-        R.draw_reflection(r, [ball], mirror, CAM, [], R.Tricks(stencil=False, clip=clip), state=FLAT)
+        R.draw_reflection(r, [ball], mirror, CAM, [], R.Switches(stencil=False, clip=clip), state=FLAT)
         world = _unproject(CAM, SIZE, r.target.read_depth())
         return world[..., 1][np.isfinite(world[..., 1])]
 
@@ -284,7 +284,7 @@ def test_radial_fog_on_the_mirror_pass_is_fog_over_the_whole_path():
     fog = scene.Fog("exp", (0.2, 0.4, 0.8, 1), density=0.35, coordinate="radial")
     mirror = R.Mirror([scene.Object(meshes.floor(10))], (0, 1, 0, 0))
     r.clear(BG)
-    R.draw_reflection(r, [board], mirror, cam, [], R.Tricks(stencil=False),
+    R.draw_reflection(r, [board], mirror, cam, [], R.Switches(stencil=False),
                       state=scene.RenderState(lighting=False, fog=fog))
     img = r.read()[..., :3].astype(float) / 255
     # CPU: the ray through each pixel centre meets the mirrored board (y = -h) at q; path = |q - eye|
@@ -308,7 +308,7 @@ def test_radial_fog_on_the_mirror_pass_is_fog_over_the_whole_path():
     assert err.max() <= 2.5 / 255, err.max() * 255
     # eye-plane fog on the same pass gives another answer: |z_eye| < radial distance off the view axis
     r.clear(BG)
-    R.draw_reflection(r, [board], mirror, cam, [], R.Tricks(stencil=False),
+    R.draw_reflection(r, [board], mirror, cam, [], R.Switches(stencil=False),
                       state=scene.RenderState(lighting=False,
                                               fog=scene.Fog("exp", fog.color, density=0.35, coordinate="eye")))
     eye_img = r.read()[..., :3].astype(float) / 255
@@ -360,7 +360,7 @@ def test_two_facing_mirrors_mark_one_stencil_value_per_level():
 
 
 @pytest.mark.parametrize("tricks", [{}, {"flip_culling": False}, {"mirror_lights": False}, {"clip": False},
-                                    {"use_stencil": False}, {"reflectivity": 0.9}])
+                                    {"stencil": False}, {"reflectivity": 0.9}])
 def test_real_objects_first_gives_the_same_pixels(tricks):
     """Nothing behind the mirror can hide what stands before it: the faster order changes no pixel (1/255)."""
     r = scene.Renderer((64, 64))

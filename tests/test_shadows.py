@@ -116,13 +116,13 @@ def test_bad_input_is_refused_clearly(plane, light, match):
 
 def test_bad_settings_are_refused():
     with pytest.raises(ValueError, match="opaque, translucent"):
-        S.ShadowSettings(style="soft")
+        S.Switches(style="soft")
     with pytest.raises(ValueError, match="none, raise, offset"):
-        S.ShadowSettings(zfight="pray")
+        S.Switches(zfight="pray")
     with pytest.raises(ValueError, match=r"\[0, 1\]"):
-        S.ShadowSettings(darkness=1.5)
+        S.Switches(darkness=1.5)
     with pytest.raises(ValueError, match="factor, units"):
-        S.ShadowSettings(offset=(1.0, np.nan))
+        S.Switches(offset=(1.0, np.nan))
 
 
 def test_rasterizer_fills_each_pixel_centre_once():
@@ -164,14 +164,14 @@ def setup():
 def _shadow_pixels(setup, light, settings, **kw):
     r, floor, objs, cam = setup
     img = S.render_frame(r, floor, objs, cam, light, settings, draw_objects=False, **kw)
-    ref = S.render_frame(r, floor, objs, cam, light, settings.but(enabled=False), draw_objects=False, **kw)
+    ref = S.render_frame(r, floor, objs, cam, light, settings.but(shadows=False), draw_objects=False, **kw)
     return img, ref, S.darkened(img, ref)
 
 
 @pytest.mark.parametrize("light", [SUN, LAMP], ids=["directional", "point"])
 def test_gpu_shadow_matches_the_cpu_silhouette(setup, light):
     r, floor, objs, cam = setup
-    st = S.ShadowSettings()
+    st = S.Switches()
     _, _, got = _shadow_pixels(setup, light, st)
     want = S.predict_footprint(objs, FLOOR_PLANE, light, cam, SIZE, st) & S.predict_coverage([floor], cam, SIZE)
     assert want.sum() > 300, "the test scene must cast a sizeable shadow"
@@ -183,9 +183,9 @@ def test_stencil_keeps_shadows_on_the_floor_and_darkens_once(setup):
     r, floor, objs, cam = setup
     grazing = scene.Light.directional((1.0, -0.6, -0.3))   # long, overlapping shadows that run past the floor
     on_floor = S.predict_coverage([floor], cam, SIZE)
-    once = S.ShadowSettings(darkness=0.5)
+    once = S.Switches(darkness=0.5)
     # without the stencil: spill past the floor, and pixels darkened twice where projected triangles overlap
-    img, ref, dk = _shadow_pixels(setup, grazing, once.but(stencil_floor=False, stencil_once=False))
+    img, ref, dk = _shadow_pixels(setup, grazing, once.but(stencil=False, stencil_once=False))
     assert np.sum(dk & ~on_floor) > 50, "the artefact (spill) must show, or the fix proves nothing"
     ratio = img[..., :3].astype(float) / np.maximum(ref[..., :3], 1)
     assert np.sum(dk & np.all(ratio < 0.35, axis=-1)) > 100, "double blending must show without the stencil"
@@ -203,26 +203,26 @@ def test_stencil_keeps_shadows_on_the_floor_and_darkens_once(setup):
 
 
 def test_unscaled_matrix_makes_the_shadow_vanish(setup):
-    _, _, dk = _shadow_pixels(setup, SUN, S.ShadowSettings(fix_w=False))
+    _, _, dk = _shadow_pixels(setup, SUN, S.Switches(fix_w=False))
     assert dk.sum() == 0, "w < 0 everywhere: the whole shadow is clipped"
-    _, _, dk = _shadow_pixels(setup, SUN, S.ShadowSettings(fix_w=True))
+    _, _, dk = _shadow_pixels(setup, SUN, S.Switches(fix_w=True))
     assert dk.sum() > 300
 
 
 def test_light_behind_the_floor_casts_anti_shadows_unless_skipped(setup):
     below = scene.Light.point((0.3, -2.0, 0.2))
-    _, _, dk = _shadow_pixels(setup, below, S.ShadowSettings(skip_behind=False))
+    _, _, dk = _shadow_pixels(setup, below, S.Switches(skip_behind=False))
     assert dk.sum() > 100, "the anti-shadow artefact must show"
-    _, _, dk = _shadow_pixels(setup, below, S.ShadowSettings(skip_behind=True))
+    _, _, dk = _shadow_pixels(setup, below, S.Switches(skip_behind=True))
     assert dk.sum() == 0
 
 
 def test_z_fighting_and_its_two_fixes(setup):
     r, floor, objs, cam = setup
     want = S.predict_footprint(objs, FLOOR_PLANE, SUN, cam, SIZE) & S.predict_coverage([floor], cam, SIZE)
-    _, _, bare = _shadow_pixels(setup, SUN, S.ShadowSettings(zfight="none"))
+    _, _, bare = _shadow_pixels(setup, SUN, S.Switches(zfight="none"))
     assert S.iou(bare, want) < 0.9, "without a fix the floor wins part of the depth test"
-    for fix in (S.ShadowSettings(zfight="offset"), S.ShadowSettings(zfight="raise", lift=0.01)):
+    for fix in (S.Switches(zfight="offset"), S.Switches(zfight="raise", lift=0.01)):
         _, _, dk = _shadow_pixels(setup, SUN, fix)
         pred = S.predict_footprint(objs, FLOOR_PLANE, SUN, cam, SIZE, fix) & S.predict_coverage([floor], cam, SIZE)
         assert S.iou(dk, pred) >= 0.98, fix.zfight
@@ -232,9 +232,9 @@ def test_blend_colours_of_opaque_and_translucent_shadows(setup):
     r, floor, objs, cam = setup
     for style, darkness in (("opaque", 0.7), ("translucent", 0.6)):
         glass = [scene.Object(o.mesh, o.model, scene.Material((*o.material.color[:3], 0.5))) for o in objs[:1]]
-        st = S.ShadowSettings(style=style, darkness=darkness)
+        st = S.Switches(style=style, darkness=darkness)
         img = S.render_frame(r, floor, glass, cam, SUN, st, draw_objects=False)
-        ref = S.render_frame(r, floor, glass, cam, SUN, st.but(enabled=False), draw_objects=False)
+        ref = S.render_frame(r, floor, glass, cam, SUN, st.but(shadows=False), draw_objects=False)
         mask = S.predict_footprint(glass, FLOOR_PLANE, SUN, cam, SIZE)
         filt = S.shadow_filter(glass[0].material.color, darkness, style)
         expect = np.round(ref[..., :3][mask] * filt)
@@ -256,7 +256,7 @@ def test_double_blending_where_the_cpu_counts_overlaps(setup):
     grazing = scene.Light.directional((1.0, -0.6, -0.3))
     on_floor = S.predict_coverage([floor], cam, SIZE)
     for cull in (True, False):
-        st = S.ShadowSettings(stencil_once=False, cull_back=cull)
+        st = S.Switches(stencil_once=False, cull_back=cull)
         img, ref, dk = _shadow_pixels(setup, grazing, st)
         twice = dk & np.all(img[..., :3] < ref[..., :3] * 0.5 - 3, axis=-1)
         count = S.predict_footprint(objs, FLOOR_PLANE, grazing, cam, SIZE, st, count=True)

@@ -304,13 +304,13 @@ def test_scenario_stencil_confines_reflections_and_shadows(scenario):
         assert np.all(shot["color"][~floor] == bg), shot["label"]
     assert np.array_equal(shots[3]["stencil"] >= 1, floor)
     assert (shots[3]["stencil"] == 2).sum() > 50  # shadows counted once each with INCR
-    spill = scenario.draw(4, use_stencil=False, snapshots=True)[-1]["color"]
+    spill = scenario.draw(4, stencil=False, snapshots=True)[-1]["color"]
     assert np.any(np.any(spill[~floor] != bg, axis=-1))  # without the stencil they spill past the floor
 
 
 def test_scenario_pitfalls_change_pixels(scenario):
     ok = scenario.draw(5, snapshots=True)[-1]["color"].astype(int)
-    for kw in ({"color_mask": False}, {"plain_stencil_pass": False}, {"shadow_incr": False}):
+    for kw in ({"color_mask": False}, {"plain_stencil_pass": False}, {"stencil_once": False}):
         bad = scenario.draw(5, snapshots=True, **kw)[-1]["color"].astype(int)
         assert (np.abs(bad - ok).max(axis=-1) > 8).sum() > 20, kw
 

@@ -22,6 +22,7 @@ import numpy as np
 
 from . import meshes, scene, stencil, transforms as T, viewer as V
 from .figures import RendererFigure
+from .switches import Switches
 
 MAX_DEPTH = 8  # two facing mirrors: the deepest recursion drawn (a bounded loop of mirror products)
 
@@ -207,24 +208,8 @@ def facing_scene() -> ReflectionScene:
 # ---------------------------------------------------------------------------------------------------------------
 # The passes
 # ---------------------------------------------------------------------------------------------------------------
-@dataclass
-class Tricks:
-    """The switches of a reflected frame: each precaution on or off, and the reflectivity of the mirror."""
-
-    flip_culling: bool = True   # glFrontFace(GL_CW) through the mirror (else the front faces are culled)
-    mirror_lights: bool = True  # lights through the mirror matrix too (else lit from the wrong side)
-    clip: bool = True           # cut the mirrored objects at the mirror (else what sinks in pokes out)
-    stencil: bool = True        # reflections only where the mirror is (else they spill past it)
-    reflectivity: float = 0.5   # the mirror's blend: 0 a plain floor, 1 a perfect mirror
-    show_mirror: bool = True    # draw the mirror surface at all (step 3)
-    real: bool = True           # draw the real objects (step 5)
-
-    def __post_init__(self):
-        r = T.number(self.reflectivity, "reflectivity")
-        if not 0.0 <= r <= 1.0:
-            raise ValueError(f"reflectivity must be in [0, 1], got {r}")
-        self.reflectivity = r
-
+#: The switches of a reflected frame (glfx.switches): every precaution on, the mirror reflecting half the light.
+MIRROR = Switches(reflectivity=0.5)
 
 ORDERS = ("scenario", "objects first")
 STENCIL_PASS = scene.RenderState(depth_test=False, depth_write=False, color_mask=(False,) * 4, lighting=False)
@@ -251,10 +236,10 @@ def _surface_with_alpha(surface, alpha):
     return [replace(o, material=replace(o.material, color=(*o.material.color[:3], alpha))) for o in surface]
 
 
-def draw_reflection(renderer: scene.Renderer, objects, mirror: Mirror, camera, lights, tricks: Tricks | None = None,
-                    *, state: scene.RenderState | None = None) -> np.ndarray:
+def draw_reflection(renderer: scene.Renderer, objects, mirror: Mirror, camera, lights,
+                    switches: Switches | None = None, *, state: scene.RenderState | None = None) -> np.ndarray:
     """Steps 1 and 2: the mirror into the stencil, then the objects through the mirror matrix; returns the matrix."""
-    t = tricks or Tricks()
+    t = switches or MIRROR
     base = state or scene.RenderState(cull="BACK")
     m = mirror.matrix
     if t.stencil:
@@ -273,19 +258,22 @@ def draw_reflection(renderer: scene.Renderer, objects, mirror: Mirror, camera, l
     return m
 
 
-def draw_reflected_frame(renderer: scene.Renderer, objects, mirror: Mirror, camera, lights, *,
-                         reflected=None, flip_culling=True, mirror_lights=True, clip=True, use_stencil=True,
-                         reflectivity=0.5, show_mirror=True, real=True, fog: scene.Fog | None = None,
+def draw_reflected_frame(renderer: scene.Renderer, objects, mirror: Mirror, camera, lights,
+                         switches: Switches | None = None, *, reflected=None, fog: scene.Fog | None = None,
                          mirror_fog: scene.Fog | None = None, background=(0.08, 0.09, 0.11, 1.0), cull="BACK",
-                         between=None, order="scenario", read=True):
+                         between=None, order="scenario", read=True, **changes):
     """A whole reflected frame (the slides' scenario), every trick switchable dinoshade-style; the image if read.
+
+    The tricks are ``switches`` (MIRROR by default) with ``changes`` made by name: ``stencil=False``,
+    ``flip_culling=False``, ``mirror_lights=False``, ``clip=False``, ``reflectivity=``, ``show_mirror=False``,
+    ``real=False`` (no real objects).
 
     order="objects first" draws the real objects (cut at the mirror plane) before step 1: the same pixels, since
     nothing behind a mirror can hide what stands in front of it (a GPU with early depth tests then shades less).
     """
     if order not in ORDERS:
         raise ValueError(f"unknown order {order!r}; valid: {', '.join(ORDERS)}")
-    t = Tricks(flip_culling, mirror_lights, clip, use_stencil, reflectivity, show_mirror, real)
+    t = (switches or MIRROR).but(**changes)
     base = scene.RenderState(cull=cull, fog=fog)
     surface_ids = {id(o) for o in mirror.surface}
     if reflected is None:
@@ -320,7 +308,7 @@ def draw_facing_mirrors(renderer: scene.Renderer, objects, mirrors, camera, ligh
     if isinstance(depth, bool) or not float(depth).is_integer() or not 0 <= depth <= MAX_DEPTH:
         raise ValueError(f"depth must be an integer in [0, {MAX_DEPTH}], got {depth!r}")
     depth = int(depth)
-    r = Tricks(reflectivity=reflectivity).reflectivity
+    r = MIRROR.but(reflectivity=reflectivity).reflectivity
     base = scene.RenderState(cull="BACK", fog=fog)
     blend = scene.Blend("SRC_ALPHA", "ONE_MINUS_SRC_ALPHA")
     renderer.clear(background)
@@ -399,14 +387,14 @@ class FloorFigure(RendererFigure):
                 V.toggle("flip_culling", True, "flip culling (glFrontFace(GL_CW))"),
                 V.toggle("mirror_lights", True, "mirror the lights"),
                 V.toggle("clip", True, "clip below the mirror (gl_ClipDistance)"),
-                V.toggle("stencil_on", True, "limit to the mirror (stencil)"),
+                V.toggle("stencil", True, "limit to the mirror (stencil)"),
                 V.slider("sink", -0.2, 0.6, 0.0, 0.01, "torus sinks into the floor by"),
                 V.slider("mirror_size", 0.8, 3.0, 3.0, 0.05, "mirror size"),
                 V.choice("fog", FOG_CHOICES, "off"),
                 V.slider("fog_density", 0.0, 0.5, 0.12, 0.01, "fog density (GL_EXP)"),
                 V.choice("order", ORDERS, "scenario", "drawing order")]
 
-    def render(self, flip_culling=True, mirror_lights=True, clip=True, stencil_on=True, reflectivity=0.5, sink=0.0,
+    def render(self, flip_culling=True, mirror_lights=True, clip=True, stencil=True, reflectivity=0.5, sink=0.0,
                mirror_size=3.0, fog="off", fog_density=0.12, order="scenario", camera=None) -> np.ndarray:
         """One reflected frame (the slides' scenario) with these switches."""
         if not 0.5 <= float(mirror_size) <= 8:
@@ -420,7 +408,7 @@ class FloorFigure(RendererFigure):
         bg = f.color if f is not None else sc.background
         return draw_reflected_frame(self.renderer, sc.everything, Mirror.of(sc.floor), camera or sc.camera,
                                     sc.lights, flip_culling=flip_culling, mirror_lights=mirror_lights, clip=clip,
-                                    use_stencil=stencil_on, reflectivity=reflectivity, fog=f, background=bg,
+                                    stencil=stencil, reflectivity=reflectivity, fog=f, background=bg,
                                     order=order)
 
 
@@ -446,15 +434,15 @@ class TiltedFigure(RendererFigure):
                 V.toggle("flip_culling", True, "flip culling from det(M)"),
                 V.toggle("mirror_lights", True, "mirror the lights"),
                 V.toggle("clip", True, "clip at the mirror"),
-                V.toggle("stencil_on", True, "limit to the mirror (stencil)")]
+                V.toggle("stencil", True, "limit to the mirror (stencil)")]
 
-    def render(self, tilt=0.0, reflectivity=0.75, flip_culling=True, mirror_lights=True, clip=True, stencil_on=True,
+    def render(self, tilt=0.0, reflectivity=0.75, flip_culling=True, mirror_lights=True, clip=True, stencil=True,
                camera=None) -> np.ndarray:
         """One frame with the standing mirror tilted by tilt degrees."""
         sc, mirror = self.scene, standing_mirror(tilt)
         return draw_reflected_frame(self.renderer, [*sc.everything, *mirror.surface], mirror,
                                     camera or TILTED_CAMERA, sc.lights, flip_culling=flip_culling,
-                                    mirror_lights=mirror_lights, clip=clip, use_stencil=stencil_on,
+                                    mirror_lights=mirror_lights, clip=clip, stencil=stencil,
                                     reflectivity=reflectivity, background=sc.background)
 
 

@@ -3,7 +3,7 @@
 The slide's idea: a cast shadow is the trace of the object through a projection. Draw every object twice, once
 as itself and once through a matrix that squashes it onto the plane along the light's rays, in a dark flat
 colour blended over the floor. This module holds the matrix (``shadow_matrix``), the shadow pass with each of
-its tricks as a switch (``ShadowSettings``, ``draw_shadows``, ``draw_frame``), and CPU references that predict
+its tricks as a switch (``switches.Switches``, ``draw_shadows``, ``draw_frame``), and CPU references that predict
 which pixels the shadow covers (``predict_footprint``, ``rasterize``) so the GPU can be checked against them.
 
 Conventions: a plane is ``(a, b, c, d)`` for ``ax + by + cz + d = 0``; its normal (a, b, c) points to the
@@ -12,15 +12,12 @@ front, the side where the objects and the camera are. A light is ``(x, y, z, w)`
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
-
 import numpy as np
 
 from . import meshes, scene, stencil, transforms as T, viewer as V
 from .figures import RendererFigure
+from .switches import STYLES, ZFIGHT_FIXES, Switches
 
-STYLES = ("opaque", "translucent")
-ZFIGHT_FIXES = ("none", "raise", "offset")
 _EPS = 1e-9
 
 
@@ -162,53 +159,13 @@ def floor_plane(floor: scene.Object) -> np.ndarray:
 # ---------------------------------------------------------------------------------------------------------------
 # The shadow pass, every trick a switch (dinoshade-style)
 # ---------------------------------------------------------------------------------------------------------------
-@dataclass
-class ShadowSettings:
-    """Every trick of the shadow pass as a switch; turn one off to see the artefact it prevents."""
-
-    enabled: bool = True
-    style: str = "opaque"            # "opaque": ZERO, SRC_ALPHA; "translucent": a darkened, tinted blend
-    darkness: float = 0.5            # the share of the floor's light the shadow takes away, in [0, 1]
-    fix_w: bool = True               # scale the matrix so w > 0 (off: the raw formula, w < 0 for sunlight)
-    zfight: str = "offset"           # against z-fighting: "none", "raise" the shadow, or polygon "offset"
-    lift: float = 0.01               # "raise": the height of the shadow above the plane, world units
-    offset: tuple = (-1.0, -2.0)     # "offset": glPolygonOffset(factor, units); negative pulls it forward
-    stencil_floor: bool = True       # keep the shadow on the floor's pixels (stencil EQUAL 1)
-    stencil_once: bool = True        # darken each pixel once (stencil zpass INCR), no double blending
-    skip_behind: bool = True         # no shadow when the light is behind the plane (anti-shadows)
-    cull_back: bool = True           # draw only the light-facing half: same silhouette, half the triangles
-
-    def __post_init__(self):
-        if self.style not in STYLES:
-            raise ValueError(f"unknown shadow style {self.style!r}; valid: {', '.join(STYLES)}")
-        if self.zfight not in ZFIGHT_FIXES:
-            raise ValueError(f"unknown z-fighting fix {self.zfight!r}; valid: {', '.join(ZFIGHT_FIXES)}")
-        d = float(self.darkness)
-        if not np.isfinite(d) or not 0 <= d <= 1:
-            raise ValueError(f"shadow darkness must be in [0, 1], got {self.darkness!r}")
-        self.darkness = d
-        lift = float(self.lift)
-        if not np.isfinite(lift):
-            raise ValueError(f"shadow lift must be a finite number, got {self.lift!r}")
-        self.lift = lift
-        off = np.asarray(self.offset, np.float64).reshape(-1)
-        if off.shape != (2,) or not np.all(np.isfinite(off)):
-            raise ValueError(f"polygon offset must be two finite numbers (factor, units), got {self.offset!r}")
-        self.offset = (float(off[0]), float(off[1]))
-
-    def but(self, **changes) -> "ShadowSettings":
-        """A copy with some switches changed."""
-        return replace(self, **changes)
-
-
 #: Everything off: the naive shadow of the first slide, with all its artefacts.
-NAIVE = ShadowSettings(fix_w=False, zfight="none", stencil_floor=False, stencil_once=False, skip_behind=False,
-                       cull_back=False)
+NAIVE = Switches(fix_w=False, zfight="none", stencil=False, stencil_once=False, skip_behind=False, cull_back=False)
 
 
-def shadow_extra(plane, light, settings: ShadowSettings | None = None) -> np.ndarray:
+def shadow_extra(plane, light, switches: Switches | None = None) -> np.ndarray:
     """The extra matrix of the shadow pass: the projection, raised along the normal when zfight = "raise"."""
-    s = settings or ShadowSettings()
+    s = switches or Switches()
     n = _plane(plane)
     m = shadow_matrix(n, light) if s.fix_w else raw_shadow_matrix(n, light)
     if s.zfight == "raise" and s.lift:
@@ -216,10 +173,10 @@ def shadow_extra(plane, light, settings: ShadowSettings | None = None) -> np.nda
     return m
 
 
-def shadows_drawn(plane, light, settings: ShadowSettings | None = None) -> bool:
-    """Whether the shadow pass runs: enabled, and the light in front of the plane unless skip_behind is off."""
-    s = settings or ShadowSettings()
-    return bool(s.enabled) and (not s.skip_behind or light_side(plane, light) > 0)
+def shadows_drawn(plane, light, switches: Switches | None = None) -> bool:
+    """Whether the shadow pass runs: switched on, and the light in front of the plane unless skip_behind is off."""
+    s = switches or Switches()
+    return bool(s.shadows) and (not s.skip_behind or light_side(plane, light) > 0)
 
 
 def transmittance(color) -> np.ndarray:
@@ -238,10 +195,10 @@ def shadow_filter(color, darkness, style="opaque") -> np.ndarray:
     return (1.0 - darkness) + darkness * transmittance(color)
 
 
-def shadow_state(settings: ShadowSettings | None = None, base: scene.RenderState | None = None,
+def shadow_state(switches: Switches | None = None, base: scene.RenderState | None = None,
                  color=(0.0, 0.0, 0.0, 1.0)) -> scene.RenderState:
     """The render state of the shadow pass: flat colour, darkening blend, polygon offset if chosen."""
-    s = settings or ShadowSettings()
+    s = switches or Switches()
     base = base or scene.RenderState()
     if s.style == "opaque":
         # glBlendFunc(GL_ZERO, GL_SRC_ALPHA): floor * alpha, with alpha = 1 - darkness; keep the frame's alpha
@@ -256,10 +213,10 @@ def shadow_state(settings: ShadowSettings | None = None, base: scene.RenderState
                     polygon_offset=s.offset if s.zfight == "offset" else (0.0, 0.0))
 
 
-def _stencil_for(s: ShadowSettings, floor_ref: int):
-    if s.stencil_floor and s.stencil_once:
+def _stencil_for(s: Switches, floor_ref: int):
+    if s.stencil and s.stencil_once:
         return stencil.state("EQUAL", floor_ref, zpass="INCR")         # 1 -> 2: the pixel is now taken
-    if s.stencil_floor:
+    if s.stencil:
         return stencil.state("EQUAL", floor_ref, zpass="KEEP")
     if s.stencil_once:
         return stencil.state("GREATER", floor_ref + 1, zpass="REPLACE")  # any pixel below ref + 1, once
@@ -267,10 +224,10 @@ def _stencil_for(s: ShadowSettings, floor_ref: int):
 
 
 def draw_shadows(renderer: scene.Renderer, objects, camera: scene.Camera, plane, light,
-                 settings: ShadowSettings | None = None, *, base: scene.RenderState | None = None,
+                 switches: Switches | None = None, *, base: scene.RenderState | None = None,
                  floor_ref: int = 1) -> bool:
     """The shadow pass: the objects drawn again through the shadow matrix, blended over a floor already drawn."""
-    s = settings or ShadowSettings()
+    s = switches or Switches()
     if not shadows_drawn(plane, light, s):
         return False
     extra = shadow_extra(plane, light, s)
@@ -296,11 +253,11 @@ def _as_light(light) -> scene.Light:
 
 
 def draw_frame(renderer: scene.Renderer, floor: scene.Object, objects, camera: scene.Camera, light,
-               settings: ShadowSettings | None = None, *, lights=None, plane=None,
+               switches: Switches | None = None, *, lights=None, plane=None,
                background=(0.78, 0.82, 0.88, 1.0), draw_objects: bool = True, draw_floor_pass: bool = True,
                base: scene.RenderState | None = None) -> dict:
     """A whole shadowed frame: clear, floor into colour and stencil, shadows, objects; returns what was drawn."""
-    s = settings or ShadowSettings()
+    s = switches or Switches()
     light = _as_light(light)
     lights = [light] if lights is None else list(lights)
     plane = floor_plane(floor) if plane is None else _plane(plane)
@@ -313,9 +270,9 @@ def draw_frame(renderer: scene.Renderer, floor: scene.Object, objects, camera: s
     return {"shadows": drawn, "plane": plane, "passes": list(renderer.log)}
 
 
-def render_frame(renderer, floor, objects, camera, light, settings=None, **kw) -> np.ndarray:
+def render_frame(renderer, floor, objects, camera, light, switches=None, **kw) -> np.ndarray:
     """draw_frame, then the frame read back as a top-down (H, W, 4) uint8 image."""
-    draw_frame(renderer, floor, objects, camera, light, settings, **kw)
+    draw_frame(renderer, floor, objects, camera, light, switches, **kw)
     return renderer.read()
 
 
@@ -421,10 +378,10 @@ def screen_triangles(triangles, camera: scene.Camera, size) -> np.ndarray:
     return px.reshape(-1, 3, 2)[keep]
 
 
-def predict_footprint(objects, plane, light, camera: scene.Camera, size, settings: ShadowSettings | None = None,
+def predict_footprint(objects, plane, light, camera: scene.Camera, size, switches: Switches | None = None,
                       *, count: bool = False) -> np.ndarray:
     """The shadow's pixels predicted on the CPU: vertices through the matrix, then rasterised with the camera."""
-    s = settings or ShadowSettings()
+    s = switches or Switches()
     tris = shadow_triangles(objects, shadow_extra(plane, light, s))
     return rasterize(screen_triangles(tris, camera, size), size, count=count, cull_back=s.cull_back)
 
@@ -449,18 +406,18 @@ def iou(a, b) -> float:
 
 
 def count_artefacts(renderer: scene.Renderer, floor: scene.Object, objects, camera: scene.Camera, light,
-                    settings: ShadowSettings | None = None, *, threshold: int = 8) -> dict:
+                    switches: Switches | None = None, *, threshold: int = 8) -> dict:
     """Each shadow artefact counted in pixels: spill off the floor, double blending, holes (z-fight, w < 0), anti-shadows."""
-    s = settings or ShadowSettings()
+    s = switches or Switches()
     size = renderer.size
     plane = floor_plane(floor)
     img = render_frame(renderer, floor, objects, camera, light, s, draw_objects=False)
-    ref = render_frame(renderer, floor, objects, camera, light, s.but(enabled=False), draw_objects=False)
+    ref = render_frame(renderer, floor, objects, camera, light, s.but(shadows=False), draw_objects=False)
     dk = darkened(img, ref, threshold)
     on_floor = predict_coverage([floor], camera, size)
     front = light_side(plane, light) > 0
     expected = (predict_footprint(objects, plane, light, camera, size, s.but(fix_w=True)) & on_floor
-                if front and s.enabled else np.zeros(dk.shape, bool))
+                if front and s.shadows else np.zeros(dk.shape, bool))
     once = np.zeros(dk.shape, bool)
     if s.style == "opaque":
         # darker than floor * (1 - darkness) by more than rounding: blended a second time
@@ -507,7 +464,7 @@ def _figure_controls() -> list:
         V.slider("factor", -4.0, 4.0, -1.0, 0.1, label="polygon offset factor"),
         V.slider("units", -16.0, 16.0, -2.0, 0.5, label="polygon offset units"),
         V.slider("lift", 0.0, 0.1, 0.01, 0.001, label="raise by"),
-        V.toggle("stencil_floor", True, label="stencil: only on the floor"),
+        V.toggle("stencil", True, label="stencil: only on the floor"),
         V.toggle("stencil_once", True, label="stencil: darken once"),
         V.toggle("skip_behind", True, label="no shadow when the light is under the floor"),
         V.toggle("cull_back", True, label="shadow of light-facing triangles only"),
@@ -515,16 +472,13 @@ def _figure_controls() -> list:
     ]
 
 
-def settings_from(values: dict) -> ShadowSettings:
-    """The ShadowSettings the figure's control values stand for."""
-    return ShadowSettings(style=values.get("style", "opaque"), darkness=values.get("darkness", 0.5),
-                          fix_w=values.get("fix_w", True), zfight=values.get("zfight", "offset"),
-                          lift=values.get("lift", 0.01),
-                          offset=(values.get("factor", -1.0), values.get("units", -2.0)),
-                          stencil_floor=values.get("stencil_floor", True),
-                          stencil_once=values.get("stencil_once", True),
-                          skip_behind=values.get("skip_behind", True),
-                          cull_back=values.get("cull_back", True))
+def switches_from(values: dict) -> Switches:
+    """The Switches the figure's control values stand for (the light and "objects" are not switches)."""
+    names = set(Switches.names())
+    sw = {k: v for k, v in values.items() if k in names}
+    if "factor" in values or "units" in values:
+        sw["offset"] = (values.get("factor", -1.0), values.get("units", -2.0))
+    return Switches(**sw)
 
 
 class ShadowFigure(RendererFigure):
@@ -571,7 +525,7 @@ class ShadowFigure(RendererFigure):
         v = {**self._base, **values}
         light = steered_light(v["light"], v["azimuth"], v["elevation"], v["distance"])
         draw_frame(self.renderer, self.scene.floor, self.scene.objects, camera or self.camera, light,
-                   settings_from(v), draw_objects=v["objects"])
+                   switches_from(v), draw_objects=v["objects"])
         return self.renderer.read()
 
 
@@ -601,7 +555,7 @@ class LightDragFigure(RendererFigure):
         az, el = np.degrees(np.arctan2(eye[0], eye[2])), np.degrees(np.arcsin(eye[1] / dist))
         light = steered_light(kind, az, el, dist)
         sc, r = self.scene, self.renderer
-        draw_frame(r, sc.floor, sc.objects, sc.camera, light, ShadowSettings(darkness=darkness))
+        draw_frame(r, sc.floor, sc.objects, sc.camera, light, Switches(darkness=darkness))
         if kind == "point":
             bulb = scene.Object(self._bulb, T.translate(*light.vector[:3]), scene.Material((1, 0.95, 0.6, 1)))
             r.draw([bulb], sc.camera, (), state=scene.RenderState(lighting=False))

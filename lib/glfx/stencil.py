@@ -18,6 +18,7 @@ import numpy as np
 
 from . import enums, rawgl
 from .figures import RendererFigure
+from .switches import Switches
 
 BITS = 8  # the depth-stencil attachment of glfx.target is DEPTH24_STENCIL8
 FACES = ("FRONT_AND_BACK", "FRONT", "BACK")
@@ -503,40 +504,36 @@ class ScenarioFigure(RendererFigure):
         return S.Object(f.mesh, f.model, S.Material((1, 1, 1, alpha), specular=f.material.specular),
                         name="floor", texture=f.texture)
 
-    def draw(self, upto: int = 5, *, camera=None, use_stencil: bool = True, color_mask: bool = True,
-             plain_stencil_pass: bool = True, shadow_incr: bool = True, reflectivity: float = 0.35,
-             shadow_alpha: float = 0.45, snapshots: bool = False) -> list:
+    def draw(self, upto: int = 5, *, camera=None, switches: Switches | None = None, snapshots: bool = False,
+             **changes) -> list:
         """Clear, then draw steps 1 .. upto; with snapshots=True, the buffers after each step.
 
-        use_stencil=False draws steps 2 and 4 without the stencil test (they spill past the floor);
+        The precautions are ``switches`` (glfx.switches, every one on by default) with ``changes`` by name:
+        stencil=False draws steps 2 and 4 without the stencil test (they spill past the floor);
         color_mask=False lets step 1 write the floor into the colour buffer (glDrawBuffer(GL_NONE) forgotten);
         plain_stencil_pass=False draws step 1 with depth test, depth writes and lighting, as a normal pass;
-        shadow_incr=False keeps the stencil in step 4, so overlapping shadow triangles darken twice.
+        stencil_once=False keeps the stencil in step 4, so overlapping shadow triangles darken twice;
+        reflectivity and shadow_alpha are step 3's and step 4's blends.
         """
         if isinstance(upto, bool) or upto not in (0, 1, 2, 3, 4, 5):
             raise ValueError(f"upto must be a step number from 0 to 5, got {upto!r}")
-        if not 0 <= reflectivity <= 1 or not 0 <= shadow_alpha <= 1:
-            raise ValueError("reflectivity and shadow_alpha must lie in [0, 1]")
+        sw = (switches or Switches()).but(**changes)
         S, r, sc = self.S, self.renderer, self.scene
         cam = camera or self.camera
         shots = []
         r.clear(self.BACKGROUND, stencil=0)
-
-        def done(i):
-            if snapshots:
-                shots.append({"step": i, "label": STEPS[i - 1], **snapshot(r), "log": list(r.log)})
-
         steps = [None,
-                 lambda: self._step1(cam, color_mask, plain_stencil_pass),
-                 lambda: self._step2(cam, use_stencil),
-                 lambda: r.draw([self._floor(1 - reflectivity)], cam, sc.lights, label="3 floor",
+                 lambda: self._step1(cam, sw.color_mask, sw.plain_stencil_pass),
+                 lambda: self._step2(cam, sw.stencil),
+                 lambda: r.draw([self._floor(1 - sw.reflectivity)], cam, sc.lights, label="3 floor",
                                 state=S.RenderState(cull="BACK", blend=S.Blend("SRC_ALPHA", "ONE_MINUS_SRC_ALPHA",
                                                                                      src_alpha="ONE"))),
-                 lambda: self._step4(cam, use_stencil, shadow_incr, shadow_alpha),
+                 lambda: self._step4(cam, sw.stencil, sw.stencil_once, sw.shadow_alpha),
                  lambda: r.draw(sc.objects, cam, sc.lights, state=S.RenderState(cull="BACK"), label="5 objects")]
         for i in range(1, upto + 1):
             steps[i]()
-            done(i)
+            if snapshots:
+                shots.append({"step": i, "label": STEPS[i - 1], **snapshot(r), "log": list(r.log)})
         return shots
 
     def _step1(self, cam, color_mask, plain):
@@ -548,19 +545,19 @@ class ScenarioFigure(RendererFigure):
         with state("ALWAYS", 1, 0xFF, "KEEP", "KEEP", "REPLACE"):
             self.renderer.draw([self.scene.floor], cam, self.scene.lights, state=st, label="1 floor -> stencil")
 
-    def _step2(self, cam, use_stencil):
+    def _step2(self, cam, stencil_on):
         S = self.S
         st = S.RenderState(cull="BACK", front_face="CW", clip_plane=(0.0, -1.0, 0.0, 0.0))
-        with state("EQUAL", 1, 0xFF, "KEEP", "KEEP", "KEEP", enabled=use_stencil):
+        with state("EQUAL", 1, 0xFF, "KEEP", "KEEP", "KEEP", enabled=stencil_on):
             self.renderer.draw(self.scene.objects, cam, self._mirror_lights, extra=mirror_y(), state=st,
                                label="2 reflections")
 
-    def _step4(self, cam, use_stencil, incr, alpha):
+    def _step4(self, cam, stencil_on, once, alpha):
         S = self.S
         d = np.asarray(self.light.vector[:3])
         st = S.RenderState(depth_test=False, depth_write=False, lighting=False, color_override=(0, 0, 0, alpha),
                            blend=S.Blend("ZERO", "SRC_ALPHA", src_alpha="ZERO", dst_alpha="ONE"))
-        with state("EQUAL", 1, 0xFF, "KEEP", "KEEP", "INCR" if incr else "KEEP", enabled=use_stencil):
+        with state("EQUAL", 1, 0xFF, "KEEP", "KEEP", "INCR" if once else "KEEP", enabled=stencil_on):
             self.renderer.draw(self.scene.objects, cam, (), extra=planar_shadow_y(d, 0.0), state=st,
                                label="4 shadows")
 
@@ -573,11 +570,9 @@ class ScenarioFigure(RendererFigure):
                    state=S.RenderState(depth_test=False, lighting=False, color_override=(1, 1, 1, 1)))
         return r.read()[..., 0] > 127
 
-    def render(self, step: int = 5, use_stencil: bool = True, color_mask: bool = True,
-               plain_stencil_pass: bool = True, shadow_incr: bool = True, camera=None) -> np.ndarray:
+    def render(self, step: int = 5, camera=None, **switches) -> np.ndarray:
         """The figure's frame after the chosen step: colour, and beside it stencil (top) over depth (bottom)."""
-        self.draw(int(step), camera=camera, use_stencil=use_stencil, color_mask=color_mask,
-                  plain_stencil_pass=plain_stencil_pass, shadow_incr=shadow_incr)
+        self.draw(int(step), camera=camera, **switches)
         t = self.renderer.target
         color = t.read()
         color[..., 3] = 255
@@ -591,10 +586,10 @@ class ScenarioFigure(RendererFigure):
         from . import viewer as V
 
         return [V.int_slider("step", 1, 5, 5, label="step (colour | stencil over depth)"),
-                V.toggle("use_stencil", True, "stencil test in steps 2 and 4"),
+                V.toggle("stencil", True, "stencil test in steps 2 and 4"),
                 V.toggle("color_mask", True, "colour mask in step 1 (glDrawBuffer(GL_NONE))"),
                 V.toggle("plain_stencil_pass", True, "step 1 without depth test or lighting"),
-                V.toggle("shadow_incr", True, "INCR in step 4 (no double blending)")]
+                V.toggle("stencil_once", True, "INCR in step 4 (no double blending)")]
 
 
 def binoculars(size: int = 256) -> np.ndarray:
