@@ -41,7 +41,7 @@ def test_without_the_stencil_reflections_and_shadows_spill_off_the_floor(rendere
 
 
 def test_without_the_guard_shadows_are_darkened_twice_but_stay_on_the_floor(renderer, final):
-    c = frame(renderer, final, double_blend_guard=False).counts
+    c = frame(renderer, final, stencil_once=False).counts
     assert c["shadow_twice"] > 20 and c["shadow_off_floor"] == 0, c
 
 
@@ -50,7 +50,7 @@ def test_shadow_pixels_obey_the_blend_equation(renderer, final):
     a = 0.5
     lit = frame(renderer, final, shadows=False, shadow_alpha=a).image[..., :3].astype(float)
     once = frame(renderer, final, shadow_alpha=a)
-    twice = frame(renderer, final, shadow_alpha=a, double_blend_guard=False)
+    twice = frame(renderer, final, shadow_alpha=a, stencil_once=False)
     # pixels the real objects cover are not on the floor's top surface: leave them out
     floor_only = once.masks["floor"] & _floor_visible(renderer, final)
     for f, power, name in ((once, 1, "once"), (twice, 2, "twice")):
@@ -119,7 +119,7 @@ def test_the_stencil_after_step_one_is_the_floor_footprint(renderer, final):
 
 
 # -- each reflection trick: switched off, its artefact stays inside the reflection -----------------------------
-@pytest.mark.parametrize("switch", ["flip_cull", "mirror_lights", "clip"])
+@pytest.mark.parametrize("switch", ["flip_culling", "mirror_lights", "clip"])
 def test_reflection_tricks_change_the_reflection(renderer, final, switch):
     on = frame(renderer, final)
     off = frame(renderer, final, **{switch: False})

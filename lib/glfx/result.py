@@ -25,12 +25,13 @@ from __future__ import annotations
 
 import html
 import math
-from dataclasses import dataclass, field, fields, replace
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from . import stencil, transforms as T, viewer
 from .figures import RendererFigure
+from .switches import REFLECTION_FOG, Switches
 from .scene import Blend, Camera, DemoScene, Fog, Light, RenderState, demo_scene
 from .reflections import reflection_matrix   # pinned chapter APIs: result.py composes them through the scene
 from .shadows import shadow_matrix
@@ -39,57 +40,7 @@ FLOOR_PLANE = (0.0, 1.0, 0.0, 0.0)
 FLOOR_BIT = 0x01           # step 1 writes 1; the shadow guard increments it to 2
 LOW_BITS = 0x7F
 REFLECTION_BIT = 0x80      # coverage of the reflection pass, for counting
-REFLECTION_FOG = ("radial", "eye", "none")
 STEPS = ("floor into stencil", "reflections", "floor", "shadows", "objects")
-
-
-# ---------------------------------------------------------------------------------------------------------------
-# The switches
-# ---------------------------------------------------------------------------------------------------------------
-@dataclass(frozen=True)
-class Switches:
-    """Every trick of the final scene, on by default; switch one off to see its artefact."""
-
-    reflections: bool = True        # draw step 2 at all
-    shadows: bool = True            # draw step 4 at all
-    stencil: bool = True            # mask reflections and shadows to the floor (steps 1, 2, 4)
-    flip_cull: bool = True          # mirrored faces come out inverted: glFrontFace(GL_CW) for step 2
-    mirror_lights: bool = True      # carry the lights through the mirror for step 2
-    clip: bool = True               # cut the mirrored objects at the floor (gl_ClipDistance)
-    polygon_offset: bool = True     # glPolygonOffset for the shadows, against z-fighting with the floor
-    double_blend_guard: bool = True  # stencil zpass INCR: a pixel is darkened once, not once per triangle
-    fog: bool = False               # fog over everything
-    reflection_fog: str = "radial"  # fog on reflections: "radial" (the light's whole path), "eye", "none"
-    fog_shadows: bool = True        # shadows darken the lit surface, not the fog in front of it
-    reflectivity: float = 0.35      # how much of the reflection shows through the floor
-    shadow_alpha: float = 0.45      # fraction of the floor's colour a shadow keeps (dst SRC_ALPHA)
-
-    def __post_init__(self):
-        for f in fields(self):
-            v = getattr(self, f.name)
-            if f.type == "bool" and not isinstance(v, (bool, np.bool_)):
-                raise ValueError(f"switch {f.name!r} needs True or False, got {v!r}")
-        if self.reflection_fog not in REFLECTION_FOG:
-            raise ValueError(f"reflection_fog must be one of {', '.join(REFLECTION_FOG)}, "
-                             f"got {self.reflection_fog!r}")
-        for name, lo, hi in (("reflectivity", 0.0, 1.0), ("shadow_alpha", 0.05, 0.9)):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, (int, float, np.floating, np.integer)) \
-                    or not math.isfinite(float(v)) or not lo <= float(v) <= hi:
-                raise ValueError(f"switch {name!r} must be a number in [{lo}, {hi}], got {v!r}")
-            object.__setattr__(self, name, float(v))
-
-    @classmethod
-    def names(cls) -> tuple:
-        """The valid switch names."""
-        return tuple(f.name for f in fields(cls))
-
-    def but(self, **changes) -> "Switches":
-        """A copy with some switches changed; ValueError naming an unknown switch and listing the valid ones."""
-        unknown = [k for k in changes if k not in self.names()]
-        if unknown:
-            raise ValueError(f"unknown switch {unknown[0]!r}; valid switches: {', '.join(self.names())}")
-        return replace(self, **changes)
 
 
 @dataclass
@@ -163,131 +114,159 @@ def _cull_for(matrix, flip: bool) -> str:
     return "CW" if (mirrored and flip) else "CCW"
 
 
-def _finite_number(name, v):
-    if isinstance(v, bool) or not math.isfinite(float(v)):
-        raise ValueError(f"{name} must be a finite number, got {v!r}")
-    return float(v)
-
-
 # ---------------------------------------------------------------------------------------------------------------
 # The frame
 # ---------------------------------------------------------------------------------------------------------------
+@dataclass
+class _Job:
+    """What the five steps of one final frame share: the switches and everything derived from the arguments."""
+
+    sw: Switches
+    camera: Camera
+    lights: list
+    plane: np.ndarray
+    fog: Fog | None
+    floor: object
+    objects: list
+    solid: RenderState = field(init=False)
+
+    def __post_init__(self):
+        self.solid = RenderState(cull="BACK", fog=self.fog, color_mask=(True, True, True, False))
+
+    @property
+    def background(self) -> tuple:
+        return self.fog.color if self.fog is not None else BACKGROUND
+
+
 def final_frame(renderer, scene: DemoScene, *, switches: Switches | None = None, camera: Camera | None = None,
                 light=None, fog_params: Fog | None = None, plane=FLOOR_PLANE, upto: int = 5, count: bool = True,
                 **overrides) -> Frame:
     """The five-step scenario (floor into stencil, reflections, floor, shadows, objects) with the given switches."""
-    sw = (switches or Switches()).but(**overrides)
+    job = _job(renderer, scene, (switches or Switches()).but(**overrides), camera, light, fog_params, plane, upto)
+    renderer.clear((*job.background[:3], 0.0), stencil=0)
+    steps = (_step_floor_into_stencil, _step_reflections, _step_floor, _step_shadows, _step_objects)
+    passes = [label for step in steps[:upto] if (label := step(renderer, job)) is not None]
+    return _finish(renderer, passes, job.sw, count)
+
+
+def _job(renderer, scene, sw, camera, light, fog_params, plane, upto) -> _Job:
+    """Check final_frame's arguments (ValueError naming the bad one) and derive what the steps share."""
     if not getattr(renderer.target, "alpha", True):
         raise ValueError("the final scene needs an RGBA colour buffer (Renderer(alpha=True)): "
                          "the shadow count lives in the alpha channel")
     if isinstance(upto, bool) or upto not in (1, 2, 3, 4, 5):
         raise ValueError(f"upto must be a step number 1..5 of the scenario ({', '.join(STEPS)}), got {upto!r}")
     plane = T.check_plane(plane)
-    plane = plane / np.linalg.norm(plane[:3])
-    camera = camera or scene.camera
     lights = [_as_light(light)] if light is not None else list(scene.lights)
     if not lights:
         raise ValueError("the final scene needs a light (it casts the shadows)")
     if fog_params is not None and not isinstance(fog_params, Fog):
         raise ValueError(f"fog_params must be a glfx.scene.Fog, got {fog_params!r}")
     fog_state = (fog_params or default_fog()) if sw.fog else None
+    return _Job(sw, camera or scene.camera, lights, plane / np.linalg.norm(plane[:3]), fog_state, scene.floor,
+                list(scene.objects))
 
-    mirror = reflection_matrix(plane)
-    shadow = shadow_matrix(plane, lights[0].vector)
-    floor, objects = scene.floor, list(scene.objects)
-    background = fog_state.color if fog_state is not None else BACKGROUND
-    solid = RenderState(cull="BACK", fog=fog_state, color_mask=(True, True, True, False))
-    passes = []
 
-    renderer.clear((*background[:3], 0.0), stencil=0)
-
-    # 1. the floor into the stencil: ref 1, ALWAYS, REPLACE; no colour, no depth test, no lighting.
+def _step_floor_into_stencil(renderer, job: _Job) -> str:
+    """1. the floor into the stencil: ref 1, ALWAYS, REPLACE; no colour, no depth test, no lighting."""
     state1 = RenderState(depth_test=False, depth_write=False, color_mask=(False,) * 4, lighting=False)
     label = "1 floor -> stencil: ALWAYS ref 1, REPLACE; colour mask off, no depth test, no lighting"
-    if not sw.stencil:
+    if not job.sw.stencil:
         label += " (stencil test off in steps 2 and 4)"
     with stencil.state("ALWAYS", FLOOR_BIT, 0xFF, "KEEP", "KEEP", "REPLACE", writemask=LOW_BITS):
-        renderer.draw([floor], camera, (), state=state1, label=label)
-    passes.append(label)
+        renderer.draw([job.floor], job.camera, (), state=state1, label=label)
+    return label
 
-    # 2. the reflections: mirrored objects where the stencil is EQUAL to 1.
-    if upto >= 2 and sw.reflections:
-        front = _cull_for(mirror, sw.flip_cull)
-        mlights = [l.transformed(mirror) for l in lights] if sw.mirror_lights else lights
-        if sw.reflection_fog == "none" or fog_state is None:
-            rfog = None
-        else:
-            rfog = replace(fog_state, coordinate="radial" if sw.reflection_fog == "radial" else "eye")
-        state2 = solid.but(front_face=front, clip_plane=tuple(-plane) if sw.clip else None, fog=rfog)
-        parts = [f"front face {front}", "lights mirrored" if sw.mirror_lights else "lights NOT mirrored",
-                 "clipped at the floor" if sw.clip else "NOT clipped"]
-        if fog_state is not None:
-            parts.append(f"fog {sw.reflection_fog}")
-        if sw.stencil:
-            st = stencil.state("EQUAL", REFLECTION_BIT | FLOOR_BIT, FLOOR_BIT, "KEEP", "KEEP", "REPLACE",
-                               writemask=REFLECTION_BIT)
-            label = "2 reflections where stencil EQUAL 1 (KEEP): mirrored, " + ", ".join(parts)
-        else:
-            st = stencil.state("ALWAYS", REFLECTION_BIT, 0, "KEEP", "KEEP", "REPLACE", writemask=REFLECTION_BIT)
-            label = "2 reflections, NO stencil test: mirrored, " + ", ".join(parts)
-        with st:
-            renderer.draw(objects, camera, mlights, extra=mirror, state=state2, label=label)
-        passes.append(label)
 
-    # 3. the floor itself, blended over the reflections.
-    if upto >= 3:
-        if sw.reflections and upto >= 2:
-            a = 1.0 - sw.reflectivity
-            m = floor.material
-            blended_floor = replace(floor, material=replace(m, color=(*m.color[:3], a)))
-            state3 = solid.but(blend=Blend("SRC_ALPHA", "ONE_MINUS_SRC_ALPHA"))
-            label = f"3 floor blended over the reflections: SRC_ALPHA, ONE_MINUS_SRC_ALPHA, alpha {a:.2f}"
-            with stencil.disabled():
-                renderer.draw([blended_floor], camera, lights, state=state3, label=label)
-        else:
-            label = "3 floor (opaque: no reflections to blend over)"
-            with stencil.disabled():
-                renderer.draw([floor], camera, lights, state=solid, label=label)
-        passes.append(label)
+def _step_reflections(renderer, job: _Job) -> str | None:
+    """2. the reflections: mirrored objects where the stencil is EQUAL to 1 (the top bit records their pixels)."""
+    sw = job.sw
+    if not sw.reflections:
+        return None
+    mirror = reflection_matrix(job.plane)
+    front = _cull_for(mirror, sw.flip_culling)
+    mlights = [l.transformed(mirror) for l in job.lights] if sw.mirror_lights else job.lights
+    if sw.reflection_fog == "none" or job.fog is None:
+        rfog = None
+    else:
+        rfog = replace(job.fog, coordinate="radial" if sw.reflection_fog == "radial" else "eye")
+    state2 = job.solid.but(front_face=front, clip_plane=tuple(-job.plane) if sw.clip else None, fog=rfog)
+    parts = [f"front face {front}", "lights mirrored" if sw.mirror_lights else "lights NOT mirrored",
+             "clipped at the floor" if sw.clip else "NOT clipped"]
+    if job.fog is not None:
+        parts.append(f"fog {sw.reflection_fog}")
+    if sw.stencil:
+        st = stencil.state("EQUAL", REFLECTION_BIT | FLOOR_BIT, FLOOR_BIT, "KEEP", "KEEP", "REPLACE",
+                           writemask=REFLECTION_BIT)
+        label = "2 reflections where stencil EQUAL 1 (KEEP): mirrored, " + ", ".join(parts)
+    else:
+        st = stencil.state("ALWAYS", REFLECTION_BIT, 0, "KEEP", "KEEP", "REPLACE", writemask=REFLECTION_BIT)
+        label = "2 reflections, NO stencil test: mirrored, " + ", ".join(parts)
+    with st:
+        renderer.draw(job.objects, job.camera, mlights, extra=mirror, state=state2, label=label)
+    return label
 
-    # 4. the shadows: flattened objects, once per floor pixel, darkening what is there.
-    if upto >= 4 and sw.shadows and not light_above(plane, lights[0]):
-        label = "4 shadows skipped: the light is below the floor, its top is not lit"
-        passes.append(label)          # listed, not drawn: renderer.log keeps only the passes drawn
-    elif upto >= 4 and sw.shadows:
-        fogged = fog_state is not None and sw.fog_shadows
-        src = "ONE_MINUS_SRC_ALPHA" if fogged else "ZERO"
-        # RGB: the slide's ZERO, SRC_ALPHA (with fog: add back the fog the shadow must not darken);
-        # alpha: ONE, ONE, so the alpha channel counts how many times a pixel was darkened.
-        blend = Blend(src, "SRC_ALPHA", src_alpha="ONE", dst_alpha="ONE")
-        state4 = RenderState(cull=None, depth_write=False, blend=blend, lighting=False,
-                             color_override=(0.0, 0.0, 0.0, sw.shadow_alpha),
-                             polygon_offset=(-1.0, -2.0) if sw.polygon_offset else (0.0, 0.0),
-                             fog=fog_state if fogged else None)
-        parts = [f"blend {src}, SRC_ALPHA (alpha {sw.shadow_alpha:.2f})",
-                 "polygon offset (-1, -2)" if sw.polygon_offset else "NO polygon offset"]
-        if fog_state is not None:
-            parts.append("fog kept" if fogged else "fog darkened too")
-        if sw.stencil and sw.double_blend_guard:
-            st = stencil.state("EQUAL", FLOOR_BIT, LOW_BITS, "KEEP", "KEEP", "INCR", writemask=LOW_BITS)
-            label = "4 shadows where stencil EQUAL 1, zpass INCR (once per pixel): " + ", ".join(parts)
-        elif sw.stencil:
-            st = stencil.state("EQUAL", FLOOR_BIT, LOW_BITS, "KEEP", "KEEP", "KEEP", writemask=0)
-            label = "4 shadows where stencil EQUAL 1, KEEP (NO double-blend guard): " + ", ".join(parts)
-        else:
-            st = stencil.disabled()
-            label = "4 shadows, NO stencil test: " + ", ".join(parts)
-        with st:
-            renderer.draw(objects, camera, (), extra=shadow, state=state4, label=label)
-        passes.append(label)
 
-    # 5. the real objects.
-    if upto >= 5:
-        label = "5 objects"
-        with stencil.disabled():
-            renderer.draw(objects, camera, lights, state=solid, label=label)
-        passes.append(label)
+def _step_floor(renderer, job: _Job) -> str:
+    """3. the floor itself, blended over the reflections (opaque when there are none)."""
+    if job.sw.reflections:
+        a = 1.0 - job.sw.reflectivity
+        m = job.floor.material
+        floor = replace(job.floor, material=replace(m, color=(*m.color[:3], a)))
+        state3 = job.solid.but(blend=Blend("SRC_ALPHA", "ONE_MINUS_SRC_ALPHA"))
+        label = f"3 floor blended over the reflections: SRC_ALPHA, ONE_MINUS_SRC_ALPHA, alpha {a:.2f}"
+    else:
+        floor, state3 = job.floor, job.solid
+        label = "3 floor (opaque: no reflections to blend over)"
+    with stencil.disabled():
+        renderer.draw([floor], job.camera, job.lights, state=state3, label=label)
+    return label
 
+
+def _step_shadows(renderer, job: _Job) -> str | None:
+    """4. the shadows: flattened objects, once per floor pixel, darkening what is there."""
+    sw = job.sw
+    if not sw.shadows:
+        return None
+    if not light_above(job.plane, job.lights[0]):
+        return "4 shadows skipped: the light is below the floor, its top is not lit"   # listed, not drawn
+    fogged = job.fog is not None and sw.fog_shadows
+    src = "ONE_MINUS_SRC_ALPHA" if fogged else "ZERO"
+    # RGB: the slide's ZERO, SRC_ALPHA (with fog: add back the fog the shadow must not darken);
+    # alpha: ONE, ONE, so the alpha channel counts how many times a pixel was darkened.
+    blend = Blend(src, "SRC_ALPHA", src_alpha="ONE", dst_alpha="ONE")
+    state4 = RenderState(cull=None, depth_write=False, blend=blend, lighting=False,
+                         color_override=(0.0, 0.0, 0.0, sw.shadow_alpha),
+                         polygon_offset=(-1.0, -2.0) if sw.polygon_offset else (0.0, 0.0),
+                         fog=job.fog if fogged else None)
+    parts = [f"blend {src}, SRC_ALPHA (alpha {sw.shadow_alpha:.2f})",
+             "polygon offset (-1, -2)" if sw.polygon_offset else "NO polygon offset"]
+    if job.fog is not None:
+        parts.append("fog kept" if fogged else "fog darkened too")
+    if sw.stencil and sw.stencil_once:
+        st = stencil.state("EQUAL", FLOOR_BIT, LOW_BITS, "KEEP", "KEEP", "INCR", writemask=LOW_BITS)
+        label = "4 shadows where stencil EQUAL 1, zpass INCR (once per pixel): " + ", ".join(parts)
+    elif sw.stencil:
+        st = stencil.state("EQUAL", FLOOR_BIT, LOW_BITS, "KEEP", "KEEP", "KEEP", writemask=0)
+        label = "4 shadows where stencil EQUAL 1, KEEP (NO double-blend guard): " + ", ".join(parts)
+    else:
+        st = stencil.disabled()
+        label = "4 shadows, NO stencil test: " + ", ".join(parts)
+    with st:
+        renderer.draw(job.objects, job.camera, (), extra=shadow_matrix(job.plane, job.lights[0].vector),
+                      state=state4, label=label)
+    return label
+
+
+def _step_objects(renderer, job: _Job) -> str:
+    """5. the real objects."""
+    with stencil.disabled():
+        renderer.draw(job.objects, job.camera, job.lights, state=job.solid, label="5 objects")
+    return "5 objects"
+
+
+def _finish(renderer, passes, sw: Switches, count: bool) -> Frame:
+    """The frame read back (alpha 255 in the image), with the artefact masks and counts from its raw alpha."""
     raw = renderer.read()
     image = raw.copy()
     image[..., 3] = 255
@@ -351,7 +330,7 @@ def floor_footprint(scene: DemoScene, camera: Camera, size) -> np.ndarray:
 # ---------------------------------------------------------------------------------------------------------------
 # The interactive figure
 # ---------------------------------------------------------------------------------------------------------------
-TOGGLES = ("stencil", "flip_cull", "mirror_lights", "clip", "polygon_offset", "double_blend_guard", "fog",
+TOGGLES = ("stencil", "flip_culling", "mirror_lights", "clip", "polygon_offset", "stencil_once", "fog",
            "fog_shadows")
 
 
