@@ -63,6 +63,10 @@ def test_a_pitfall_figure_shows_its_fix_and_keeps_every_other_value(ctx):
     assert np.array_equal(spilled, expected)
     held = pit.render(stencil=True)
     assert not np.array_equal(held, spilled), "the stencil switch must change the low sun's shadow"
+    two = shadows.ShadowFigure(renderer=r, demo=demo, show=["skip_behind", "elevation"],
+                               labels={"skip_behind": "skip when below", "elevation": None})
+    assert [(sp["name"], sp["label"]) for sp in two.controls()] == [("skip_behind", "skip when below"),
+                                                                    ("elevation", None)], "the order asked for"
 
 
 def test_a_pitfall_figure_refuses_an_unknown_control():

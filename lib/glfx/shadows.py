@@ -485,24 +485,27 @@ class ShadowFigure(RendererFigure):
     """The chapter's figure: a whole shadowed frame, the light steered by sliders, every trick a switch.
 
     ``show`` keeps only some controls (a pitfall's figure: its fix and that fix's parameters), ``values`` changes
-    their starting values, ``fixed`` sets values without a control; the rest keep the defaults. A renderer and a
-    scene given are borrowed (close() leaves them), the ones the figure makes are its own.
+    their starting values, ``labels`` their labels, ``fixed`` sets values without a control; the rest keep the
+    defaults. A renderer and a scene given are borrowed (close() leaves them), the ones the figure makes are its own.
     """
 
     title = "Chapter 03: planar projected shadows"
     main = "azimuth"
 
     def __init__(self, size=(512, 512), *, renderer: scene.Renderer | None = None,
-                 demo: scene.DemoScene | None = None, show=None, values=None, fixed=None, title=None, main=None):
+                 demo: scene.DemoScene | None = None, show=None, values=None, labels=None, fixed=None, title=None,
+                 main=None):
         specs = _figure_controls()
         names = [sp["name"] for sp in specs]
-        values, fixed = dict(values or {}), dict(fixed or {})
-        for name in [*(show or ()), *values, *fixed]:
+        values, labels, fixed = dict(values or {}), dict(labels or {}), dict(fixed or {})
+        for name in [*(show or ()), *values, *labels, *fixed]:
             if name not in names:
                 raise ValueError(f"no shadow figure control named {name!r}; controls: {', '.join(names)}")
         self._base = {**self.defaults(), **fixed}
         shown = names if show is None else list(show)
-        self._specs = [dict(sp, value=values.get(sp["name"], sp["value"])) for sp in specs if sp["name"] in shown]
+        by_name = {sp["name"]: sp for sp in specs}
+        self._specs = [dict(sp, value=values.get(n, sp["value"]), label=labels.get(n, sp["label"]))
+                       for n, sp in ((n, by_name[n]) for n in shown)]      # in the order asked for
         if title is not None:
             self.title = title
         if show is not None or main is not None:
