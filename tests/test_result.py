@@ -139,10 +139,13 @@ def test_fog_covers_the_reflections_by_their_whole_path(renderer, final):
                                                      reflection_fog="eye").image, 1).sum() > 0
 
 
-def test_polygon_offset_prevents_z_fighting(renderer, final):
+def test_polygon_offset_or_raising_prevents_z_fighting(renderer, final):
     on = frame(renderer, final).counts["shadow"]
-    off = frame(renderer, final, polygon_offset=False).counts["shadow"]
+    off = frame(renderer, final, zfight="none").counts["shadow"]
     assert off < 0.9 * on, f"without offset, shadows fight the floor: {off} vs {on} shadow pixels"
+    raised = frame(renderer, final, zfight="raise", lift=0.02)
+    assert raised.counts["shadow"] > 0.9 * on, f"raised by 0.02: {raised.counts['shadow']} vs {on} shadow pixels"
+    assert "raised by 0.02" in raised.passes[3]
 
 
 def test_a_light_below_the_floor_casts_no_shadow_on_it(renderer, final):

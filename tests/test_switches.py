@@ -25,7 +25,8 @@ def test_but_changes_only_what_it_names_and_keeps_the_original():
 
 
 def test_an_old_or_unknown_name_is_refused_with_the_valid_ones():
-    for old in ("stencil_floor", "use_stencil", "stencil_on", "flip_cull", "double_blend_guard", "shadow_incr"):
+    for old in ("stencil_floor", "use_stencil", "stencil_on", "flip_cull", "double_blend_guard", "shadow_incr",
+                "polygon_offset", "enabled"):
         with pytest.raises(ValueError, match=rf"unknown switch '{old}'; valid switches: reflections, shadows"):
             Switches().but(**{old: False})
 

@@ -31,10 +31,10 @@ import numpy as np
 
 from . import stencil, transforms as T, viewer
 from .figures import RendererFigure
-from .switches import REFLECTION_FOG, Switches
+from .switches import REFLECTION_FOG, ZFIGHT_FIXES, Switches
 from .scene import Blend, Camera, DemoScene, Fog, Light, RenderState, demo_scene
 from .reflections import reflection_matrix   # pinned chapter APIs: result.py composes them through the scene
-from .shadows import shadow_matrix
+from .shadows import shadow_extra
 
 FLOOR_PLANE = (0.0, 1.0, 0.0, 0.0)
 FLOOR_BIT = 0x01           # step 1 writes 1; the shadow guard increments it to 2
@@ -237,10 +237,11 @@ def _step_shadows(renderer, job: _Job) -> str | None:
     blend = Blend(src, "SRC_ALPHA", src_alpha="ONE", dst_alpha="ONE")
     state4 = RenderState(cull=None, depth_write=False, blend=blend, lighting=False,
                          color_override=(0.0, 0.0, 0.0, sw.shadow_alpha),
-                         polygon_offset=(-1.0, -2.0) if sw.polygon_offset else (0.0, 0.0),
+                         polygon_offset=sw.offset if sw.zfight == "offset" else (0.0, 0.0),
                          fog=job.fog if fogged else None)
-    parts = [f"blend {src}, SRC_ALPHA (alpha {sw.shadow_alpha:.2f})",
-             "polygon offset (-1, -2)" if sw.polygon_offset else "NO polygon offset"]
+    zfight = {"offset": f"polygon offset ({sw.offset[0]:g}, {sw.offset[1]:g})", "raise": f"raised by {sw.lift:g}",
+              "none": "NO polygon offset"}[sw.zfight]
+    parts = [f"blend {src}, SRC_ALPHA (alpha {sw.shadow_alpha:.2f})", zfight]
     if job.fog is not None:
         parts.append("fog kept" if fogged else "fog darkened too")
     if sw.stencil and sw.stencil_once:
@@ -253,7 +254,7 @@ def _step_shadows(renderer, job: _Job) -> str | None:
         st = stencil.disabled()
         label = "4 shadows, NO stencil test: " + ", ".join(parts)
     with st:
-        renderer.draw(job.objects, job.camera, (), extra=shadow_matrix(job.plane, job.lights[0].vector),
+        renderer.draw(job.objects, job.camera, (), extra=shadow_extra(job.plane, job.lights[0].vector, sw),
                       state=state4, label=label)
     return label
 
@@ -330,7 +331,7 @@ def floor_footprint(scene: DemoScene, camera: Camera, size) -> np.ndarray:
 # ---------------------------------------------------------------------------------------------------------------
 # The interactive figure
 # ---------------------------------------------------------------------------------------------------------------
-TOGGLES = ("stencil", "flip_culling", "mirror_lights", "clip", "polygon_offset", "stencil_once", "fog",
+TOGGLES = ("stencil", "flip_culling", "mirror_lights", "clip", "stencil_once", "fog",
            "fog_shadows")
 
 
@@ -358,6 +359,7 @@ class ResultFigure(RendererFigure):
             viewer.slider("reflectivity", 0.0, 1.0, d.reflectivity, 0.01),
             viewer.slider("shadow_alpha", 0.05, 0.9, d.shadow_alpha, 0.01),
             *[viewer.toggle(name, getattr(d, name)) for name in TOGGLES],
+            viewer.choice("zfight", ZFIGHT_FIXES, d.zfight, "against z-fighting"),
             viewer.choice("reflection_fog", REFLECTION_FOG, d.reflection_fog),
         ]
 

@@ -44,17 +44,16 @@ class Switches:
     mirror_lights: bool = True      # the lights through the mirror matrix too, else lit from the wrong side
     clip: bool = True               # cut the mirrored objects at the mirror (gl_ClipDistance)
     reflectivity: float = 0.35      # the mirror's blend: 0 a plain floor, 1 a perfect mirror
-    # the shadow matrix and pass (03)
+    # the shadow matrix and pass (03; 06 reads fix_w, zfight, lift and offset too)
     style: str = "opaque"           # "opaque": ZERO, SRC_ALPHA; "translucent": a darkened, tinted blend
     darkness: float = 0.5           # the share of the floor's light the shadow takes away, in [0, 1]
     fix_w: bool = True              # scale the matrix so w > 0 (off: the raw formula, w < 0 for sunlight)
-    zfight: str = "offset"          # against z-fighting: "none", "raise" the shadow, or polygon "offset"
+    zfight: str = "offset"          # against z-fighting: "none", "raise" the shadow, or polygon "offset" (03, 06)
     lift: float = 0.01              # "raise": the height of the shadow above the plane, world units
     offset: tuple = (-1.0, -2.0)    # "offset": glPolygonOffset(factor, units); negative pulls it forward
     skip_behind: bool = True        # no shadow when the light is behind the plane (anti-shadows)
     cull_back: bool = True          # draw only the light-facing half: same silhouette, half the triangles
     # the final scene (05, 06)
-    polygon_offset: bool = True     # glPolygonOffset(-1, -2) for the shadows, against z-fighting with the floor
     shadow_alpha: float = 0.45      # the fraction of the floor's colour a shadow keeps (dst SRC_ALPHA)
     fog: bool = False               # fog over everything
     reflection_fog: str = "radial"  # fog on reflections: "radial" (the light's whole path), "eye", "none"
