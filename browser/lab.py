@@ -595,14 +595,19 @@ def rss_mb(pid: int) -> float:
 # ---------------------------------------------------------------------------------------------------------------
 def twin(nb: Notebook, fig: dict, route: str, cache: bool = True) -> dict:
     """Show, in a new cell, the same figure (same render function, controls and values) on another viewer route
-    (or on the viewport route without its frame cache: cache=False, the round trip of every move)."""
+    (or on the viewport route without its frame cache: cache=False, the round trip of every move).
+
+    The twin wraps the figure's render function in viewer.Custom: a second Figure of the same chapter object
+    would take that object over (and release the first figure's GL objects).
+    """
     label = route if cache else f"{route}, no cache,"
     nb.append_cell(textwrap.dedent(f"""
         import glfx.viewer as _gv
         _s = _glfx_figs[{fig['index']}]
-        _glfx_twin = _gv.Figure(_s.render_fn, [dict(sp, value=_s.values[n]) for n, sp in _s.specs.items()],
-                                camera=_s.camera, route={route!r}, main=_s.main, quality=_s.quality,
-                                settle=_s.settle, title=(_s.title or 'figure') + ' [{label} route]', cache={cache!r})
+        _glfx_twin = _gv.Figure(_gv.Custom(_s.render_fn, [dict(sp, value=_s.values[n]) for n, sp in _s.specs.items()],
+                                           camera=_s.camera, main=_s.main,
+                                           title=(_s.title or 'figure') + ' [{label} route]'),
+                                route={route!r}, quality=_s.quality, settle=_s.settle, cache={cache!r})
         _glfx_twin
     """))
     found = [f for f in nb.figures() if f["route"] == route and f["title"].endswith(f"[{label} route]")]
@@ -629,8 +634,8 @@ def floor_views(nb: Notebook, fig: dict) -> list:
         _fstep = _fspec.get('step') if _fspec['type'] == 'int' else (_fspec['max'] - _fspec['min']) / {n}
         def _flookup(**kw):
             return _fcache[int(_np.argmin(_np.abs(_fvals - kw[_fmain])))]
-        _glfx_floor = _gv.Figure(_flookup, [dict(_fspec, step=_fstep)], route={fig['route']!r},
-                                 quality=_fs.quality, settle=_fs.settle, title='floor [precomputed]')
+        _glfx_floor = _gv.Figure(_gv.Custom(_flookup, [dict(_fspec, step=_fstep)], title='floor [precomputed]'),
+                                 route={fig['route']!r}, quality=_fs.quality, settle=_fs.settle)
         _ftext_s = _W.FloatSlider(value=_fspec['value'], min=_fspec['min'], max=_fspec['max'],
                                   step=_fstep, description='floor',
                                   continuous_update=True, layout=_W.Layout(width='360px'))

@@ -266,7 +266,7 @@ def test_overdraw_count_with_incr(renderer):
 # ------------------------------------------------------------------------------------------------------------
 @pytest.fixture(scope="module")
 def scenario():
-    return stencil.Scenario(size=(128, 128))
+    return stencil.ScenarioFigure(size=(128, 128))
 
 
 def test_step1_stencil_is_the_floor_footprint(scenario):
@@ -304,13 +304,13 @@ def test_scenario_stencil_confines_reflections_and_shadows(scenario):
         assert np.all(shot["color"][~floor] == bg), shot["label"]
     assert np.array_equal(shots[3]["stencil"] >= 1, floor)
     assert (shots[3]["stencil"] == 2).sum() > 50  # shadows counted once each with INCR
-    spill = scenario.draw(4, use_stencil=False, snapshots=True)[-1]["color"]
+    spill = scenario.draw(4, stencil=False, snapshots=True)[-1]["color"]
     assert np.any(np.any(spill[~floor] != bg, axis=-1))  # without the stencil they spill past the floor
 
 
 def test_scenario_pitfalls_change_pixels(scenario):
     ok = scenario.draw(5, snapshots=True)[-1]["color"].astype(int)
-    for kw in ({"color_mask": False}, {"plain_stencil_pass": False}, {"shadow_incr": False}):
+    for kw in ({"color_mask": False}, {"plain_stencil_pass": False}, {"stencil_once": False}):
         bad = scenario.draw(5, snapshots=True, **kw)[-1]["color"].astype(int)
         assert (np.abs(bad - ok).max(axis=-1) > 8).sum() > 20, kw
 
@@ -318,7 +318,7 @@ def test_scenario_pitfalls_change_pixels(scenario):
 def test_bad_scenario_and_pattern_input(scenario):
     with pytest.raises(ValueError, match="step number"):
         scenario.draw(6)
-    ex = stencil.Explorer(size=(64, 64))
+    ex = stencil.ExplorerFigure(size=(64, 64))
     with pytest.raises(ValueError, match="valid patterns"):
         ex.write_pattern("stars")
 
@@ -340,7 +340,7 @@ def test_stencil_image_one_colour_per_value():
 
 
 def test_explorer_frames_and_binoculars_mask():
-    ex = stencil.Explorer(size=(96, 96))
+    ex = stencil.ExplorerFigure(size=(96, 96))
     frame = ex.render(func="EQUAL", ref=1, pattern="binoculars")
     assert frame.shape == (96, 96 + 4 + 48, 4)  # colour | stencil after (top) over stencil before (bottom)
     before = stencil.stencil_image(ex.renderer.target.read_stencil()[::2, ::2], vmax=4)

@@ -20,7 +20,9 @@ from functools import lru_cache
 
 import numpy as np
 
-from . import meshes, scene, stencil, transforms as T
+from . import meshes, scene, stencil, transforms as T, viewer as V
+from .figures import RendererFigure
+from .switches import Switches
 
 MAX_DEPTH = 8  # two facing mirrors: the deepest recursion drawn (a bounded loop of mirror products)
 
@@ -206,24 +208,8 @@ def facing_scene() -> ReflectionScene:
 # ---------------------------------------------------------------------------------------------------------------
 # The passes
 # ---------------------------------------------------------------------------------------------------------------
-@dataclass
-class Tricks:
-    """The switches of a reflected frame: each precaution on or off, and the reflectivity of the mirror."""
-
-    flip_culling: bool = True   # glFrontFace(GL_CW) through the mirror (else the front faces are culled)
-    mirror_lights: bool = True  # lights through the mirror matrix too (else lit from the wrong side)
-    clip: bool = True           # cut the mirrored objects at the mirror (else what sinks in pokes out)
-    stencil: bool = True        # reflections only where the mirror is (else they spill past it)
-    reflectivity: float = 0.5   # the mirror's blend: 0 a plain floor, 1 a perfect mirror
-    show_mirror: bool = True    # draw the mirror surface at all (step 3)
-    real: bool = True           # draw the real objects (step 5)
-
-    def __post_init__(self):
-        r = T.number(self.reflectivity, "reflectivity")
-        if not 0.0 <= r <= 1.0:
-            raise ValueError(f"reflectivity must be in [0, 1], got {r}")
-        self.reflectivity = r
-
+#: The switches of a reflected frame (glfx.switches): every precaution on, the mirror reflecting half the light.
+MIRROR = Switches(reflectivity=0.5)
 
 ORDERS = ("scenario", "objects first")
 STENCIL_PASS = scene.RenderState(depth_test=False, depth_write=False, color_mask=(False,) * 4, lighting=False)
@@ -250,10 +236,10 @@ def _surface_with_alpha(surface, alpha):
     return [replace(o, material=replace(o.material, color=(*o.material.color[:3], alpha))) for o in surface]
 
 
-def draw_reflection(renderer: scene.Renderer, objects, mirror: Mirror, camera, lights, tricks: Tricks | None = None,
-                    *, state: scene.RenderState | None = None) -> np.ndarray:
+def draw_reflection(renderer: scene.Renderer, objects, mirror: Mirror, camera, lights,
+                    switches: Switches | None = None, *, state: scene.RenderState | None = None) -> np.ndarray:
     """Steps 1 and 2: the mirror into the stencil, then the objects through the mirror matrix; returns the matrix."""
-    t = tricks or Tricks()
+    t = switches or MIRROR
     base = state or scene.RenderState(cull="BACK")
     m = mirror.matrix
     if t.stencil:
@@ -272,19 +258,22 @@ def draw_reflection(renderer: scene.Renderer, objects, mirror: Mirror, camera, l
     return m
 
 
-def draw_reflected_frame(renderer: scene.Renderer, objects, mirror: Mirror, camera, lights, *,
-                         reflected=None, flip_culling=True, mirror_lights=True, clip=True, use_stencil=True,
-                         reflectivity=0.5, show_mirror=True, real=True, fog: scene.Fog | None = None,
+def draw_reflected_frame(renderer: scene.Renderer, objects, mirror: Mirror, camera, lights,
+                         switches: Switches | None = None, *, reflected=None, fog: scene.Fog | None = None,
                          mirror_fog: scene.Fog | None = None, background=(0.08, 0.09, 0.11, 1.0), cull="BACK",
-                         between=None, order="scenario", read=True):
+                         between=None, order="scenario", read=True, **changes):
     """A whole reflected frame (the slides' scenario), every trick switchable dinoshade-style; the image if read.
+
+    The tricks are ``switches`` (MIRROR by default) with ``changes`` made by name: ``stencil=False``,
+    ``flip_culling=False``, ``mirror_lights=False``, ``clip=False``, ``reflectivity=``, ``show_mirror=False``,
+    ``real=False`` (no real objects).
 
     order="objects first" draws the real objects (cut at the mirror plane) before step 1: the same pixels, since
     nothing behind a mirror can hide what stands in front of it (a GPU with early depth tests then shades less).
     """
     if order not in ORDERS:
         raise ValueError(f"unknown order {order!r}; valid: {', '.join(ORDERS)}")
-    t = Tricks(flip_culling, mirror_lights, clip, use_stencil, reflectivity, show_mirror, real)
+    t = (switches or MIRROR).but(**changes)
     base = scene.RenderState(cull=cull, fog=fog)
     surface_ids = {id(o) for o in mirror.surface}
     if reflected is None:
@@ -319,7 +308,7 @@ def draw_facing_mirrors(renderer: scene.Renderer, objects, mirrors, camera, ligh
     if isinstance(depth, bool) or not float(depth).is_integer() or not 0 <= depth <= MAX_DEPTH:
         raise ValueError(f"depth must be an integer in [0, {MAX_DEPTH}], got {depth!r}")
     depth = int(depth)
-    r = Tricks(reflectivity=reflectivity).reflectivity
+    r = MIRROR.but(reflectivity=reflectivity).reflectivity
     base = scene.RenderState(cull="BACK", fog=fog)
     blend = scene.Blend("SRC_ALPHA", "ONE_MINUS_SRC_ALPHA")
     renderer.clear(background)
@@ -379,99 +368,107 @@ def _fog(choice, density, color=FOG_COLOR):
     return scene.Fog("exp", (*color, 1.0), density=density, coordinate="eye" if choice == "eye-plane" else "radial")
 
 
-def floor_figure_render(size=(512, 512)):
-    """The render function of the chapter's main figure: a reflecting floor, every trick a switch."""
-    rd = scene.Renderer(size)
-    sc = reflection_scene()
-    models = {id(o): o.model.copy() for o in sc.everything}
-    sinking = sc.objects[2]   # the torus
+class FloorFigure(RendererFigure):
+    """The chapter's main figure: a reflecting floor, every trick a switch, a torus that sinks into it, fog."""
 
-    def render(flip_culling=True, mirror_lights=True, clip=True, stencil_on=True, reflectivity=0.5, sink=0.0,
-               mirror_size=3.0, fog="off", fog_density=0.12, order="scenario", camera=None):
+    title = "Planar reflection: mirror pass, stencil, blend"
+    main = "reflectivity"
+
+    def __init__(self, size=(512, 512)):
+        super().__init__(size)
+        self.scene = reflection_scene()
+        self.camera = self.scene.camera
+        self._models = {id(o): o.model.copy() for o in self.scene.everything}
+
+    @staticmethod
+    def controls() -> list:
+        """Reflectivity, one switch per trick, the sinking torus, the mirror's size, fog, the drawing order."""
+        return [V.slider("reflectivity", 0.0, 1.0, 0.5, 0.01),
+                V.toggle("flip_culling", True, "flip culling (glFrontFace(GL_CW))"),
+                V.toggle("mirror_lights", True, "mirror the lights"),
+                V.toggle("clip", True, "clip below the mirror (gl_ClipDistance)"),
+                V.toggle("stencil", True, "limit to the mirror (stencil)"),
+                V.slider("sink", -0.2, 0.6, 0.0, 0.01, "torus sinks into the floor by"),
+                V.slider("mirror_size", 0.8, 3.0, 3.0, 0.05, "mirror size"),
+                V.choice("fog", FOG_CHOICES, "off"),
+                V.slider("fog_density", 0.0, 0.5, 0.12, 0.01, "fog density (GL_EXP)"),
+                V.choice("order", ORDERS, "scenario", "drawing order")]
+
+    def render(self, flip_culling=True, mirror_lights=True, clip=True, stencil=True, reflectivity=0.5, sink=0.0,
+               mirror_size=3.0, fog="off", fog_density=0.12, order="scenario", camera=None) -> np.ndarray:
+        """One reflected frame (the slides' scenario) with these switches."""
         if not 0.5 <= float(mirror_size) <= 8:
             raise ValueError(f"mirror_size must be in [0.5, 8], got {mirror_size}")
-        sinking.model = T.translate(0, -float(sink), 0) @ models[id(sinking)]
+        sc = self.scene
+        sinking = sc.objects[2]   # the torus
+        sinking.model = T.translate(0, -float(sink), 0) @ self._models[id(sinking)]
         s = float(mirror_size) / 3.0
-        sc.floor.model = T.scale(s, 1.0, s) @ models[id(sc.floor)]
+        sc.floor.model = T.scale(s, 1.0, s) @ self._models[id(sc.floor)]
         f = _fog(fog, fog_density)
         bg = f.color if f is not None else sc.background
-        return draw_reflected_frame(rd, sc.everything, Mirror.of(sc.floor), camera or sc.camera, sc.lights,
-                                    flip_culling=flip_culling, mirror_lights=mirror_lights, clip=clip,
-                                    use_stencil=stencil_on, reflectivity=reflectivity, fog=f, background=bg,
+        return draw_reflected_frame(self.renderer, sc.everything, Mirror.of(sc.floor), camera or sc.camera,
+                                    sc.lights, flip_culling=flip_culling, mirror_lights=mirror_lights, clip=clip,
+                                    stencil=stencil, reflectivity=reflectivity, fog=f, background=bg,
                                     order=order)
-
-    render.renderer, render.scene = rd, sc
-    return render
 
 
 TILTED_CAMERA = scene.Camera.orbit(-28, 16, 5.2, (0, 0.6, -0.4))
 
 
-def tilted_figure_render(size=(512, 512)):
-    """The render function of the tilted-mirror figure: a mirror standing behind the objects, tilted by a slider."""
-    rd = scene.Renderer(size)
-    sc = reflection_scene()
+class TiltedFigure(RendererFigure):
+    """A mirror standing behind the objects, tilted by a slider: the mirror matrix of any plane."""
 
-    def render(tilt=0.0, reflectivity=0.75, flip_culling=True, mirror_lights=True, clip=True, stencil_on=True,
-               camera=None):
-        mirror = standing_mirror(tilt)
-        return draw_reflected_frame(rd, [*sc.everything, *mirror.surface], mirror, camera or TILTED_CAMERA,
-                                    sc.lights, flip_culling=flip_culling, mirror_lights=mirror_lights, clip=clip,
-                                    use_stencil=stencil_on, reflectivity=reflectivity, background=sc.background)
+    title = "A tilted mirror (any plane)"
+    main = "tilt"
+    camera = TILTED_CAMERA
 
-    render.renderer, render.scene = rd, sc
-    return render
+    def __init__(self, size=(512, 512)):
+        super().__init__(size)
+        self.scene = reflection_scene()
+
+    @staticmethod
+    def controls() -> list:
+        """The tilt, the reflectivity, one switch per trick."""
+        return [V.slider("tilt", -40.0, 40.0, 15.0, 0.5, "tilt (degrees, + leans back)"),
+                V.slider("reflectivity", 0.0, 1.0, 0.75, 0.01),
+                V.toggle("flip_culling", True, "flip culling from det(M)"),
+                V.toggle("mirror_lights", True, "mirror the lights"),
+                V.toggle("clip", True, "clip at the mirror"),
+                V.toggle("stencil", True, "limit to the mirror (stencil)")]
+
+    def render(self, tilt=0.0, reflectivity=0.75, flip_culling=True, mirror_lights=True, clip=True, stencil=True,
+               camera=None) -> np.ndarray:
+        """One frame with the standing mirror tilted by tilt degrees."""
+        sc, mirror = self.scene, standing_mirror(tilt)
+        return draw_reflected_frame(self.renderer, [*sc.everything, *mirror.surface], mirror,
+                                    camera or TILTED_CAMERA, sc.lights, flip_culling=flip_culling,
+                                    mirror_lights=mirror_lights, clip=clip, stencil=stencil,
+                                    reflectivity=reflectivity, background=sc.background)
 
 
-def facing_figure_render(size=(512, 512)):
-    """The render function of the facing-mirrors figure: reflections of reflections to a chosen depth."""
-    rd = scene.Renderer(size)
-    sc = facing_scene()
-    mirrors = facing_mirrors()
+class FacingFigure(RendererFigure):
+    """Two facing mirrors: reflections of reflections to a chosen depth."""
 
-    def render(depth=3, reflectivity=0.85, fog="off", fog_density=0.1, camera=None):
+    title = "Two facing mirrors"
+    main = "depth"
+    camera = FACING_CAMERA
+
+    def __init__(self, size=(512, 512)):
+        super().__init__(size)
+        self.scene = facing_scene()
+        self.mirrors = facing_mirrors()
+
+    @staticmethod
+    def controls() -> list:
+        """The recursion depth, the reflectivity, fog."""
+        return [V.int_slider("depth", 0, 6, 3, 1, "recursion depth"),
+                V.slider("reflectivity", 0.0, 1.0, 0.85, 0.01),
+                V.choice("fog", FOG_CHOICES, "off"),
+                V.slider("fog_density", 0.0, 0.4, 0.1, 0.01, "fog density (GL_EXP)")]
+
+    def render(self, depth=3, reflectivity=0.85, fog="off", fog_density=0.1, camera=None) -> np.ndarray:
+        """One frame with the mirrors reflecting each other depth times."""
         f = _fog(fog, fog_density)
-        bg = f.color if f is not None else sc.background
-        return draw_facing_mirrors(rd, sc.everything, mirrors, camera or FACING_CAMERA, sc.lights, depth=depth,
-                                   reflectivity=reflectivity, fog=f, background=bg)
-
-    render.renderer, render.scene, render.mirrors = rd, sc, mirrors
-    return render
-
-
-def floor_figure_controls() -> list:
-    """The main figure's controls: reflectivity, one switch per trick, the sinking sphere, mirror size, fog."""
-    from . import viewer as V
-
-    return [V.slider("reflectivity", 0.0, 1.0, 0.5, 0.01),
-            V.toggle("flip_culling", True, "flip culling (glFrontFace(GL_CW))"),
-            V.toggle("mirror_lights", True, "mirror the lights"),
-            V.toggle("clip", True, "clip below the mirror (gl_ClipDistance)"),
-            V.toggle("stencil_on", True, "limit to the mirror (stencil)"),
-            V.slider("sink", -0.2, 0.6, 0.0, 0.01, "torus sinks into the floor by"),
-            V.slider("mirror_size", 0.8, 3.0, 3.0, 0.05, "mirror size"),
-            V.choice("fog", FOG_CHOICES, "off"),
-            V.slider("fog_density", 0.0, 0.5, 0.12, 0.01, "fog density (GL_EXP)"),
-            V.choice("order", ORDERS, "scenario", "drawing order")]
-
-
-def tilted_figure_controls() -> list:
-    """The tilted-mirror figure's controls."""
-    from . import viewer as V
-
-    return [V.slider("tilt", -40.0, 40.0, 15.0, 0.5, "tilt (degrees, + leans back)"),
-            V.slider("reflectivity", 0.0, 1.0, 0.75, 0.01),
-            V.toggle("flip_culling", True, "flip culling from det(M)"),
-            V.toggle("mirror_lights", True, "mirror the lights"),
-            V.toggle("clip", True, "clip at the mirror"),
-            V.toggle("stencil_on", True, "limit to the mirror (stencil)")]
-
-
-def facing_figure_controls() -> list:
-    """The facing-mirrors figure's controls."""
-    from . import viewer as V
-
-    return [V.int_slider("depth", 0, 6, 3, 1, "recursion depth"),
-            V.slider("reflectivity", 0.0, 1.0, 0.85, 0.01),
-            V.choice("fog", FOG_CHOICES, "off"),
-            V.slider("fog_density", 0.0, 0.4, 0.1, 0.01, "fog density (GL_EXP)")]
+        bg = f.color if f is not None else self.scene.background
+        return draw_facing_mirrors(self.renderer, self.scene.everything, self.mirrors, camera or FACING_CAMERA,
+                                   self.scene.lights, depth=depth, reflectivity=reflectivity, fog=f, background=bg)

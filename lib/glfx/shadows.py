@@ -3,7 +3,7 @@
 The slide's idea: a cast shadow is the trace of the object through a projection. Draw every object twice, once
 as itself and once through a matrix that squashes it onto the plane along the light's rays, in a dark flat
 colour blended over the floor. This module holds the matrix (``shadow_matrix``), the shadow pass with each of
-its tricks as a switch (``ShadowSettings``, ``draw_shadows``, ``draw_frame``), and CPU references that predict
+its tricks as a switch (``switches.Switches``, ``draw_shadows``, ``draw_frame``), and CPU references that predict
 which pixels the shadow covers (``predict_footprint``, ``rasterize``) so the GPU can be checked against them.
 
 Conventions: a plane is ``(a, b, c, d)`` for ``ax + by + cz + d = 0``; its normal (a, b, c) points to the
@@ -12,14 +12,12 @@ front, the side where the objects and the camera are. A light is ``(x, y, z, w)`
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
-
 import numpy as np
 
-from . import scene, stencil, transforms as T
+from . import meshes, scene, stencil, transforms as T, viewer as V
+from .figures import RendererFigure
+from .switches import STYLES, ZFIGHT_FIXES, Switches
 
-STYLES = ("opaque", "translucent")
-ZFIGHT_FIXES = ("none", "raise", "offset")
 _EPS = 1e-9
 
 
@@ -161,53 +159,13 @@ def floor_plane(floor: scene.Object) -> np.ndarray:
 # ---------------------------------------------------------------------------------------------------------------
 # The shadow pass, every trick a switch (dinoshade-style)
 # ---------------------------------------------------------------------------------------------------------------
-@dataclass
-class ShadowSettings:
-    """Every trick of the shadow pass as a switch; turn one off to see the artefact it prevents."""
-
-    enabled: bool = True
-    style: str = "opaque"            # "opaque": ZERO, SRC_ALPHA; "translucent": a darkened, tinted blend
-    darkness: float = 0.5            # the share of the floor's light the shadow takes away, in [0, 1]
-    fix_w: bool = True               # scale the matrix so w > 0 (off: the raw formula, w < 0 for sunlight)
-    zfight: str = "offset"           # against z-fighting: "none", "raise" the shadow, or polygon "offset"
-    lift: float = 0.01               # "raise": the height of the shadow above the plane, world units
-    offset: tuple = (-1.0, -2.0)     # "offset": glPolygonOffset(factor, units); negative pulls it forward
-    stencil_floor: bool = True       # keep the shadow on the floor's pixels (stencil EQUAL 1)
-    stencil_once: bool = True        # darken each pixel once (stencil zpass INCR), no double blending
-    skip_behind: bool = True         # no shadow when the light is behind the plane (anti-shadows)
-    cull_back: bool = True           # draw only the light-facing half: same silhouette, half the triangles
-
-    def __post_init__(self):
-        if self.style not in STYLES:
-            raise ValueError(f"unknown shadow style {self.style!r}; valid: {', '.join(STYLES)}")
-        if self.zfight not in ZFIGHT_FIXES:
-            raise ValueError(f"unknown z-fighting fix {self.zfight!r}; valid: {', '.join(ZFIGHT_FIXES)}")
-        d = float(self.darkness)
-        if not np.isfinite(d) or not 0 <= d <= 1:
-            raise ValueError(f"shadow darkness must be in [0, 1], got {self.darkness!r}")
-        self.darkness = d
-        lift = float(self.lift)
-        if not np.isfinite(lift):
-            raise ValueError(f"shadow lift must be a finite number, got {self.lift!r}")
-        self.lift = lift
-        off = np.asarray(self.offset, np.float64).reshape(-1)
-        if off.shape != (2,) or not np.all(np.isfinite(off)):
-            raise ValueError(f"polygon offset must be two finite numbers (factor, units), got {self.offset!r}")
-        self.offset = (float(off[0]), float(off[1]))
-
-    def but(self, **changes) -> "ShadowSettings":
-        """A copy with some switches changed."""
-        return replace(self, **changes)
-
-
 #: Everything off: the naive shadow of the first slide, with all its artefacts.
-NAIVE = ShadowSettings(fix_w=False, zfight="none", stencil_floor=False, stencil_once=False, skip_behind=False,
-                       cull_back=False)
+NAIVE = Switches(fix_w=False, zfight="none", stencil=False, stencil_once=False, skip_behind=False, cull_back=False)
 
 
-def shadow_extra(plane, light, settings: ShadowSettings | None = None) -> np.ndarray:
+def shadow_extra(plane, light, switches: Switches | None = None) -> np.ndarray:
     """The extra matrix of the shadow pass: the projection, raised along the normal when zfight = "raise"."""
-    s = settings or ShadowSettings()
+    s = switches or Switches()
     n = _plane(plane)
     m = shadow_matrix(n, light) if s.fix_w else raw_shadow_matrix(n, light)
     if s.zfight == "raise" and s.lift:
@@ -215,10 +173,10 @@ def shadow_extra(plane, light, settings: ShadowSettings | None = None) -> np.nda
     return m
 
 
-def shadows_drawn(plane, light, settings: ShadowSettings | None = None) -> bool:
-    """Whether the shadow pass runs: enabled, and the light in front of the plane unless skip_behind is off."""
-    s = settings or ShadowSettings()
-    return bool(s.enabled) and (not s.skip_behind or light_side(plane, light) > 0)
+def shadows_drawn(plane, light, switches: Switches | None = None) -> bool:
+    """Whether the shadow pass runs: switched on, and the light in front of the plane unless skip_behind is off."""
+    s = switches or Switches()
+    return bool(s.shadows) and (not s.skip_behind or light_side(plane, light) > 0)
 
 
 def transmittance(color) -> np.ndarray:
@@ -237,10 +195,10 @@ def shadow_filter(color, darkness, style="opaque") -> np.ndarray:
     return (1.0 - darkness) + darkness * transmittance(color)
 
 
-def shadow_state(settings: ShadowSettings | None = None, base: scene.RenderState | None = None,
+def shadow_state(switches: Switches | None = None, base: scene.RenderState | None = None,
                  color=(0.0, 0.0, 0.0, 1.0)) -> scene.RenderState:
     """The render state of the shadow pass: flat colour, darkening blend, polygon offset if chosen."""
-    s = settings or ShadowSettings()
+    s = switches or Switches()
     base = base or scene.RenderState()
     if s.style == "opaque":
         # glBlendFunc(GL_ZERO, GL_SRC_ALPHA): floor * alpha, with alpha = 1 - darkness; keep the frame's alpha
@@ -255,10 +213,10 @@ def shadow_state(settings: ShadowSettings | None = None, base: scene.RenderState
                     polygon_offset=s.offset if s.zfight == "offset" else (0.0, 0.0))
 
 
-def _stencil_for(s: ShadowSettings, floor_ref: int):
-    if s.stencil_floor and s.stencil_once:
+def _stencil_for(s: Switches, floor_ref: int):
+    if s.stencil and s.stencil_once:
         return stencil.state("EQUAL", floor_ref, zpass="INCR")         # 1 -> 2: the pixel is now taken
-    if s.stencil_floor:
+    if s.stencil:
         return stencil.state("EQUAL", floor_ref, zpass="KEEP")
     if s.stencil_once:
         return stencil.state("GREATER", floor_ref + 1, zpass="REPLACE")  # any pixel below ref + 1, once
@@ -266,10 +224,10 @@ def _stencil_for(s: ShadowSettings, floor_ref: int):
 
 
 def draw_shadows(renderer: scene.Renderer, objects, camera: scene.Camera, plane, light,
-                 settings: ShadowSettings | None = None, *, base: scene.RenderState | None = None,
+                 switches: Switches | None = None, *, base: scene.RenderState | None = None,
                  floor_ref: int = 1) -> bool:
     """The shadow pass: the objects drawn again through the shadow matrix, blended over a floor already drawn."""
-    s = settings or ShadowSettings()
+    s = switches or Switches()
     if not shadows_drawn(plane, light, s):
         return False
     extra = shadow_extra(plane, light, s)
@@ -295,11 +253,11 @@ def _as_light(light) -> scene.Light:
 
 
 def draw_frame(renderer: scene.Renderer, floor: scene.Object, objects, camera: scene.Camera, light,
-               settings: ShadowSettings | None = None, *, lights=None, plane=None,
+               switches: Switches | None = None, *, lights=None, plane=None,
                background=(0.78, 0.82, 0.88, 1.0), draw_objects: bool = True, draw_floor_pass: bool = True,
                base: scene.RenderState | None = None) -> dict:
     """A whole shadowed frame: clear, floor into colour and stencil, shadows, objects; returns what was drawn."""
-    s = settings or ShadowSettings()
+    s = switches or Switches()
     light = _as_light(light)
     lights = [light] if lights is None else list(lights)
     plane = floor_plane(floor) if plane is None else _plane(plane)
@@ -312,9 +270,9 @@ def draw_frame(renderer: scene.Renderer, floor: scene.Object, objects, camera: s
     return {"shadows": drawn, "plane": plane, "passes": list(renderer.log)}
 
 
-def render_frame(renderer, floor, objects, camera, light, settings=None, **kw) -> np.ndarray:
+def render_frame(renderer, floor, objects, camera, light, switches=None, **kw) -> np.ndarray:
     """draw_frame, then the frame read back as a top-down (H, W, 4) uint8 image."""
-    draw_frame(renderer, floor, objects, camera, light, settings, **kw)
+    draw_frame(renderer, floor, objects, camera, light, switches, **kw)
     return renderer.read()
 
 
@@ -420,10 +378,10 @@ def screen_triangles(triangles, camera: scene.Camera, size) -> np.ndarray:
     return px.reshape(-1, 3, 2)[keep]
 
 
-def predict_footprint(objects, plane, light, camera: scene.Camera, size, settings: ShadowSettings | None = None,
+def predict_footprint(objects, plane, light, camera: scene.Camera, size, switches: Switches | None = None,
                       *, count: bool = False) -> np.ndarray:
     """The shadow's pixels predicted on the CPU: vertices through the matrix, then rasterised with the camera."""
-    s = settings or ShadowSettings()
+    s = switches or Switches()
     tris = shadow_triangles(objects, shadow_extra(plane, light, s))
     return rasterize(screen_triangles(tris, camera, size), size, count=count, cull_back=s.cull_back)
 
@@ -448,18 +406,18 @@ def iou(a, b) -> float:
 
 
 def count_artefacts(renderer: scene.Renderer, floor: scene.Object, objects, camera: scene.Camera, light,
-                    settings: ShadowSettings | None = None, *, threshold: int = 8) -> dict:
+                    switches: Switches | None = None, *, threshold: int = 8) -> dict:
     """Each shadow artefact counted in pixels: spill off the floor, double blending, holes (z-fight, w < 0), anti-shadows."""
-    s = settings or ShadowSettings()
+    s = switches or Switches()
     size = renderer.size
     plane = floor_plane(floor)
     img = render_frame(renderer, floor, objects, camera, light, s, draw_objects=False)
-    ref = render_frame(renderer, floor, objects, camera, light, s.but(enabled=False), draw_objects=False)
+    ref = render_frame(renderer, floor, objects, camera, light, s.but(shadows=False), draw_objects=False)
     dk = darkened(img, ref, threshold)
     on_floor = predict_coverage([floor], camera, size)
     front = light_side(plane, light) > 0
     expected = (predict_footprint(objects, plane, light, camera, size, s.but(fix_w=True)) & on_floor
-                if front and s.enabled else np.zeros(dk.shape, bool))
+                if front and s.shadows else np.zeros(dk.shape, bool))
     once = np.zeros(dk.shape, bool)
     if s.style == "opaque":
         # darker than floor * (1 - darkness) by more than rounding: blended a second time
@@ -492,11 +450,9 @@ def steered_light(kind: str = "directional", azimuth: float = -30.0, elevation: 
     return scene.Light.point(pos)
 
 
-def figure_controls(**values) -> list:
-    """The controls of the chapter's figure: the light, then one switch per trick; values override defaults."""
-    from . import viewer as V
-
-    specs = [
+def _figure_controls() -> list:
+    """The controls of the chapter's figure: the light, then one switch per trick."""
+    return [
         V.choice("light", list(LIGHT_KINDS), "directional", label="light (positional vs directional)"),
         V.slider("azimuth", -180.0, 180.0, -30.0, 1.0, label="light azimuth"),
         V.slider("elevation", -60.0, 89.0, 55.0, 1.0, label="light elevation (below 0: under the floor)"),
@@ -508,39 +464,102 @@ def figure_controls(**values) -> list:
         V.slider("factor", -4.0, 4.0, -1.0, 0.1, label="polygon offset factor"),
         V.slider("units", -16.0, 16.0, -2.0, 0.5, label="polygon offset units"),
         V.slider("lift", 0.0, 0.1, 0.01, 0.001, label="raise by"),
-        V.toggle("stencil_floor", True, label="stencil: only on the floor"),
+        V.toggle("stencil", True, label="stencil: only on the floor"),
         V.toggle("stencil_once", True, label="stencil: darken once"),
         V.toggle("skip_behind", True, label="no shadow when the light is under the floor"),
         V.toggle("cull_back", True, label="shadow of light-facing triangles only"),
         V.toggle("objects", True, label="draw the objects"),
     ]
-    for spec in specs:
-        if spec["name"] in values:
-            spec["value"] = values.pop(spec["name"])
-    if values:
-        raise ValueError(f"no figure control named {', '.join(values)}")
-    return specs
 
 
-def settings_from(values: dict) -> ShadowSettings:
-    """The ShadowSettings the figure's control values stand for."""
-    return ShadowSettings(style=values.get("style", "opaque"), darkness=values.get("darkness", 0.5),
-                          fix_w=values.get("fix_w", True), zfight=values.get("zfight", "offset"),
-                          lift=values.get("lift", 0.01),
-                          offset=(values.get("factor", -1.0), values.get("units", -2.0)),
-                          stencil_floor=values.get("stencil_floor", True),
-                          stencil_once=values.get("stencil_once", True),
-                          skip_behind=values.get("skip_behind", True),
-                          cull_back=values.get("cull_back", True))
+def switches_from(values: dict) -> Switches:
+    """The Switches the figure's control values stand for (the light and "objects" are not switches)."""
+    names = set(Switches.names())
+    sw = {k: v for k, v in values.items() if k in names}
+    if "factor" in values or "units" in values:
+        sw["offset"] = (values.get("factor", -1.0), values.get("units", -2.0))
+    return Switches(**sw)
 
 
-def figure_render(renderer: scene.Renderer, demo: scene.DemoScene):
-    """The figure's render(**values, camera=...) -> frame: a whole shadowed frame from the control values."""
-    def render(camera=None, **values):
-        light = steered_light(values.get("light", "directional"), values.get("azimuth", -30.0),
-                              values.get("elevation", 55.0), values.get("distance", 4.0))
-        draw_frame(renderer, demo.floor, demo.objects, camera or demo.camera, light, settings_from(values),
-                   draw_objects=values.get("objects", True))
-        return renderer.read()
+class ShadowFigure(RendererFigure):
+    """The chapter's figure: a whole shadowed frame, the light steered by sliders, every trick a switch.
 
-    return render
+    ``show`` keeps only some controls (a pitfall's figure: its fix and that fix's parameters), ``values`` changes
+    their starting values, ``labels`` their labels, ``fixed`` sets values without a control; the rest keep the
+    defaults. A renderer and a scene given are borrowed (close() leaves them), the ones the figure makes are its own.
+    """
+
+    title = "Chapter 03: planar projected shadows"
+    main = "azimuth"
+
+    def __init__(self, size=(512, 512), *, renderer: scene.Renderer | None = None,
+                 demo: scene.DemoScene | None = None, show=None, values=None, labels=None, fixed=None, title=None,
+                 main=None):
+        specs = _figure_controls()
+        names = [sp["name"] for sp in specs]
+        values, labels, fixed = dict(values or {}), dict(labels or {}), dict(fixed or {})
+        for name in [*(show or ()), *values, *labels, *fixed]:
+            if name not in names:
+                raise ValueError(f"no shadow figure control named {name!r}; controls: {', '.join(names)}")
+        self._base = {**self.defaults(), **fixed}
+        shown = names if show is None else list(show)
+        by_name = {sp["name"]: sp for sp in specs}
+        self._specs = [dict(sp, value=values.get(n, sp["value"]), label=labels.get(n, sp["label"]))
+                       for n, sp in ((n, by_name[n]) for n in shown)]      # in the order asked for
+        if title is not None:
+            self.title = title
+        if show is not None or main is not None:
+            self.main = main        # a pitfall's figure: its first slider, unless told
+        super().__init__(size, renderer)
+        self.scene = demo or scene.demo_scene()
+        self.camera = self.scene.camera
+
+    @staticmethod
+    def defaults() -> dict:
+        """Every control's default value, by name."""
+        return {sp["name"]: sp["value"] for sp in _figure_controls()}
+
+    def controls(self) -> list:
+        """The control specs this figure shows."""
+        return [dict(sp) for sp in self._specs]
+
+    def render(self, camera=None, **values) -> np.ndarray:
+        """A whole shadowed frame from the control values (the others from the defaults)."""
+        v = {**self._base, **values}
+        light = steered_light(v["light"], v["azimuth"], v["elevation"], v["distance"])
+        draw_frame(self.renderer, self.scene.floor, self.scene.objects, camera or self.camera, light,
+                   switches_from(v), draw_objects=v["objects"])
+        return self.renderer.read()
+
+
+class LightDragFigure(RendererFigure):
+    """Drag the picture to move the light: the mouse orbits the light (point or sun) about the floor's centre."""
+
+    title = "Drag to move the light"
+    main = None
+
+    def __init__(self, size=(512, 512), *, renderer: scene.Renderer | None = None,
+                 demo: scene.DemoScene | None = None):
+        super().__init__(size, renderer)
+        self.scene = demo or scene.demo_scene()
+        self.camera = scene.Camera.orbit(-30, 55, 3.0, (0.0, 0.0, 0.0))    # the light's handle, not the view
+        self._bulb = meshes.sphere(0.07, 8, 16)
+
+    @staticmethod
+    def controls() -> list:
+        """The kind of light and the shadow's darkness."""
+        return [V.choice("kind", ["point", "directional"]), V.slider("darkness", 0, 1, 0.5, 0.01)]
+
+    def render(self, kind="point", darkness=0.5, camera=None) -> np.ndarray:
+        """The shadowed frame, seen from the scene's camera, with the light where the dragged handle is."""
+        handle = camera or self.camera
+        eye = np.asarray(handle.eye) - np.asarray(handle.target)
+        dist = float(np.linalg.norm(eye))
+        az, el = np.degrees(np.arctan2(eye[0], eye[2])), np.degrees(np.arcsin(eye[1] / dist))
+        light = steered_light(kind, az, el, dist)
+        sc, r = self.scene, self.renderer
+        draw_frame(r, sc.floor, sc.objects, sc.camera, light, Switches(darkness=darkness))
+        if kind == "point":
+            bulb = scene.Object(self._bulb, T.translate(*light.vector[:3]), scene.Material((1, 0.95, 0.6, 1)))
+            r.draw([bulb], sc.camera, (), state=scene.RenderState(lighting=False))
+        return r.read()
