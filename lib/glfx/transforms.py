@@ -4,23 +4,68 @@ from __future__ import annotations
 import numpy as np
 
 
-def _vec(v, n, name):
-    a = np.asarray(v, dtype=np.float64).reshape(-1)
-    if a.shape != (n,):
-        raise ValueError(f"{name} must have {n} components, got {np.shape(v)}")
+# ---------------------------------------------------------------------------------------------------------------
+# The shared value checks: every module refuses bad numbers, vectors, planes and lights with these
+# ---------------------------------------------------------------------------------------------------------------
+def vector(values, name: str, n: int | None = None) -> np.ndarray:
+    """Finite numbers as a float64 vector (of n components when n is given), or ValueError naming the parameter."""
+    try:
+        a = np.asarray(values, dtype=np.float64).reshape(-1)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be numbers, got {values!r}") from None
+    if n is not None and a.shape != (n,):
+        raise ValueError(f"{name} must have {n} components, got {np.shape(values)}")
     if not np.all(np.isfinite(a)):
-        raise ValueError(f"{name} must be finite, got {a.tolist()}")
+        raise ValueError(f"{name} must be finite numbers (no NaN or inf), got {a.tolist()}")
     return a
 
 
-def number(value, name: str) -> float:
-    """One finite float, or ValueError naming the parameter (a slider's NaN, a string, an infinity)."""
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a number, got {value!r}") from None
-    if not np.isfinite(v):
+def finite(value, name: str):
+    """One finite number, returned as given (an int stays an int); refuses strings, bools, NaN and infinities."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise ValueError(f"{name} must be a number, got {value!r}")
+    if not np.isfinite(float(value)):
         raise ValueError(f"{name} must be a finite number, got {value!r}")
+    return value
+
+
+def number(value, name: str) -> float:
+    """One finite float, or ValueError naming the parameter (a slider's NaN, a string, a bool, an infinity)."""
+    return float(finite(value, name))
+
+
+def check_plane(p, name: str = "plane") -> np.ndarray:
+    """A plane (a, b, c, d) of ax + by + cz + d = 0 as float64; refused unless 4 finite numbers with (a, b, c) != 0."""
+    try:
+        a = np.asarray(p, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ValueError(f"a {name} is 4 numbers (a, b, c, d) for ax + by + cz + d = 0, got {p!r}") from None
+    if a.shape != (4,):
+        raise ValueError(f"a {name} is 4 numbers (a, b, c, d) for ax + by + cz + d = 0, got shape {a.shape}")
+    if not np.all(np.isfinite(a)):
+        raise ValueError(f"the {name} (a, b, c, d) must be finite numbers (no NaN or inf), got {a.tolist()}")
+    if not np.linalg.norm(a[:3]) > 0:
+        raise ValueError(f"the {name}'s normal (a, b, c) must not be the zero vector: {a.tolist()} is no plane")
+    return a
+
+
+def check_light(light) -> np.ndarray:
+    """A light as OpenGL's GL_POSITION (x, y, z, w) in float64: w = 1 a point, w = 0 a direction (not zero).
+
+    Anything with a ``vector`` attribute (a ``glfx.scene.Light``) is read through it.
+    """
+    light = getattr(light, "vector", light)
+    try:
+        v = np.asarray(light, dtype=np.float64).reshape(-1)
+    except (TypeError, ValueError):
+        raise ValueError(f"a light is 4 numbers (x, y, z, w), w = 1 a point, w = 0 a direction; got {light!r}") from None
+    if v.shape != (4,):
+        raise ValueError(f"a light is 4 numbers (x, y, z, w) (w = 1 a point light, w = 0 a directional light), "
+                         f"got shape {np.shape(light)}")
+    if not np.all(np.isfinite(v)):
+        raise ValueError(f"the light (x, y, z, w) must be finite numbers (no NaN or inf), got {v.tolist()}")
+    if v[3] == 0 and np.linalg.norm(v[:3]) == 0:
+        raise ValueError("a directional light (w = 0) needs a non-zero direction (x, y, z)")
     return v
 
 
@@ -31,7 +76,7 @@ def identity() -> np.ndarray:
 
 def translate(x, y=None, z=None) -> np.ndarray:
     """glTranslate(x, y, z) as a matrix."""
-    v = _vec(x if y is None else (x, y, z), 3, "translation")
+    v = vector(x if y is None else (x, y, z), "translation", 3)
     m = np.eye(4)
     m[:3, 3] = v
     return m
@@ -39,13 +84,13 @@ def translate(x, y=None, z=None) -> np.ndarray:
 
 def scale(x, y=None, z=None) -> np.ndarray:
     """glScale(x, y, z) as a matrix; scale(1, -1, 1) is the slides' horizontal mirror."""
-    v = _vec((x, x, x) if y is None and np.ndim(x) == 0 else (x if y is None else (x, y, z)), 3, "scale")
+    v = vector((x, x, x) if y is None and np.ndim(x) == 0 else (x if y is None else (x, y, z)), "scale", 3)
     return np.diag([*v, 1.0])
 
 
 def rotate(angle_deg, axis=(0.0, 0.0, 1.0)) -> np.ndarray:
     """glRotate(angle, x, y, z): a rotation of angle degrees about an axis, counter-clockwise looking down it."""
-    a = _vec(axis, 3, "axis")
+    a = vector(axis, "axis", 3)
     n = np.linalg.norm(a)
     if n == 0:
         raise ValueError("rotation axis must not be the zero vector")
@@ -79,7 +124,7 @@ def perspective(fovy_deg, aspect, near, far) -> np.ndarray:
 
 def look_at(eye, target, up=(0.0, 1.0, 0.0)) -> np.ndarray:
     """gluLookAt: the view matrix of a camera at eye looking at target."""
-    e, t, u = _vec(eye, 3, "eye"), _vec(target, 3, "target"), _vec(up, 3, "up")
+    e, t, u = vector(eye, "eye", 3), vector(target, "target", 3), vector(up, "up", 3)
     f = t - e
     if np.linalg.norm(f) == 0:
         raise ValueError("eye and target must differ")
@@ -99,7 +144,7 @@ def orbit_eye(azimuth_deg, elevation_deg, distance, target=(0.0, 0.0, 0.0)) -> n
     """The eye position on a sphere around target: azimuth about +y from +z, elevation above the xz plane."""
     az, el = np.radians(float(azimuth_deg)), np.radians(float(elevation_deg))
     d = np.array([np.cos(el) * np.sin(az), np.sin(el), np.cos(el) * np.cos(az)])
-    return _vec(target, 3, "target") + float(distance) * d
+    return vector(target, "target", 3) + float(distance) * d
 
 
 def normal_matrix(m) -> np.ndarray:
@@ -116,20 +161,48 @@ def apply(m, points) -> np.ndarray:
 
 def plane(normal, point=(0.0, 0.0, 0.0)) -> np.ndarray:
     """The plane (a, b, c, d) through point with the given normal, normalised so that |(a, b, c)| = 1."""
-    n = _vec(normal, 3, "normal")
+    n = vector(normal, "normal", 3)
     length = np.linalg.norm(n)
     if length == 0:
         raise ValueError("a plane's normal must not be the zero vector")
     n = n / length
-    return np.array([*n, -float(n @ _vec(point, 3, "point"))])
+    return np.array([*n, -float(n @ vector(point, "point", 3))])
 
 
-def check_plane(p) -> np.ndarray:
-    """A plane (a, b, c, d) as float64, refused if not finite or if its normal (a, b, c) is zero."""
-    p = _vec(p, 4, "plane (a, b, c, d)")
-    if np.linalg.norm(p[:3]) == 0:
-        raise ValueError("the plane's normal (a, b, c) must not be the zero vector")
-    return p
+def mirror(plane) -> np.ndarray:
+    """The 4x4 symmetry across the plane ax + by + cz + d = 0 (any plane, normalised or not)."""
+    p = check_plane(plane, "mirror plane")
+    n, d = p[:3], p[3]
+    k = 2.0 / float(n @ n)
+    m = np.eye(4)
+    m[:3, :3] -= k * np.outer(n, n)  # p' = p - 2 (n.p + d) / |n|^2 n
+    m[:3, 3] = -k * d * n
+    return m
+
+
+def planar_projection(plane, light) -> np.ndarray:
+    """(n.L) I - L n^T: points projected onto the plane n from the light L (GL_POSITION), unscaled (w may be < 0)."""
+    n, L = check_plane(plane), check_light(light)
+    # the diagonal summed term by term, as the slide writes it (so w = 0 gives its matrix P to the last bit)
+    m = -np.outer(L, n)
+    for i in range(4):
+        m[i, i] = sum(n[j] * L[j] for j in range(4) if j != i)
+    return m
+
+
+def to_screen(points, camera, size) -> tuple[np.ndarray, np.ndarray]:
+    """(pixel coordinates (N, 2) top-down, x right and y down, pixel centres at .5; clip-space w (N,)) of world points.
+
+    camera: anything with view() and projection(aspect) (a glfx.scene.Camera); size: (width, height) in pixels.
+    """
+    w_px, h_px = int(size[0]), int(size[1])
+    m = camera.projection(w_px / h_px) @ camera.view()
+    p = np.asarray(points, np.float64).reshape(-1, 3)
+    c = np.c_[p, np.ones(len(p))] @ m.T
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ndc = c[:, :2] / c[:, 3:4]
+    px = np.c_[(ndc[:, 0] + 1) * 0.5 * w_px, (1 - ndc[:, 1]) * 0.5 * h_px]
+    return px, c[:, 3]
 
 
 def to_gl(m) -> bytes:
