@@ -10,7 +10,6 @@ reaches every value of the sweep.
 """
 from __future__ import annotations
 
-import base64
 import html as _html
 import itertools
 import json
@@ -18,11 +17,10 @@ import os
 
 import numpy as np
 
+from .encode import DEFAULT_BUDGET, QUALITIES, SIDES, _resize, data_uri, encode_frames  # noqa: F401 (re-exported)
+
 DEFAULT_FRAMES = 24
 DEFAULT_QUALITY = 80
-DEFAULT_BUDGET = 1_500_000
-QUALITIES = (80, 70, 60, 50, 40)
-SIDES = (None, 384, 256, 192)
 CLASS = "glfx-flipbook"
 
 _ids = itertools.count(1)
@@ -47,42 +45,6 @@ def _label(value) -> str:
     if isinstance(value, float):
         return f"{value:.3g}"
     return str(value)
-
-
-def _resize(frame: np.ndarray, side):
-    if side is None or max(frame.shape[:2]) <= side:
-        return frame
-    from PIL import Image
-
-    h, w = frame.shape[:2]
-    k = side / max(h, w)
-    img = Image.fromarray(np.ascontiguousarray(frame[..., :3])).resize((max(1, round(w * k)), max(1, round(h * k))),
-                                                                      Image.Resampling.LANCZOS)
-    return np.asarray(img)
-
-
-def encode_frames(frames, budget: int = DEFAULT_BUDGET, quality: int | None = None) -> tuple:
-    """JPEG-encode every frame, lowering quality then size until all of them fit the byte budget."""
-    from .viewer import encode_jpeg
-
-    if not frames:
-        raise ValueError("a flipbook needs at least one frame")
-    qualities = (quality,) if quality is not None else QUALITIES
-    best = None
-    for side in SIDES:
-        small = [_resize(np.asarray(f), side) for f in frames]
-        for q in qualities:
-            blobs = [encode_jpeg(f, q) for f in small]
-            total = sum(len(b) for b in blobs) * 4 // 3
-            best = (blobs, q, small[0].shape[:2])
-            if total <= budget:
-                return best
-    return best
-
-
-def data_uri(jpeg: bytes) -> str:
-    """JPEG bytes as a data: URI an <img> can show with no file and no network."""
-    return "data:image/jpeg;base64," + base64.b64encode(jpeg).decode("ascii")
 
 
 def html(fig, n: int | None = None, *, budget: int | None = None, quality: int | None = None) -> str:

@@ -11,13 +11,15 @@ from __future__ import annotations
 
 import asyncio
 import collections
-import io
 import math
 import os
 import threading
 from dataclasses import dataclass
 
 import numpy as np
+
+from . import flipbook, transforms as T
+from .encode import encode_jpeg, encode_png  # noqa: F401 (viewer.encode_jpeg / encode_png stay importable)
 
 CONTROL_TYPES = ("float", "int", "choice", "toggle", "color")
 ROUTES = ("image", "rfb")
@@ -66,11 +68,7 @@ def hex_to_rgb(value: str) -> tuple:
 
 
 def _finite_number(name, v):
-    if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)):
-        raise ValueError(f"control {name!r} needs a number, got {v!r}")
-    if not math.isfinite(float(v)):
-        raise ValueError(f"control {name!r} refused {v!r}: the value must be a finite number")
-    return v
+    return T.finite(v, f"control {name!r}")
 
 
 def check_spec(spec) -> dict:
@@ -217,27 +215,6 @@ def _widget(spec, on_refuse=None):
 # ---------------------------------------------------------------------------------------------------------------
 # Encoding
 # ---------------------------------------------------------------------------------------------------------------
-def encode_jpeg(frame: np.ndarray, quality: int = 85) -> bytes:
-    """A frame as JPEG bytes (libjpeg-turbo through simplejpeg)."""
-    import simplejpeg
-
-    frame = np.asarray(frame)
-    if frame.ndim == 3 and frame.shape[2] == 4 and frame.dtype == np.uint8 and frame.flags.c_contiguous:
-        # RGBA as it comes from read(): libjpeg-turbo skips the 4th byte itself (same bytes, no RGB copy)
-        return simplejpeg.encode_jpeg(frame, quality=quality, colorspace="RGBX")
-    rgb = np.ascontiguousarray(frame[..., :3])
-    return simplejpeg.encode_jpeg(rgb, quality=quality, colorspace="RGB")
-
-
-def encode_png(frame: np.ndarray) -> bytes:
-    """A frame as lossless PNG bytes."""
-    from PIL import Image
-
-    buf = io.BytesIO()
-    Image.fromarray(np.ascontiguousarray(frame)).save(buf, format="PNG", compress_level=1)
-    return buf.getvalue()
-
-
 def _check_frame(frame) -> np.ndarray:
     f = np.asarray(frame)
     if f.dtype != np.uint8 or f.ndim != 3 or f.shape[2] not in (3, 4):
@@ -548,8 +525,6 @@ class Figure:
         data["image/png"] = encode_png(self.frame)
         if os.environ.get("GLFX_FLIPBOOK"):
             # Slide decks (make slides): a precomputed sweep of the main control, pure HTML + JS, no kernel.
-            from . import flipbook
-
             data["text/html"] = flipbook.html(self)
         data["text/plain"] = f"<glfx figure: {', '.join(self.specs) or 'no controls'}>"
         return data
