@@ -6,7 +6,7 @@ import os
 
 from common import frame_row, stats, table, time_frames
 
-from glfx import stencil, viewer
+from glfx import images, stencil, viewer
 
 TARGET_MS = 10.0
 
@@ -50,7 +50,7 @@ def main(n: int = 200) -> None:
     parts["read colour + stencil + depth"] = time_frames(lambda: (t.read(), t.read_stencil(), t.read_depth()),
                                                          n=n // 2)
     s = t.read_stencil()
-    parts["stencil_image"] = time_frames(lambda: stencil.stencil_image(s, vmax=2), n=n // 2)
+    parts["stencil_image"] = time_frames(lambda: images.stencil_image(s, vmax=2), n=n // 2)
     parts[f"JPEG encode ({frame.shape[1]}x{frame.shape[0]})"] = time_frames(lambda: viewer.encode_jpeg(frame), n=n // 2)
     table("Chapter 05 figures at 512x512 (ms per frame, including readback and JPEG encode)", rows,
           ("figure", "median", "p95", "target", "within", "cpu ms"))

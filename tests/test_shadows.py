@@ -47,7 +47,7 @@ def test_floor_and_falling_sunlight():
     assert P[3, 3] == -1.0
     M = S.shadow_matrix(FLOOR_PLANE, (0.3, -1.0, 0.2, 0.0))
     np.testing.assert_array_equal(M, -P)
-    p, w = S.project([[1.0, 2.0, 3.0]], M)
+    p, w = S.transform_with_w([[1.0, 2.0, 3.0]], M)
     np.testing.assert_allclose(p, [[1.6, 0.0, 3.4]])
     assert w[0] == 1.0
 
@@ -73,7 +73,7 @@ def test_projected_points_land_on_the_plane_along_the_ray(rng, kind):
             pts = foot + rnd
             pts += (side * (np.abs(pts - foot) @ np.abs(nn) + 0.1) - (pts - foot) @ nn)[:, None] * nn
         M = S.shadow_matrix(plane, light)
-        proj, w = S.project(pts, M)
+        proj, w = S.transform_with_w(pts, M)
         assert np.all(w > 0), "w must stay positive for points on the lit side"
         np.testing.assert_allclose(h(plane, proj), 0, atol=1e-9)                  # on the plane
         ray = light[:3] - pts if kind == "point" else np.broadcast_to(light[:3], pts.shape)
@@ -86,13 +86,13 @@ def test_projected_points_land_on_the_plane_along_the_ray(rng, kind):
 
 def test_w_of_the_raw_formula_and_points_beyond_the_light():
     raw = S.raw_shadow_matrix(FLOOR_PLANE, (0.0, -1.0, 0.0, 0.0))
-    assert S.project([[0, 1, 0]], raw)[1][0] < 0, "raw (n.L) I - L n^T has w = n.D < 0 for sunlight"
+    assert S.transform_with_w([[0, 1, 0]], raw)[1][0] < 0, "raw (n.L) I - L n^T has w = n.D < 0 for sunlight"
     M = S.shadow_matrix(FLOOR_PLANE, LAMP)
-    _, w = S.project([[0, 1, 0], [0, 2.9, 0], [0, 4, 0]], M)
+    _, w = S.transform_with_w([[0, 1, 0], [0, 2.9, 0], [0, 4, 0]], M)
     assert w[0] > 0 and w[1] > 0 and w[2] < 0, "points above a point light are not on its lit side"
     # a light behind the plane: the matrix is scaled the other way, still w > 0 for points between it and the plane
     below = S.shadow_matrix(FLOOR_PLANE, (0, -3, 0, 1))
-    assert S.project([[0, -1, 0]], below)[1][0] > 0
+    assert S.transform_with_w([[0, -1, 0]], below)[1][0] > 0
     assert S.light_side(FLOOR_PLANE, (0, -3, 0, 1)) == -1 and S.light_side(FLOOR_PLANE, SUN) == 1
 
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from glfx import scene as S
-from glfx import stencil
+from glfx import images, stencil
 from glfx import transforms as T
 from glfx.stencil import FUNCTIONS, OPERATIONS, Face, stencil_op, stencil_test
 
@@ -328,22 +328,22 @@ def test_bad_scenario_and_pattern_input(scenario):
 # ------------------------------------------------------------------------------------------------------------
 def test_stencil_image_one_colour_per_value():
     v = np.array([[0, 1, 2], [3, 3, 9]], np.uint8)
-    img = stencil.stencil_image(v, vmax=3)
+    img = images.stencil_image(v, vmax=3)
     assert img.shape == (2, 3, 4) and img.dtype == np.uint8
-    pal = stencil.palette(3)
-    assert np.array_equal(img[0, 0], pal[0]) and tuple(pal[0, :3]) == stencil.EMPTY_RGB
+    pal = images.palette(3)
+    assert np.array_equal(img[0, 0], pal[0]) and tuple(pal[0, :3]) == images.EMPTY_RGB
     assert len({tuple(c) for c in img.reshape(-1, 4)[:4]}) == 4
     assert np.array_equal(img[1, 2], pal[3])  # above vmax: the top colour
-    assert np.array_equal(stencil.stencil_image(v.astype(np.int32), vmax=3), img)
+    assert np.array_equal(images.stencil_image(v.astype(np.int32), vmax=3), img)
     with pytest.raises(ValueError, match="2-D"):
-        stencil.stencil_image(np.zeros(3, np.uint8))
+        images.stencil_image(np.zeros(3, np.uint8))
 
 
 def test_explorer_frames_and_binoculars_mask():
     ex = stencil.Explorer(size=(96, 96))
     frame = ex.render(func="EQUAL", ref=1, pattern="binoculars")
     assert frame.shape == (96, 96 + 4 + 48, 4)  # colour | stencil after (top) over stencil before (bottom)
-    before = stencil.stencil_image(ex.renderer.target.read_stencil()[::2, ::2], vmax=4)
+    before = images.stencil_image(ex.renderer.target.read_stencil()[::2, ::2], vmax=4)
     assert np.array_equal(frame[48:, 100:], before)  # EQUAL / KEEP leaves the mask as it was
     ex.write_pattern("binoculars")
     s = ex.renderer.target.read_stencil()

@@ -6,8 +6,8 @@ import importlib
 
 __version__ = "0.1.0"
 
-_SUBMODULES = ("gpu", "rawgl", "target", "transforms", "meshes", "enums", "scene", "stencil", "viewer",
-               "fog", "blending", "shadows", "reflections", "result", "plots")
+_SUBMODULES = ("gpu", "rawgl", "target", "transforms", "meshes", "enums", "stencil_state", "images", "encode",
+               "scene", "flipbook", "viewer", "fog", "blending", "shadows", "reflections", "stencil", "result")
 
 
 def __getattr__(name):

@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 import moderngl
 import numpy as np
 
-from . import enums, gpu, meshes, scene, target, transforms as T
+from . import enums, gpu, images, meshes, scene, target, transforms as T
 
 FACTORS = tuple(enums.BLEND_FACTORS)        # every glBlendFunc factor, in the enum's order
 SLIDE_FACTORS = ("ZERO", "ONE", "SRC_ALPHA", "DST_ALPHA", "ONE_MINUS_SRC_ALPHA", "ONE_MINUS_DST_ALPHA")
@@ -469,16 +469,7 @@ def sorted_reference(ls: Layers) -> np.ndarray:
 
 def error_map(frame, reference) -> np.ndarray:
     """Per-pixel colour error (max over R, G, B) in 1/255 steps between a frame and a reference."""
-    a = to_float(frame) if np.asarray(frame).dtype == np.uint8 else np.asarray(frame, np.float64)
-    b = to_float(reference) if np.asarray(reference).dtype == np.uint8 else np.asarray(reference, np.float64)
-    return np.abs(a[..., :3] - b[..., :3]).max(axis=-1) * 255.0
-
-
-def heat(err, vmax=64.0) -> np.ndarray:
-    """An error map as a uint8 RGBA image: black 0, through red and yellow, to white at vmax."""
-    t = np.clip(np.asarray(err, np.float64) / vmax, 0, 1)
-    rgb = np.stack([np.clip(3 * t, 0, 1), np.clip(3 * t - 1, 0, 1), np.clip(3 * t - 2, 0, 1)], axis=-1)
-    return to_uint8(np.concatenate([rgb, np.ones_like(t)[..., None]], axis=-1))
+    return images.diff(frame, reference)
 
 
 # ---------------------------------------------------------------------------------------------------------------
@@ -826,7 +817,7 @@ class GlassDemo:
         if view == "reference":
             return to_uint8(ref)
         img = self.frame(alpha, order, translucent_last, depth_write, additive, intersecting, camera, blending)
-        return heat(error_map(img, ref), 48.0)
+        return images.heat(error_map(img, ref), 48.0)
 
     def wrong_pixels(self, threshold=8.0, **settings) -> int:
         """How many pixels are more than threshold/255 away from the sorted reference."""

@@ -13,14 +13,13 @@ The GPU side lives in shaders/fog.glsl and scene.Fog (glEnable(GL_FOG) + glFog*)
 """
 from __future__ import annotations
 
-import functools
 import math
 import weakref
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import enums, meshes, scene, transforms as T
+from . import enums, images, meshes, scene, transforms as T
 
 MODES = ("linear", "exp", "exp2")
 COORDINATES = scene.FOG_COORDINATES      # ("eye", "radial", "height")
@@ -416,19 +415,10 @@ class CurvePlot:
         self._image, self._key = image, key
         return image
 
-    _FONT = None
 
     @classmethod
     def _font(cls):
-        if cls._FONT is None:
-            from matplotlib import font_manager
-            from PIL import ImageFont
-
-            try:
-                cls._FONT = ImageFont.truetype(font_manager.findfont("DejaVu Sans Mono"), 12)
-            except OSError:
-                cls._FONT = ImageFont.load_default()
-        return cls._FONT
+        return images.font()
 
 
 @dataclass
@@ -531,43 +521,6 @@ def gpu_fog_factor(renderer: scene.Renderer, objects, camera: scene.Camera, fg: 
     return f
 
 
-_LUTS: dict[str, np.ndarray] = {}
-
-
 def heat_image(values, vmax, *, cmap="magma", legend=True, label="f(eye) - f(radial)") -> np.ndarray:
-    """Values in [0, vmax] as an RGBA uint8 heat-map (NaN grey), with a colour bar strip on the right."""
-    from matplotlib import colormaps
-
-    if not (math.isfinite(vmax) and vmax > 0):
-        raise ValueError(f"vmax must be a positive number, got {vmax!r}")
-    lut = _LUTS.get(cmap)
-    if lut is None:
-        lut = _LUTS[cmap] = (colormaps[cmap](np.linspace(0, 1, 256)) * 255).round().astype(np.uint8)
-    v = np.asarray(values, np.float64)
-    idx = np.nan_to_num(v * (255.0 / vmax), nan=0.0, posinf=255.0, neginf=0.0)
-    np.clip(idx, 0, 255, out=idx)
-    img = np.take(lut, idx.astype(np.uint8), axis=0)
-    img[~np.isfinite(v)] = (60, 60, 64, 255)
-    if not legend:
-        return img
-    return np.concatenate([img, _legend(img.shape[0], float(vmax), cmap, label)], axis=1)
-
-
-@functools.lru_cache(maxsize=64)
-def _legend(h, vmax, cmap, label) -> np.ndarray:
-    """The colour bar strip of heat_image (kept: a slider that moves something else redraws the same one)."""
-    lut = _LUTS[cmap]
-    bar = np.full((h, 110, 4), 255, np.uint8)
-    ramp = lut[np.linspace(255, 0, h - 40).astype(np.intp)]
-    bar[20:h - 20, 8:30] = ramp[:, None, :]
-    from PIL import Image, ImageDraw
-
-    pil = Image.fromarray(bar)
-    draw = ImageDraw.Draw(pil)
-    font = CurvePlot._font()
-    draw.text((34, 14), f"{vmax:.3g}", fill=(0, 0, 0, 255), font=font)
-    draw.text((34, h - 30), "0", fill=(0, 0, 0, 255), font=font)
-    draw.multiline_text((34, h // 2 - 14), label.replace(" - ", "\n- "), fill=(0, 0, 0, 255), font=font)
-    out = np.asarray(pil).copy()
-    out.flags.writeable = False     # shared between calls
-    return out
+    """The chapter's heat map of eye-plane minus radial fog: values in [0, vmax] (NaN grey), with its colour bar."""
+    return images.heat(values, vmax, cmap=cmap, legend=legend, label=label)

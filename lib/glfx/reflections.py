@@ -20,7 +20,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from . import meshes, scene, stencil, transforms as T
+from . import meshes, scene, stencil_state, transforms as T
 
 MAX_DEPTH = 8  # two facing mirrors: the deepest recursion drawn (a bounded loop of mirror products)
 
@@ -28,26 +28,9 @@ MAX_DEPTH = 8  # two facing mirrors: the deepest recursion drawn (a bounded loop
 # ---------------------------------------------------------------------------------------------------------------
 # The equations (numpy references)
 # ---------------------------------------------------------------------------------------------------------------
-def _plane(plane, name="mirror plane") -> np.ndarray:
-    a = np.asarray(plane, dtype=np.float64)
-    if a.shape != (4,):
-        raise ValueError(f"the {name} must be 4 numbers (a, b, c, d) for ax + by + cz + d = 0, got shape {a.shape}")
-    if not np.all(np.isfinite(a)):
-        raise ValueError(f"the {name} (a, b, c, d) must be finite numbers (no NaN or inf), got {a.tolist()}")
-    if not np.linalg.norm(a[:3]) > 0:
-        raise ValueError(f"the {name}'s normal (a, b, c) must not be the zero vector, got {a.tolist()}")
-    return a
-
-
 def reflection_matrix(plane) -> np.ndarray:
     """The 4x4 symmetry across the plane ax + by + cz + d = 0 (any plane); (0, 1, 0, 0) gives glScalef(1, -1, 1)."""
-    p = _plane(plane)
-    n, d = p[:3], p[3]
-    k = 2.0 / float(n @ n)          # the plane need not be normalised
-    m = np.eye(4)
-    m[:3, :3] -= k * np.outer(n, n)  # p' = p - 2 (n.p + d) / |n|^2 n
-    m[:3, 3] = -k * d * n
-    return m
+    return T.mirror(plane)
 
 
 def mirror_points(plane, points) -> np.ndarray:
@@ -71,13 +54,13 @@ def front_face_for(matrix, front_face: str = "CCW") -> str:
 
 def transform_plane(plane, matrix) -> np.ndarray:
     """The plane carried by a 4x4 matrix: points with p.x = 0 go to points with p'.(Mx) = 0 (p' = p M^-1)."""
-    p = _plane(plane, "plane")
+    p = T.check_plane(plane)
     return p @ np.linalg.inv(np.asarray(matrix, np.float64))
 
 
 def behind(plane, matrix=None) -> tuple:
     """The clip plane that keeps only what lies behind a mirror (its negative side), for gl_ClipDistance."""
-    p = _plane(plane) if matrix is None else transform_plane(plane, matrix)
+    p = T.check_plane(plane, "mirror plane") if matrix is None else transform_plane(plane, matrix)
     return tuple(-p)
 
 
@@ -85,15 +68,6 @@ def path_length(eye, plane, points) -> np.ndarray:
     """Eye -> mirror -> object path length of light reflected off the plane: |eye - mirror image of the object|."""
     e = np.asarray(eye, np.float64)
     return np.linalg.norm(mirror_points(plane, points) - e, axis=-1)
-
-
-def project(camera: scene.Camera, size, points) -> np.ndarray:
-    """Pixel coordinates (x right, y down, pixel centres at .5) of world points seen by a camera on a size image."""
-    w, h = int(size[0]), int(size[1])
-    p = np.asarray(points, np.float64).reshape(-1, 3)
-    clip = np.c_[p, np.ones(len(p))] @ (camera.projection(w / h) @ camera.view()).T
-    ndc = clip[:, :3] / clip[:, 3:4]
-    return np.c_[(ndc[:, 0] + 1) * w / 2, (1 - ndc[:, 1]) * h / 2]
 
 
 # ---------------------------------------------------------------------------------------------------------------
@@ -112,7 +86,7 @@ class Mirror:
         self.surface = list(self.surface)
         if not self.surface or not all(isinstance(o, scene.Object) for o in self.surface):
             raise ValueError("a mirror's surface must be one or more glfx.scene.Object")
-        self.plane = tuple(_plane(self.plane))
+        self.plane = tuple(T.check_plane(self.plane, "mirror plane"))
 
     @classmethod
     def of(cls, obj: scene.Object) -> "Mirror":
@@ -257,17 +231,17 @@ def draw_reflection(renderer: scene.Renderer, objects, mirror: Mirror, camera, l
     base = state or scene.RenderState(cull="BACK")
     m = mirror.matrix
     if t.stencil:
-        with stencil.state("ALWAYS", 1, zpass="REPLACE"):
+        with stencil_state.state("ALWAYS", 1, zpass="REPLACE"):
             renderer.draw(_stencil_surface(mirror.surface), camera, (), state=STENCIL_PASS,
                           label="1 mirror -> stencil (ALWAYS, REPLACE 1)")
     st = mirror_state(m, base, flip_culling=t.flip_culling, clip_plane=behind(mirror.plane) if t.clip else None)
     lit = mirrored_lights(lights, m) if t.mirror_lights else list(lights)
     label = "2 reflection through the mirror matrix" + (" (stencil EQUAL 1)" if t.stencil else "")
     if t.stencil:
-        with stencil.state("EQUAL", 1):
+        with stencil_state.state("EQUAL", 1):
             renderer.draw(objects, camera, lit, extra=m, state=st, label=label)
     else:
-        with stencil.disabled():
+        with stencil_state.disabled():
             renderer.draw(objects, camera, lit, extra=m, state=st, label=label)
     return m
 
@@ -292,19 +266,19 @@ def draw_reflected_frame(renderer: scene.Renderer, objects, mirror: Mirror, came
     rest = [o for o in objects if id(o) not in surface_ids]
     renderer.clear(background)
     if t.real and order == "objects first":
-        with stencil.disabled():
+        with stencil_state.disabled():
             renderer.draw(rest, camera, lights, state=base.but(clip_plane=mirror.plane), label="0 real objects first")
     draw_reflection(renderer, reflected, mirror, camera, lights, t,
                     state=base.but(fog=mirror_fog if mirror_fog is not None else fog))
     if t.show_mirror:
         blend = scene.Blend("SRC_ALPHA", "ONE_MINUS_SRC_ALPHA")
-        with stencil.disabled():
+        with stencil_state.disabled():
             renderer.draw(_surface_with_alpha(mirror.surface, 1.0 - t.reflectivity), camera, lights,
                           state=base.but(blend=blend), label=f"3 mirror blended (reflectivity {t.reflectivity:.2f})")
     if between is not None:
         between(renderer)
     if t.real and order == "scenario":
-        with stencil.disabled():
+        with stencil_state.disabled():
             renderer.draw(rest, camera, lights, state=base, label="5 real objects")
     return renderer.read() if read else None
 
@@ -327,7 +301,7 @@ def draw_facing_mirrors(renderer: scene.Renderer, objects, mirrors, camera, ligh
     for first in (1, 0):
         if depth == 0:
             break
-        stencil.clear(renderer.target, 0)
+        stencil_state.clear(renderer.target, 0)
         path = [np.eye(4)]   # P_0 = I, P_k = P_(k-1) @ M(mirror of level k)
         order = [mirrors[(first + k) % 2] for k in range(depth + 1)]   # alternate: A, B, A, ...
         for k in range(1, depth + 1):
@@ -335,28 +309,28 @@ def draw_facing_mirrors(renderer: scene.Renderer, objects, mirrors, camera, ligh
             # mark level k: the k-th (virtual) mirror, seen where level k-1 shows and nothing is in front of it
             mark = STENCIL_PASS.but(depth_test=True, depth_func="LEQUAL", cull="BACK",
                                     front_face=front_face_for(prev))
-            with stencil.state("EQUAL", k - 1, zpass="INCR"):
+            with stencil_state.state("EQUAL", k - 1, zpass="INCR"):
                 renderer.draw(mir.surface, camera, (), extra=prev, state=mark, label=f"mark level {k}")
             pk = prev @ mir.matrix
             path.append(pk)
             st = base.but(front_face=front_face_for(pk), clip_plane=behind(mir.plane, prev))
-            with stencil.state("EQUAL", k):
+            with stencil_state.state("EQUAL", k):
                 renderer.draw(objects, camera, mirrored_lights(lights, pk), extra=pk, state=st,
                               label=f"level {k}")
         # the end of the recursion: the deepest virtual mirror, opaque
         deepest, nxt = path[-1], order[depth]
-        with stencil.state("EQUAL", depth):
+        with stencil_state.state("EQUAL", depth):
             renderer.draw(nxt.surface, camera, (), extra=deepest,
                           state=base.but(front_face=front_face_for(deepest), color_override=end_color),
                           label=f"end of recursion (level {depth + 1} not drawn)")
         # the glass of every level, deepest first, over what it reflects
         for k in range(depth, 0, -1):
-            with stencil.state("LEQUAL", k):   # where k <= stencil: level k and deeper
+            with stencil_state.state("LEQUAL", k):   # where k <= stencil: level k and deeper
                 renderer.draw(_surface_with_alpha(order[k - 1].surface, 1.0 - r), camera,
                               mirrored_lights(lights, path[k - 1]), extra=path[k - 1],
                               state=base.but(front_face=front_face_for(path[k - 1]), blend=blend),
                               label=f"glass of level {k}")
-    with stencil.disabled():
+    with stencil_state.disabled():
         renderer.draw(objects, camera, lights, state=base, label="real objects")
         if depth == 0:
             renderer.draw([s for m in mirrors for s in m.surface], camera, (),

@@ -28,7 +28,8 @@ from dataclasses import dataclass, field, fields, replace
 
 import numpy as np
 
-from . import stencil, transforms as T
+from . import images, transforms as T
+from . import stencil_state as stencil  # the state primitive; kept as `stencil` so final_frame's lines stay as they are
 from .scene import Blend, Camera, DemoScene, Fog, Light, RenderState, demo_scene
 from .reflections import reflection_matrix   # pinned chapter APIs: result.py composes them through the scene
 from .shadows import shadow_matrix
@@ -128,8 +129,7 @@ LIGHT_AZIMUTH, LIGHT_ELEVATION = 320.0, 40.0
 def light_from_angles(azimuth: float, elevation: float) -> Light:
     """A directional light whose rays come down from elevation degrees above the horizon, from azimuth."""
     for name, v in (("azimuth", azimuth), ("elevation", elevation)):
-        if isinstance(v, bool) or not math.isfinite(float(v)):
-            raise ValueError(f"light {name} must be a finite number of degrees, got {v!r}")
+        T.number(v, f"light {name} (degrees)")
     if not 0.0 < float(elevation) <= 90.0:
         raise ValueError(f"light elevation must be in (0, 90] degrees (above the floor), got {elevation}")
     towards_light = T.orbit_eye(azimuth, elevation, 1.0)
@@ -139,12 +139,10 @@ def light_from_angles(azimuth: float, elevation: float) -> Light:
 def _as_light(light) -> Light:
     if isinstance(light, Light):
         return light
-    v = np.asarray(light, dtype=np.float64).reshape(-1)
+    v = T.vector(light, "the light")
     if v.shape not in ((3,), (4,)):
         raise ValueError(f"a light is a glfx.scene.Light, a direction (x, y, z) or a vector (x, y, z, w); "
                          f"got shape {v.shape}")
-    if not np.all(np.isfinite(v)):
-        raise ValueError(f"the light must be finite numbers, got {v.tolist()}")
     return Light.directional(v) if v.shape == (3,) else Light(tuple(v))
 
 
@@ -159,12 +157,6 @@ def _cull_for(matrix, flip: bool) -> str:
     """The front face to use through a matrix: a mirror (det < 0) turns CCW into CW."""
     mirrored = np.linalg.det(np.asarray(matrix)[:3, :3]) < 0
     return "CW" if (mirrored and flip) else "CCW"
-
-
-def _finite_number(name, v):
-    if isinstance(v, bool) or not math.isfinite(float(v)):
-        raise ValueError(f"{name} must be a finite number, got {v!r}")
-    return float(v)
 
 
 # ---------------------------------------------------------------------------------------------------------------
@@ -321,7 +313,7 @@ def changed_pixels(a: np.ndarray, b: np.ndarray, tolerance: int = 8) -> np.ndarr
     a, b = np.asarray(a), np.asarray(b)
     if a.shape != b.shape:
         raise ValueError(f"frames must have the same shape, got {a.shape} and {b.shape}")
-    return np.abs(a[..., :3].astype(np.int16) - b[..., :3].astype(np.int16)).max(axis=-1) > tolerance
+    return images.diff(a, b) > tolerance
 
 
 def floor_footprint(scene: DemoScene, camera: Camera, size) -> np.ndarray:

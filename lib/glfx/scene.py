@@ -13,17 +13,8 @@ from . import enums, gpu, meshes, rawgl, target, transforms as T
 MAX_LIGHTS = 4
 
 
-def _finite(values, name, n=None):
-    a = np.asarray(values, dtype=np.float64).reshape(-1)
-    if n is not None and a.shape != (n,):
-        raise ValueError(f"{name} must have {n} components, got {np.shape(values)}")
-    if not np.all(np.isfinite(a)):
-        raise ValueError(f"{name} must be finite numbers, got {a.tolist()}")
-    return a
-
-
 def _rgba(c, name="colour"):
-    a = _finite(c, name)
+    a = T.vector(c, name)
     if a.shape == (3,):
         a = np.r_[a, 1.0]
     if a.shape != (4,):
@@ -68,23 +59,21 @@ class Light:
     color: tuple = (1.0, 1.0, 1.0)
 
     def __post_init__(self):
-        v = _finite(self.vector, "light vector (x, y, z, w)", 4)
+        v = T.check_light(self.vector)
         if v[3] not in (0.0, 1.0):
-            v = v / v[3] if v[3] != 0 else v
-        if v[3] == 0 and np.linalg.norm(v[:3]) == 0:
-            raise ValueError("a directional light (w = 0) needs a non-zero direction")
+            v = v / v[3]
         self.vector = tuple(v)
-        self.color = tuple(_finite(self.color, "light colour", 3))
+        self.color = tuple(T.vector(self.color, "light colour", 3))
 
     @classmethod
     def directional(cls, direction, color=(1.0, 1.0, 1.0)) -> "Light":
         """Parallel rays travelling along direction (the sun)."""
-        return cls((*_finite(direction, "direction", 3), 0.0), color)
+        return cls((*T.vector(direction, "direction", 3), 0.0), color)
 
     @classmethod
     def point(cls, position, color=(1.0, 1.0, 1.0)) -> "Light":
         """A point light at position."""
-        return cls((*_finite(position, "position", 3), 1.0), color)
+        return cls((*T.vector(position, "position", 3), 1.0), color)
 
     @property
     def is_directional(self) -> bool:
@@ -173,7 +162,7 @@ class Fog:
         self.mode = enums.canonical("fog mode", self.mode).lower()
         self.color = tuple(_rgba(self.color, "fog colour"))
         for name in ("density", "start", "end", "height"):
-            setattr(self, name, float(_finite(getattr(self, name), f"fog {name}")[0]))
+            setattr(self, name, T.number(getattr(self, name), f"fog {name}"))
         if self.density < 0:
             raise ValueError(f"fog density must be >= 0, got {self.density}")
         if self.mode == "linear" and self.end == self.start:
@@ -204,7 +193,7 @@ class RenderState:
         self.front_face = enums.canonical("front face", self.front_face)
         if self.cull is not None:
             self.cull = enums.canonical("cull face", self.cull)
-        self.polygon_offset = tuple(_finite(self.polygon_offset, "polygon offset (factor, units)", 2))
+        self.polygon_offset = tuple(T.vector(self.polygon_offset, "polygon offset (factor, units)", 2))
         if self.clip_plane is not None:
             self.clip_plane = tuple(T.check_plane(self.clip_plane))
         if self.color_override is not None:

@@ -16,7 +16,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from . import scene, stencil, transforms as T
+from . import images, scene, stencil_state, transforms as T
 
 STYLES = ("opaque", "translucent")
 ZFIGHT_FIXES = ("none", "raise", "offset")
@@ -26,37 +26,6 @@ _EPS = 1e-9
 # ---------------------------------------------------------------------------------------------------------------
 # Checking input
 # ---------------------------------------------------------------------------------------------------------------
-def _plane(plane) -> np.ndarray:
-    try:
-        p = np.asarray(plane, dtype=np.float64).reshape(-1)
-    except (TypeError, ValueError):
-        raise ValueError(f"a plane is 4 numbers (a, b, c, d) for ax + by + cz + d = 0, got {plane!r}") from None
-    if p.shape != (4,):
-        raise ValueError(f"a plane is 4 numbers (a, b, c, d) for ax + by + cz + d = 0, got shape {np.shape(plane)}")
-    if not np.all(np.isfinite(p)):
-        raise ValueError(f"the plane (a, b, c, d) must be finite numbers (no NaN or inf), got {p.tolist()}")
-    if np.linalg.norm(p[:3]) == 0:
-        raise ValueError("the plane's normal (a, b, c) must not be the zero vector: (0, 0, 0, d) is no plane")
-    return p
-
-
-def _light(light) -> np.ndarray:
-    if isinstance(light, scene.Light):
-        light = light.vector
-    try:
-        v = np.asarray(light, dtype=np.float64).reshape(-1)
-    except (TypeError, ValueError):
-        raise ValueError(f"a light is 4 numbers (x, y, z, w), w = 1 a point, w = 0 a direction; got {light!r}") from None
-    if v.shape != (4,):
-        raise ValueError(f"a light is 4 numbers (x, y, z, w) (w = 1 a point light, w = 0 a directional light), "
-                         f"got shape {np.shape(light)}")
-    if not np.all(np.isfinite(v)):
-        raise ValueError(f"the light (x, y, z, w) must be finite numbers (no NaN or inf), got {v.tolist()}")
-    if v[3] == 0 and np.linalg.norm(v[:3]) == 0:
-        raise ValueError("a directional light (w = 0) needs a non-zero direction (x, y, z)")
-    return v
-
-
 def _dot(plane, light):
     """n . L with a relative test for zero: the light parallel to the plane (w = 0) or lying on it (w != 0)."""
     nl = float(plane @ light)
@@ -75,13 +44,13 @@ def _dot(plane, light):
 # ---------------------------------------------------------------------------------------------------------------
 def slide_matrix(plane, direction) -> np.ndarray:
     """The slide's matrix P, as printed: projection onto ax + by + cz + d = 0 along (dx, dy, dz), w = n.D."""
-    a, b, c, d = _plane(plane)
+    a, b, c, d = T.check_plane(plane)
     v = np.asarray(direction, np.float64).reshape(-1)
     if v.shape == (4,) and v[3] == 0:
         v = v[:3]
     if v.shape != (3,):
         raise ValueError(f"the slide's matrix needs a direction (dx, dy, dz), got {direction!r}")
-    dx, dy, dz = _light((*v, 0.0))[:3]
+    dx, dy, dz = T.check_light((*v, 0.0))[:3]
     return np.array([
         [b * dy + c * dz, -b * dx, -c * dx, -d * dx],
         [-a * dy, a * dx + c * dz, -c * dy, -d * dy],
@@ -90,30 +59,22 @@ def slide_matrix(plane, direction) -> np.ndarray:
     ])
 
 
-def _projection(n, L) -> np.ndarray:
-    # (n.L) I - L n^T, the diagonal summed term by term as the slide writes it (so w = 0 gives P to the last bit)
-    m = -np.outer(L, n)
-    for i in range(4):
-        m[i, i] = sum(n[j] * L[j] for j in range(4) if j != i)
-    return m
-
-
 def raw_shadow_matrix(plane, light) -> np.ndarray:
     """(n.L) I - L n^T: the projection from any light, unscaled; its w can be negative (the slide's warning)."""
-    n, L = _plane(plane), _light(light)
+    n, L = T.check_plane(plane), T.check_light(light)
     _dot(n, L)
-    return _projection(n, L)
+    return T.planar_projection(n, L)
 
 
 def shadow_matrix(plane, light) -> np.ndarray:
     """The 4x4 shadow projection onto the plane (a, b, c, d) from the light (x, y, z, w), scaled so w > 0 on the lit side."""
-    n, L = _plane(plane), _light(light)
+    n, L = T.check_plane(plane), T.check_light(light)
     nl = _dot(n, L)
-    m = _projection(n, L)
+    m = T.planar_projection(n, L)
     return m if nl > 0 else -m
 
 
-def project(points, matrix) -> tuple[np.ndarray, np.ndarray]:
+def transform_with_w(points, matrix) -> tuple[np.ndarray, np.ndarray]:
     """(projected points (N, 3), their w (N,)): the points through a 4x4 matrix, divided by w."""
     p = np.asarray(points, np.float64).reshape(-1, 3)
     h = np.c_[p, np.ones(len(p))] @ np.asarray(matrix, np.float64).T
@@ -123,7 +84,7 @@ def project(points, matrix) -> tuple[np.ndarray, np.ndarray]:
 
 def ray_hits(points, plane, light) -> np.ndarray:
     """Where the light's ray through each point meets the plane: S + alpha*D solved for alpha (the reference)."""
-    n, L = _plane(plane), _light(light)
+    n, L = T.check_plane(plane), T.check_light(light)
     _dot(n, L)
     S = np.asarray(points, np.float64).reshape(-1, 3)
     D = np.broadcast_to(L[:3], S.shape) if L[3] == 0 else S - L[:3] / L[3]  # along the rays, away from the light
@@ -137,7 +98,7 @@ def ray_hits(points, plane, light) -> np.ndarray:
 
 def light_side(plane, light) -> int:
     """+1 if the light shines on the plane's front (the side its normal points to), -1 if from behind."""
-    n, L = _plane(plane), _light(light)
+    n, L = T.check_plane(plane), T.check_light(light)
     nl = _dot(n, L)
     if L[3] == 0:
         return 1 if nl < 0 else -1        # rays travelling against the normal come from the front
@@ -146,7 +107,7 @@ def light_side(plane, light) -> int:
 
 def lit(points, plane, light) -> np.ndarray:
     """True for points on the lit side, strictly between the light and the plane: those whose shadow w is > 0."""
-    _, w = project(points, shadow_matrix(plane, light))
+    _, w = transform_with_w(points, shadow_matrix(plane, light))
     return w > 0
 
 
@@ -208,7 +169,7 @@ NAIVE = ShadowSettings(fix_w=False, zfight="none", stencil_floor=False, stencil_
 def shadow_extra(plane, light, settings: ShadowSettings | None = None) -> np.ndarray:
     """The extra matrix of the shadow pass: the projection, raised along the normal when zfight = "raise"."""
     s = settings or ShadowSettings()
-    n = _plane(plane)
+    n = T.check_plane(plane)
     m = shadow_matrix(n, light) if s.fix_w else raw_shadow_matrix(n, light)
     if s.zfight == "raise" and s.lift:
         m = T.translate(s.lift * n[:3] / np.linalg.norm(n[:3])) @ m
@@ -257,12 +218,12 @@ def shadow_state(settings: ShadowSettings | None = None, base: scene.RenderState
 
 def _stencil_for(s: ShadowSettings, floor_ref: int):
     if s.stencil_floor and s.stencil_once:
-        return stencil.state("EQUAL", floor_ref, zpass="INCR")         # 1 -> 2: the pixel is now taken
+        return stencil_state.state("EQUAL", floor_ref, zpass="INCR")         # 1 -> 2: the pixel is now taken
     if s.stencil_floor:
-        return stencil.state("EQUAL", floor_ref, zpass="KEEP")
+        return stencil_state.state("EQUAL", floor_ref, zpass="KEEP")
     if s.stencil_once:
-        return stencil.state("GREATER", floor_ref + 1, zpass="REPLACE")  # any pixel below ref + 1, once
-    return stencil.disabled()
+        return stencil_state.state("GREATER", floor_ref + 1, zpass="REPLACE")  # any pixel below ref + 1, once
+    return stencil_state.disabled()
 
 
 def draw_shadows(renderer: scene.Renderer, objects, camera: scene.Camera, plane, light,
@@ -286,12 +247,12 @@ def draw_shadows(renderer: scene.Renderer, objects, camera: scene.Camera, plane,
 def draw_floor(renderer: scene.Renderer, floor: scene.Object, camera: scene.Camera, lights=(), *,
                base: scene.RenderState | None = None, ref: int = 1) -> None:
     """The floor, writing ref into the stencil where it is seen (glStencilFunc(GL_ALWAYS, 1), GL_REPLACE)."""
-    with stencil.state("ALWAYS", ref, zpass="REPLACE"):
+    with stencil_state.state("ALWAYS", ref, zpass="REPLACE"):
         renderer.draw([floor], camera, lights, state=base, label="floor -> stencil 1")
 
 
 def _as_light(light) -> scene.Light:
-    return light if isinstance(light, scene.Light) else scene.Light(tuple(_light(light)))
+    return light if isinstance(light, scene.Light) else scene.Light(tuple(T.check_light(light)))
 
 
 def draw_frame(renderer: scene.Renderer, floor: scene.Object, objects, camera: scene.Camera, light,
@@ -302,7 +263,7 @@ def draw_frame(renderer: scene.Renderer, floor: scene.Object, objects, camera: s
     s = settings or ShadowSettings()
     light = _as_light(light)
     lights = [light] if lights is None else list(lights)
-    plane = floor_plane(floor) if plane is None else _plane(plane)
+    plane = floor_plane(floor) if plane is None else T.check_plane(plane)
     renderer.clear(background, stencil=0)
     if draw_floor_pass:
         draw_floor(renderer, floor, camera, lights, base=base)
@@ -320,7 +281,7 @@ def render_frame(renderer, floor, objects, camera, light, settings=None, **kw) -
 
 def lighting_darkness(plane, light, ambient: float = 0.2) -> float:
     """The darkness that matches the lighting: the diffuse share ambient + cos lost where the light is blocked."""
-    n, L = _plane(plane), _light(light)
+    n, L = T.check_plane(plane), T.check_light(light)
     if L[3] != 0:
         raise ValueError("lighting_darkness needs a directional light (w = 0): a point light's angle varies")
     nn = n[:3] / np.linalg.norm(n[:3])
@@ -343,21 +304,9 @@ def world_triangles(objects) -> np.ndarray:
 def shadow_triangles(objects, extra) -> np.ndarray:
     """The objects' triangles through the shadow pass's extra matrix, (K, 3, 3); triangles with w <= 0 dropped."""
     tris = world_triangles(objects)
-    p, w = project(tris.reshape(-1, 3), extra)
+    p, w = transform_with_w(tris.reshape(-1, 3), extra)
     keep = np.all(w.reshape(-1, 3) > 0, axis=1)
     return p.reshape(-1, 3, 3)[keep]
-
-
-def to_screen(points, camera: scene.Camera, size) -> tuple[np.ndarray, np.ndarray]:
-    """(pixel coordinates (N, 2) top-down, x right and y down, clip-space w (N,)) of world points."""
-    w_px, h_px = int(size[0]), int(size[1])
-    m = camera.projection(w_px / h_px) @ camera.view()
-    p = np.asarray(points, np.float64).reshape(-1, 3)
-    c = np.c_[p, np.ones(len(p))] @ m.T
-    with np.errstate(divide="ignore", invalid="ignore"):
-        ndc = c[:, :2] / c[:, 3:4]
-    px = np.c_[(ndc[:, 0] + 1) * 0.5 * w_px, (1 - ndc[:, 1]) * 0.5 * h_px]
-    return px, c[:, 3]
 
 
 def rasterize(triangles, size, *, count: bool = False, cull_back: bool = False,
@@ -415,7 +364,7 @@ def rasterize(triangles, size, *, count: bool = False, cull_back: bool = False,
 def screen_triangles(triangles, camera: scene.Camera, size) -> np.ndarray:
     """World triangles (K, 3, 3) as top-down pixel triangles (K, 3, 2); those reaching behind the eye dropped."""
     t = np.asarray(triangles, np.float64).reshape(-1, 3, 3)
-    px, w = to_screen(t.reshape(-1, 3), camera, size)
+    px, w = T.to_screen(t.reshape(-1, 3), camera, size)
     keep = np.all(w.reshape(-1, 3) > camera.near * 1e-3, axis=1)
     return px.reshape(-1, 3, 2)[keep]
 
@@ -435,9 +384,7 @@ def predict_coverage(objects, camera: scene.Camera, size) -> np.ndarray:
 
 def darkened(frame, reference, threshold: int = 8) -> np.ndarray:
     """Pixels of frame darker than reference by more than threshold (out of 255) in any channel: shadow pixels."""
-    f = np.asarray(frame, np.int16)[..., :3]
-    r = np.asarray(reference, np.int16)[..., :3]
-    return np.any(r - f > threshold, axis=-1)
+    return images.diff(frame, reference, darker=True) > threshold
 
 
 def iou(a, b) -> float:

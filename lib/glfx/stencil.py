@@ -1,401 +1,31 @@
-"""The stencil buffer: glEnable(GL_STENCIL_TEST), glStencilFunc, glStencilOp, glStencilMask, glClearStencil.
+"""Chapter 05, the stencil buffer: the slides' five-step scenario and the stencil explorer.
 
-moderngl has no stencil API, so this module sets the state through PyOpenGL on moderngl's context.
-``state(...)`` is a context manager: it applies a stencil configuration and, on exit, restores exactly what
-it found, so a pass cannot leak its stencil settings into the next one.
-
-The slides' two settings also exist as a numpy reference: ``stencil_test(func, ref, mask, value)`` and
-``stencil_op(op, value, ref, bits=8, writemask=0xFF)``; ``simulate`` predicts a whole draw from coverage masks
-and depth results. ``stencil_image`` shows the buffer as a picture; ``Scenario`` runs the slides' five steps
-(floor, reflections, floor, shadows, objects) and ``Explorer`` is chapter 05's interactive figure.
+The stencil state itself (``state``, ``Face``, ``apply``, ``stencil_test``, ``stencil_op``, ``simulate`` ...) lives
+in ``glfx.stencil_state``, which the other chapters import; its names stay importable from here
+(``glfx.stencil.stencil_test``, ``glfx.stencil.stencil_op``, ``glfx.stencil.state`` are the pinned API).
+The buffers as pictures (``stencil_image``, ``depth_image``, ``show_buffers`` ...) live in ``glfx.images``.
+``Scenario`` runs the slides' five steps (floor, reflections, floor, shadows, objects) and ``Explorer`` is
+chapter 05's interactive figure.
 """
 from __future__ import annotations
 
-from contextlib import contextmanager
-from dataclasses import dataclass
-
 import numpy as np
 
-from . import enums, rawgl
-
-BITS = 8  # the depth-stencil attachment of glfx.target is DEPTH24_STENCIL8
-FACES = ("FRONT_AND_BACK", "FRONT", "BACK")
-
-
-def _check_int(name, v, lo, hi):
-    if isinstance(v, bool) or not float(v).is_integer():
-        raise ValueError(f"stencil {name} must be an integer in [{lo}, {hi}], got {v!r}")
-    v = int(v)
-    if not lo <= v <= hi:
-        raise ValueError(f"stencil {name} must be in [{lo}, {hi}] for an {BITS}-bit stencil buffer, got {v}")
-    return v
-
-
-@dataclass(frozen=True)
-class Face:
-    """The stencil state of one face: glStencilFuncSeparate, glStencilOpSeparate, glStencilMaskSeparate."""
-
-    func: str = "ALWAYS"
-    ref: int = 0
-    mask: int = 0xFF
-    fail: str = "KEEP"
-    zfail: str = "KEEP"
-    zpass: str = "KEEP"
-    writemask: int = 0xFF
-
-    def __post_init__(self):
-        object.__setattr__(self, "func", enums.canonical("compare function", self.func))
-        for op in ("fail", "zfail", "zpass"):
-            object.__setattr__(self, op, enums.canonical("stencil operation", getattr(self, op)))
-        top = (1 << BITS) - 1
-        object.__setattr__(self, "ref", _check_int("reference", self.ref, 0, top))
-        object.__setattr__(self, "mask", _check_int("mask", self.mask, 0, 0xFFFFFFFF) & 0xFFFFFFFF)
-        object.__setattr__(self, "writemask", _check_int("write mask", self.writemask, 0, 0xFFFFFFFF) & 0xFFFFFFFF)
-
-
-_INT = None
-
-
-def _get_int(gl, e) -> int:
-    """glGetIntegerv through PyOpenGL's raw binding (no wrapper: state() is called several times a frame)."""
-    global _INT
-    if _INT is None:
-        import ctypes
-
-        from OpenGL.raw.GL.VERSION.GL_1_0 import glGetIntegerv as raw
-
-        _INT = (raw, (ctypes.c_int * 16)())
-    raw, buf = _INT
-    raw(e, buf)
-    return int(buf[0])
-
-
-def _read_face(gl, back: bool) -> Face:
-    g = lambda e: _get_int(gl, e)  # noqa: E731
-    pre = "GL_STENCIL_BACK_" if back else "GL_STENCIL_"
-    get = lambda name: g(getattr(gl, pre + name))  # noqa: E731
-    names = {v: k for k, v in enums.COMPARE_FUNCS.items()}
-    ops = {v: k for k, v in enums.STENCIL_OPS.items()}
-    face = Face(
-        func=names[get("FUNC")], ref=min(get("REF"), (1 << BITS) - 1), mask=get("VALUE_MASK") & 0xFFFFFFFF,
-        fail=ops[get("FAIL")], zfail=ops[get("PASS_DEPTH_FAIL")], zpass=ops[get("PASS_DEPTH_PASS")],
-        writemask=get("WRITEMASK") & 0xFFFFFFFF,
-    )
-    return face
-
-
-def current() -> dict:
-    """The stencil state OpenGL holds now: enabled, front and back faces, clear value."""
-    gl = rawgl.GL()
-    return {
-        "enabled": bool(gl.glIsEnabled(gl.GL_STENCIL_TEST)),
-        "front": _read_face(gl, back=False),
-        "back": _read_face(gl, back=True),
-        "clear": _get_int(gl, gl.GL_STENCIL_CLEAR_VALUE),
-    }
-
-
-def _apply_face(gl, side, f: Face) -> None:
-    gl.glStencilFuncSeparate(side, enums.value("compare function", f.func), f.ref, f.mask)
-    gl.glStencilOpSeparate(side, enums.value("stencil operation", f.fail),
-                           enums.value("stencil operation", f.zfail), enums.value("stencil operation", f.zpass))
-    gl.glStencilMaskSeparate(side, f.writemask)
-
-
-def apply(enabled: bool, front: Face, back: Face | None = None, clear: int | None = None) -> None:
-    """Set the whole stencil state: on/off, front face, back face (default: as front), clear value."""
-    gl = rawgl.GL()
-    (gl.glEnable if enabled else gl.glDisable)(gl.GL_STENCIL_TEST)
-    _apply_face(gl, gl.GL_FRONT, front)
-    _apply_face(gl, gl.GL_BACK, back or front)
-    if clear is not None:
-        gl.glClearStencil(_check_int("clear value", clear, 0, (1 << BITS) - 1))
-
-
-@contextmanager
-def state(func="ALWAYS", ref=0, mask=0xFF, fail="KEEP", zfail="KEEP", zpass="KEEP", *, writemask=0xFF,
-          enabled: bool = True, back: Face | None = None):
-    """with stencil.state("EQUAL", 1, zpass="KEEP"): draw ...  -- glStencilFunc + glStencilOp, restored on exit."""
-    front = Face(func, ref, mask, fail, zfail, zpass, writemask)
-    saved = current()
-    apply(enabled, front, back)
-    try:
-        yield front
-    finally:
-        apply(saved["enabled"], saved["front"], saved["back"], saved["clear"])
-
-
-def disabled():
-    """with stencil.disabled(): draw ...  -- glDisable(GL_STENCIL_TEST) for the block."""
-    return state(enabled=False)
-
-
-def clear(target, value: int = 0) -> None:
-    """glClearStencil(value); glClear(GL_STENCIL_BUFFER_BIT) on a Target."""
-    target.clear_stencil(_check_int("clear value", value, 0, (1 << BITS) - 1))
-
-
-# ---------------------------------------------------------------------------------------------------------------
-# The slide's two functions as a numpy reference: the stencil test and the stencil operation
-# ---------------------------------------------------------------------------------------------------------------
-FUNCTIONS = ("NEVER", "LESS", "LEQUAL", "GREATER", "GEQUAL", "EQUAL", "NOTEQUAL", "ALWAYS")
-OPERATIONS = ("KEEP", "ZERO", "REPLACE", "INCR", "DECR", "INVERT", "INCR_WRAP", "DECR_WRAP")
-MAX_BITS = 32
-
-_COMPARE = {
-    "NEVER": lambda r, v: np.zeros(np.broadcast(r, v).shape, bool),
-    "LESS": np.less, "LEQUAL": np.less_equal, "GREATER": np.greater, "GEQUAL": np.greater_equal,
-    "EQUAL": np.equal, "NOTEQUAL": np.not_equal,
-    "ALWAYS": lambda r, v: np.ones(np.broadcast(r, v).shape, bool),
-}
-
-
-class _AllBits(int):
-    """The default write mask: every bit of the buffer (0xFF for the 8-bit buffer; all ones as in OpenGL)."""
-
-    def __repr__(self):
-        return "0xFF"
-
-
-ALL_BITS = _AllBits(0xFF)
-
-
-def _check_bits(bits) -> int:
-    if isinstance(bits, bool) or not isinstance(bits, (int, np.integer)) or not 1 <= int(bits) <= MAX_BITS:
-        raise ValueError(f"stencil bits must be an integer from 1 to {MAX_BITS}, got {bits!r}")
-    return int(bits)
-
-
-def _ints(name, v, lo, hi, bits=None) -> np.ndarray:
-    """v as an int64 array, refused unless every element is an integer in [lo, hi]."""
-    a = np.asarray(v)
-    if a.dtype == bool or a.dtype.kind not in "iuf":
-        raise ValueError(f"stencil {name} must be integers in [{lo}, {hi}], got {v!r}")
-    if a.dtype.kind == "f" and (not np.all(np.isfinite(a)) or not np.all(a == np.floor(a))):
-        raise ValueError(f"stencil {name} must be whole numbers in [{lo}, {hi}], got {v!r}")
-    if a.size and (np.min(a) < lo or np.max(a) > hi):
-        where = f" for a stencil buffer of {bits} bits" if bits else ""
-        bad = a[(a < lo) | (a > hi)].reshape(-1)[0]
-        raise ValueError(f"stencil {name} must be in [{lo}, {hi}]{where}, got {bad!r}")
-    return a.astype(np.int64)
-
-
-def _dtype(bits: int):
-    return np.uint8 if bits <= 8 else np.uint16 if bits <= 16 else np.uint32
-
-
-def stencil_test(func, ref, mask, value, *, bits: int = BITS) -> np.ndarray:
-    """glStencilFunc(func, ref, mask): does (ref & mask) func (value & mask) pass? A bool array per value."""
-    func = enums.canonical("compare function", func)
-    bits = _check_bits(bits)
-    top = (1 << bits) - 1
-    r = _ints("reference", ref, 0, top, bits)
-    m = _ints("mask", mask, 0, 0xFFFFFFFF)
-    v = _ints("value", value, 0, top, bits)
-    return np.asarray(_COMPARE[func](r & m, v & m), dtype=bool)
-
-
-def stencil_op(op, value, ref, *, bits: int = BITS, writemask=ALL_BITS) -> np.ndarray:
-    """glStencilOp's action on a stencil value, through glStencilMask: (old & ~writemask) | (result & writemask).
-
-    INCR/DECR saturate at 0 and 2**bits - 1, the _WRAP forms wrap around, INVERT flips every bit. The default
-    write mask is every bit of the buffer (0xFF for the 8-bit buffer, as OpenGL's all-ones default); an explicit
-    writemask is used as given. The result has the smallest unsigned dtype holding `bits` bits.
-    """
-    op = enums.canonical("stencil operation", op)
-    bits = _check_bits(bits)
-    top = (1 << bits) - 1
-    v = _ints("value", value, 0, top, bits)
-    r = _ints("reference", ref, 0, top, bits)
-    wm = top if writemask is ALL_BITS else _ints("write mask", writemask, 0, 0xFFFFFFFF)
-    if op == "KEEP":
-        res = v
-    elif op == "ZERO":
-        res = np.zeros_like(v)
-    elif op == "REPLACE":
-        res = np.broadcast_to(r, np.broadcast(v, r).shape)
-    elif op == "INCR":
-        res = np.minimum(v + 1, top)
-    elif op == "DECR":
-        res = np.maximum(v - 1, 0)
-    elif op == "INVERT":
-        res = ~v & top
-    elif op == "INCR_WRAP":
-        res = (v + 1) & top
-    else:  # DECR_WRAP
-        res = (v - 1) & top
-    new = ((v & ~wm) | (res & wm)) & top
-    return np.asarray(new, dtype=_dtype(bits))
-
-
-def simulate(stencil, coverage, front: Face, *, depth_pass=True, back: Face | None = None, front_facing=True,
-             enabled: bool = True) -> tuple[np.ndarray, np.ndarray]:
-    """One draw predicted in numpy: (stencil buffer after it, pixels whose colour is written).
-
-    stencil: the buffer before (H, W); coverage: bool (H, W), the pixels the primitive covers; depth_pass:
-    the depth test's verdict (bool or (H, W)); front_facing: bool or (H, W), which Face applies. For
-    overlapping primitives of one draw, call once per layer in drawing order.
-    """
-    s = _ints("buffer", stencil, 0, (1 << BITS) - 1, BITS)
-    cov = np.asarray(coverage, bool)
-    dp = np.broadcast_to(np.asarray(depth_pass, bool), cov.shape)
-    if not enabled:  # no test, no update
-        return s.astype(np.uint8), cov & dp
-    ff = np.broadcast_to(np.asarray(front_facing, bool), cov.shape)
-    back = back or front
-    out = s.copy()
-    drawn = np.zeros(cov.shape, bool)
-    for face, sel in ((front, ff), (back, ~ff)):
-        passed = stencil_test(face.func, face.ref, face.mask, s)
-        new = s.copy()
-        for op, where in ((face.fail, ~passed), (face.zfail, passed & ~dp), (face.zpass, passed & dp)):
-            new = np.where(where, stencil_op(op, s, face.ref, writemask=face.writemask), new)
-        here = cov & sel
-        out = np.where(here, new, out)
-        drawn |= here & passed & dp
-    return out.astype(np.uint8), drawn
-
-
-# ---------------------------------------------------------------------------------------------------------------
-# The GL side: bit count, two-sided state
-# ---------------------------------------------------------------------------------------------------------------
-def stencil_bits(target=None) -> int:
-    """How many stencil bits the framebuffer has (what GLX_STENCIL_SIZE / GLUT_STENCIL asked for)."""
-    gl = rawgl.GL()
-    if target is not None:
-        target.use()
-    return int(gl.glGetFramebufferAttachmentParameteriv(gl.GL_FRAMEBUFFER, gl.GL_DEPTH_STENCIL_ATTACHMENT,
-                                                        gl.GL_FRAMEBUFFER_ATTACHMENT_STENCIL_SIZE))
-
-
-@contextmanager
-def two_sided(front: Face, back: Face, *, enabled: bool = True):
-    """with stencil.two_sided(Face(...), Face(...)): separate state for front and back faces, restored on exit."""
-    if not isinstance(front, Face) or not isinstance(back, Face):
-        raise ValueError("two_sided needs two stencil.Face objects (front, back)")
-    saved = current()
-    apply(enabled, front, back)
-    try:
-        yield front, back
-    finally:
-        apply(saved["enabled"], saved["front"], saved["back"], saved["clear"])
-
-
-# ---------------------------------------------------------------------------------------------------------------
-# The stencil buffer as an image
-# ---------------------------------------------------------------------------------------------------------------
-EMPTY_RGB = (38, 38, 46)  # value 0: "nothing written here"
-
-
-_PALETTES: dict = {}
-
-
-def palette(vmax: int, cmap: str = "viridis") -> np.ndarray:
-    """(vmax + 1, 4) uint8 colours: 0 a dark grey, 1 .. vmax along a matplotlib colour map."""
-    vmax = int(_ints("vmax", vmax, 1, 0xFFFFFFFF)[()])
-    key = (vmax, cmap)
-    if key not in _PALETTES:
-        from matplotlib import colormaps
-
-        try:
-            cm = colormaps[cmap]
-        except KeyError:
-            raise ValueError(f"unknown colour map {cmap!r}; try viridis, magma, plasma, turbo") from None
-        t = np.linspace(0.25, 1.0, vmax) if vmax > 1 else np.array([1.0])
-        rgba = np.vstack([[*(np.array(EMPTY_RGB) / 255), 1.0], cm(t)])
-        if len(_PALETTES) > 64:
-            _PALETTES.clear()
-        _PALETTES[key] = (rgba * 255).round().astype(np.uint8)
-    return _PALETTES[key].copy()
-
-
-def stencil_image(values, *, vmax: int | None = None, cmap: str = "viridis") -> np.ndarray:
-    """The stencil buffer (H, W) as an (H, W, 4) uint8 image: one colour per integer, 0 dark, vmax brightest."""
-    v = np.asarray(values)
-    if v.ndim != 2:
-        raise ValueError(f"a stencil buffer is a 2-D array (H, W), got shape {v.shape}")
-    if v.dtype != np.uint8:
-        v = _ints("buffer", v, 0, 0xFFFFFFFF)
-    if vmax is None:
-        vmax = max(int(v.max(initial=0)), 1)
-    pal = palette(vmax, cmap)
-    if v.dtype == np.uint8:  # a 256-entry table looked up as one 32-bit word a pixel
-        table = np.empty((256, 4), np.uint8)
-        table[: vmax + 1] = pal[:256]
-        table[vmax + 1:] = pal[-1]
-        return np.ascontiguousarray(table).view(np.uint32).reshape(256)[v].view(np.uint8).reshape(*v.shape, 4)
-    return pal[np.minimum(v, vmax)]
-
-
-def stencil_legend(ax, vmax: int, *, cmap: str = "viridis", label: str = "stencil value", ticks=None):
-    """A matplotlib colour bar beside ax with one step per stencil value 0 .. vmax (matches stencil_image)."""
-    import matplotlib.pyplot as plt
-    from matplotlib.colors import BoundaryNorm, ListedColormap
-
-    pal = palette(vmax, cmap) / 255
-    norm = BoundaryNorm(np.arange(-0.5, vmax + 1.5), vmax + 1)
-    sm = plt.cm.ScalarMappable(norm=norm, cmap=ListedColormap(pal))
-    if ticks is None:
-        ticks = range(vmax + 1) if vmax <= 16 else np.linspace(0, vmax, 9).round().astype(int)
-    bar = ax.figure.colorbar(sm, ax=ax, ticks=list(ticks), fraction=0.046, pad=0.04)
-    bar.set_label(label)
-    return bar
-
-
-def depth_image(depth) -> np.ndarray:
-    """The depth buffer (H, W) in [0, 1] as an (H, W, 4) grey image: near bright, far dark, cleared (1.0) black."""
-    d = np.asarray(depth, np.float64)
-    if d.ndim != 2:
-        raise ValueError(f"a depth buffer is a 2-D array (H, W), got shape {d.shape}")
-    drawn = d < 1.0
-    g = np.zeros(d.shape)
-    if drawn.any():
-        lo, hi = d[drawn].min(), d[drawn].max()
-        g[drawn] = 1.0 - 0.8 * (d[drawn] - lo) / max(hi - lo, 1e-12)
-    g8 = (g * 255).round().astype(np.uint8)
-    return np.dstack([g8, g8, g8, np.full(d.shape, 255, np.uint8)])
-
-
-def side_by_side(*images, gap: int = 4) -> np.ndarray:
-    """Images of one height joined left to right with a gap, as one (H, W, 4) uint8 frame."""
-    h = images[0].shape[0]
-    if any(im.shape[0] != h for im in images):
-        raise ValueError(f"side_by_side needs images of one height, got {[im.shape for im in images]}")
-    sep = np.full((h, gap, 4), 255, np.uint8)
-    parts = []
-    for i, im in enumerate(images):
-        parts += ([sep] if i else []) + [np.asarray(im, np.uint8)]
-    return np.hstack(parts)
+from . import meshes, scene as S, transforms as T, viewer as V  # S: the classes take a scene= argument
+from .images import depth_image, side_by_side, stencil_image
+from .stencil_state import (ALL_BITS, BITS, FACES, FUNCTIONS, MAX_BITS, OPERATIONS, Face, _check_int, apply, clear,
+                            current, disabled, simulate, state, stencil_bits, stencil_op, stencil_test, two_sided)
+
+__all__ = ["ALL_BITS", "BITS", "FACES", "FUNCTIONS", "MAX_BITS", "OPERATIONS", "Face", "apply", "clear", "current",
+           "disabled", "simulate", "state", "stencil_bits", "stencil_op", "stencil_test", "two_sided",
+           "snapshot", "screen_rect", "rect_coverage", "mirror_y", "planar_shadow_y", "chapter_scene", "STEPS",
+           "Scenario", "binoculars", "PATTERNS", "Explorer"]
 
 
 def snapshot(renderer) -> dict:
     """The three buffers now: colour (H, W, 4), depth (H, W) and stencil (H, W)."""
     t = renderer.target
     return {"color": t.read(), "depth": t.read_depth(), "stencil": t.read_stencil()}
-
-
-def show_buffers(color, depth, stencil, *, title: str | None = None, vmax: int | None = None, axes=None):
-    """Colour, depth and stencil buffers side by side with matplotlib (the stencil with its legend)."""
-    import matplotlib.pyplot as plt
-
-    if axes is None:
-        fig, axes = plt.subplots(1, 3, figsize=(12, 3.6))
-    else:
-        fig = axes[0].figure
-    s = np.asarray(stencil)
-    vmax = vmax or max(int(s.max(initial=0)), 1)
-    shown = np.array(color, np.uint8, copy=True)
-    shown[..., 3] = 255  # the screen shows colour, not the buffer's alpha
-    for ax, img, name in zip(axes, (shown, depth_image(depth), stencil_image(s, vmax=vmax)),
-                             ("colour", "depth", "stencil")):
-        ax.imshow(img)
-        ax.set_title(name)
-        ax.set_xticks([])
-        ax.set_yticks([])
-    stencil_legend(axes[2], vmax)
-    if title:
-        fig.suptitle(title)
-    return fig
 
 
 # ---------------------------------------------------------------------------------------------------------------
@@ -409,8 +39,6 @@ def screen_rect(x0, y0, x1, y1, size, camera, *, z: float = 0.0, back_facing: bo
     advance: with edges on pixel boundaries, a pixel is covered when its centre is inside the rectangle.
     back_facing mirrors the quad so it is wound clockwise on screen (the back face).
     """
-    from . import meshes, scene as S, transforms as T
-
     w, h = size
     if not (0 <= x0 < x1 <= w and 0 <= y0 < y1 <= h):
         raise ValueError(f"rectangle ({x0}, {y0}, {x1}, {y1}) must lie inside the {w}x{h} window, x0 < x1, y0 < y1")
@@ -441,26 +69,19 @@ def rect_coverage(x0, y0, x1, y1, size) -> np.ndarray:
 
 def mirror_y():
     """The slides' horizontal mirror glScalef(1, -1, 1) (a reflection in the floor y = 0)."""
-    from . import transforms as T
-
-    return T.scale(1.0, -1.0, 1.0)
+    return T.mirror((0.0, 1.0, 0.0, 0.0))
 
 
 def planar_shadow_y(direction, y: float = 0.0):
     """Squash points onto the plane y = const along parallel light rays travelling along direction."""
-    dx, dy, dz = np.asarray(direction, np.float64).reshape(3)
-    if dy >= 0:
+    d = T.vector(direction, "light direction", 3)
+    if d[1] >= 0:
         raise ValueError(f"the light's rays must travel downwards (negative y) to cast onto the floor, got {direction}")
-    return np.array([[1.0, -dx / dy, 0.0, dx / dy * y],
-                     [0.0, 0.0, 0.0, y],
-                     [0.0, -dz / dy, 1.0, dz / dy * y],
-                     [0.0, 0.0, 0.0, 1.0]])
+    return T.planar_projection((0.0, 1.0, 0.0, -float(y)), (*d, 0.0)) / d[1]  # scaled so that w = 1
 
 
 def chapter_scene(floor_size: float = 3.0):
     """The demo scene on a smaller floor (so reflections and shadows would spill), lighter meshes, a closer camera."""
-    from . import meshes, scene as S
-
     sc = S.demo_scene(floor_size=floor_size)
     lighter = {"sphere": meshes.sphere(0.5, 24, 48), "torus": meshes.torus(0.45, 0.16, 48, 24)}
     for obj in sc.objects:
@@ -484,8 +105,6 @@ class Scenario:
     BACKGROUND = (0.10, 0.10, 0.13, 1.0)
 
     def __init__(self, size=(512, 512), scene=None, renderer=None):
-        from . import scene as S
-
         self.S = S
         self.renderer = renderer or S.Renderer(size)
         self.scene = scene or chapter_scene()
@@ -585,8 +204,6 @@ class Scenario:
 
     def controls(self) -> list:
         """The figure's controls: the step, and one switch per precaution."""
-        from . import viewer as V
-
         return [V.int_slider("step", 1, 5, 5, label="step (colour | stencil over depth)"),
                 V.toggle("use_stencil", True, "stencil test in steps 2 and 4"),
                 V.toggle("color_mask", True, "colour mask in step 1 (glDrawBuffer(GL_NONE))"),
@@ -614,8 +231,6 @@ class Explorer:
     BACKGROUND = (0.10, 0.10, 0.13, 1.0)
 
     def __init__(self, size=(512, 512), renderer=None, scene=None):
-        from . import scene as S
-
         self.S = S
         self.renderer = renderer or S.Renderer(size)
         self.scene = scene or chapter_scene()
@@ -688,8 +303,6 @@ class Explorer:
 
     def controls(self) -> list:
         """The figure's controls: glStencilFunc's three arguments, glStencilOp's three, glStencilMask, the pattern."""
-        from . import viewer as V
-
         return [V.choice("func", FUNCTIONS, "EQUAL"), V.int_slider("ref", 0, 255, 1), V.int_slider("mask", 0, 255, 255),
                 V.choice("fail", OPERATIONS, "KEEP"), V.choice("zfail", OPERATIONS, "KEEP"),
                 V.choice("zpass", OPERATIONS, "KEEP"), V.int_slider("writemask", 0, 255, 255),

@@ -1,0 +1,275 @@
+"""Pictures: the buffers as images, frame differences, heat maps, rows of panels, and the notebooks' show().
+
+Everything here takes and returns top-down uint8 images (H, W, 4) except ``diff`` (numbers per pixel) and the
+matplotlib helpers (``show_buffers``, ``stencil_legend``, ``panels``, ``show``), which draw figures.
+No GL: pictures of what ``Target.read()``, ``read_depth()`` and ``read_stencil()`` returned.
+"""
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+
+from .stencil_state import _ints
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# Buffers as pictures: stencil values, depth
+# ---------------------------------------------------------------------------------------------------------------
+EMPTY_RGB = (38, 38, 46)  # value 0: "nothing written here"
+
+
+_PALETTES: dict = {}
+
+
+def palette(vmax: int, cmap: str = "viridis") -> np.ndarray:
+    """(vmax + 1, 4) uint8 colours: 0 a dark grey, 1 .. vmax along a matplotlib colour map."""
+    vmax = int(_ints("vmax", vmax, 1, 0xFFFFFFFF)[()])
+    key = (vmax, cmap)
+    if key not in _PALETTES:
+        from matplotlib import colormaps
+
+        try:
+            cm = colormaps[cmap]
+        except KeyError:
+            raise ValueError(f"unknown colour map {cmap!r}; try viridis, magma, plasma, turbo") from None
+        t = np.linspace(0.25, 1.0, vmax) if vmax > 1 else np.array([1.0])
+        rgba = np.vstack([[*(np.array(EMPTY_RGB) / 255), 1.0], cm(t)])
+        if len(_PALETTES) > 64:
+            _PALETTES.clear()
+        _PALETTES[key] = (rgba * 255).round().astype(np.uint8)
+    return _PALETTES[key].copy()
+
+
+def stencil_image(values, *, vmax: int | None = None, cmap: str = "viridis") -> np.ndarray:
+    """The stencil buffer (H, W) as an (H, W, 4) uint8 image: one colour per integer, 0 dark, vmax brightest."""
+    v = np.asarray(values)
+    if v.ndim != 2:
+        raise ValueError(f"a stencil buffer is a 2-D array (H, W), got shape {v.shape}")
+    if v.dtype != np.uint8:
+        v = _ints("buffer", v, 0, 0xFFFFFFFF)
+    if vmax is None:
+        vmax = max(int(v.max(initial=0)), 1)
+    pal = palette(vmax, cmap)
+    if v.dtype == np.uint8:  # a 256-entry table looked up as one 32-bit word a pixel
+        table = np.empty((256, 4), np.uint8)
+        table[: vmax + 1] = pal[:256]
+        table[vmax + 1:] = pal[-1]
+        return np.ascontiguousarray(table).view(np.uint32).reshape(256)[v].view(np.uint8).reshape(*v.shape, 4)
+    return pal[np.minimum(v, vmax)]
+
+
+def stencil_legend(ax, vmax: int, *, cmap: str = "viridis", label: str = "stencil value", ticks=None):
+    """A matplotlib colour bar beside ax with one step per stencil value 0 .. vmax (matches stencil_image)."""
+    import matplotlib.pyplot as plt
+    from matplotlib.colors import BoundaryNorm, ListedColormap
+
+    pal = palette(vmax, cmap) / 255
+    norm = BoundaryNorm(np.arange(-0.5, vmax + 1.5), vmax + 1)
+    sm = plt.cm.ScalarMappable(norm=norm, cmap=ListedColormap(pal))
+    if ticks is None:
+        ticks = range(vmax + 1) if vmax <= 16 else np.linspace(0, vmax, 9).round().astype(int)
+    bar = ax.figure.colorbar(sm, ax=ax, ticks=list(ticks), fraction=0.046, pad=0.04)
+    bar.set_label(label)
+    return bar
+
+
+def depth_image(depth) -> np.ndarray:
+    """The depth buffer (H, W) in [0, 1] as an (H, W, 4) grey image: near bright, far dark, cleared (1.0) black."""
+    d = np.asarray(depth, np.float64)
+    if d.ndim != 2:
+        raise ValueError(f"a depth buffer is a 2-D array (H, W), got shape {d.shape}")
+    drawn = d < 1.0
+    g = np.zeros(d.shape)
+    if drawn.any():
+        lo, hi = d[drawn].min(), d[drawn].max()
+        g[drawn] = 1.0 - 0.8 * (d[drawn] - lo) / max(hi - lo, 1e-12)
+    g8 = (g * 255).round().astype(np.uint8)
+    return np.dstack([g8, g8, g8, np.full(d.shape, 255, np.uint8)])
+
+
+def side_by_side(*images, gap: int = 4) -> np.ndarray:
+    """Images of one height joined left to right with a gap, as one (H, W, 4) uint8 frame."""
+    h = images[0].shape[0]
+    if any(im.shape[0] != h for im in images):
+        raise ValueError(f"side_by_side needs images of one height, got {[im.shape for im in images]}")
+    sep = np.full((h, gap, 4), 255, np.uint8)
+    parts = []
+    for i, im in enumerate(images):
+        parts += ([sep] if i else []) + [np.asarray(im, np.uint8)]
+    return np.hstack(parts)
+
+
+def show_buffers(color, depth, stencil, *, title: str | None = None, vmax: int | None = None, axes=None):
+    """Colour, depth and stencil buffers side by side with matplotlib (the stencil with its legend)."""
+    import matplotlib.pyplot as plt
+
+    if axes is None:
+        fig, axes = plt.subplots(1, 3, figsize=(12, 3.6))
+    else:
+        fig = axes[0].figure
+    s = np.asarray(stencil)
+    vmax = vmax or max(int(s.max(initial=0)), 1)
+    shown = np.array(color, np.uint8, copy=True)
+    shown[..., 3] = 255  # the screen shows colour, not the buffer's alpha
+    for ax, img, name in zip(axes, (shown, depth_image(depth), stencil_image(s, vmax=vmax)),
+                             ("colour", "depth", "stencil")):
+        ax.imshow(img)
+        ax.set_title(name)
+        ax.set_xticks([])
+        ax.set_yticks([])
+    stencil_legend(axes[2], vmax)
+    if title:
+        fig.suptitle(title)
+    return fig
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# Frame differences and heat maps
+# ---------------------------------------------------------------------------------------------------------------
+def diff(a, b, *, darker: bool = False) -> np.ndarray:
+    """Per-pixel colour difference in 1/255 steps, the largest over R, G, B: |a - b|, or with darker=True, b - a.
+
+    uint8 frames are compared exactly (integers); float images (in [0, 1]) are scaled by 255 first. darker=True
+    measures how much darker a is than b (a shadow over its unshadowed reference).
+    """
+    a, b = np.asarray(a), np.asarray(b)
+    if a.shape[:-1] != b.shape[:-1] or a.shape[-1] < 3 or b.shape[-1] < 3:
+        raise ValueError(f"frames must be (H, W, 3 or 4) of one size, got {a.shape} and {b.shape}")
+    if a.dtype.kind in "iu" and b.dtype.kind in "iu":
+        d = b[..., :3].astype(np.int16) - a[..., :3].astype(np.int16)
+    else:
+        fa = a / 255.0 if a.dtype == np.uint8 else a.astype(np.float64)
+        fb = b / 255.0 if b.dtype == np.uint8 else b.astype(np.float64)
+        d = (fb[..., :3] - fa[..., :3]) * 255.0
+    return (d if darker else np.abs(d)).max(axis=-1).astype(np.float64)
+
+
+def _fire(t) -> np.ndarray:
+    """black 0, through red and yellow, to white at 1 (floats in, RGB floats out)."""
+    return np.stack([np.clip(3 * t, 0, 1), np.clip(3 * t - 1, 0, 1), np.clip(3 * t - 2, 0, 1)], axis=-1)
+
+
+_LUTS: dict[str, np.ndarray] = {}
+NAN_RGBA = (60, 60, 64, 255)  # where a heat map has no value (NaN): nothing was drawn there
+
+
+def _lut(cmap: str) -> np.ndarray:
+    lut = _LUTS.get(cmap)
+    if lut is None:
+        from matplotlib import colormaps
+
+        try:
+            cm = colormaps[cmap]
+        except KeyError:
+            raise ValueError(f"unknown colour map {cmap!r}; try fire, magma, viridis, inferno, turbo") from None
+        lut = _LUTS[cmap] = (cm(np.linspace(0, 1, 256)) * 255).round().astype(np.uint8)
+    return lut
+
+
+def heat(values, vmax=64.0, *, cmap: str = "fire", legend: bool = False, label: str = "") -> np.ndarray:
+    """Values in [0, vmax] as an RGBA uint8 heat map; "fire" (black, red, yellow, white) or a matplotlib map.
+
+    With a matplotlib map, NaN pixels are grey and legend=True adds a colour-bar strip on the right.
+    """
+    vmax = float(vmax)
+    if not (np.isfinite(vmax) and vmax > 0):
+        raise ValueError(f"vmax must be a positive number, got {vmax!r}")
+    v = np.asarray(values, np.float64)
+    if cmap == "fire":
+        t = np.clip(v / vmax, 0, 1)
+        rgb = np.concatenate([_fire(t), np.ones_like(t)[..., None]], axis=-1)
+        img = (np.round(np.clip(rgb, 0, 1) * 255.0) / 255.0 * 255.0).round().astype(np.uint8)
+    else:
+        lut = _lut(cmap)
+        idx = np.nan_to_num(v * (255.0 / vmax), nan=0.0, posinf=255.0, neginf=0.0)
+        np.clip(idx, 0, 255, out=idx)
+        img = np.take(lut, idx.astype(np.uint8), axis=0)
+        img[~np.isfinite(v)] = NAN_RGBA
+    if not legend:
+        return img
+    return np.concatenate([img, _legend(img.shape[0], vmax, cmap, label)], axis=1)
+
+
+def font():
+    """The monospaced font drawn into pictures (DejaVu Sans Mono 12 from matplotlib, or PIL's default)."""
+    return _font()
+
+
+@functools.lru_cache(maxsize=1)
+def _font():
+    from matplotlib import font_manager
+    from PIL import ImageFont
+
+    try:
+        return ImageFont.truetype(font_manager.findfont("DejaVu Sans Mono"), 12)
+    except OSError:
+        return ImageFont.load_default()
+
+
+@functools.lru_cache(maxsize=64)
+def _legend(h, vmax, cmap, label) -> np.ndarray:
+    """The colour bar strip of heat() (kept: a slider that moves something else redraws the same one)."""
+    from PIL import Image, ImageDraw
+
+    lut = _lut(cmap) if cmap != "fire" else (np.c_[_fire(np.linspace(0, 1, 256)), np.ones(256)] * 255).round().astype(np.uint8)
+    bar = np.full((h, 110, 4), 255, np.uint8)
+    ramp = lut[np.linspace(255, 0, h - 40).astype(np.intp)]
+    bar[20:h - 20, 8:30] = ramp[:, None, :]
+    pil = Image.fromarray(bar)
+    draw = ImageDraw.Draw(pil)
+    draw.text((34, 14), f"{vmax:.3g}", fill=(0, 0, 0, 255), font=font())
+    draw.text((34, h - 30), "0", fill=(0, 0, 0, 255), font=font())
+    draw.multiline_text((34, h // 2 - 14), label.replace(" - ", "\n- "), fill=(0, 0, 0, 255), font=font())
+    out = np.asarray(pil).copy()
+    out.flags.writeable = False     # shared between calls
+    return out
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# Rows of panels, for people to look at
+# ---------------------------------------------------------------------------------------------------------------
+def _shown(im) -> np.ndarray:
+    """What the screen shows: an RGBA frame opaque (the buffer's alpha is not a colour), other arrays as given."""
+    a = np.asarray(im)
+    if a.ndim == 3 and a.shape[2] == 4:
+        a = np.array(a, copy=True)
+        a[..., 3] = 255 if a.dtype == np.uint8 else 1.0
+    elif a.dtype == bool:
+        a = a.astype(np.float64)
+    return a
+
+
+def panels(*images, titles=(), size: float = 3.4, cols: int | None = None, vmin=None, vmax=None, cmap: str = "gray"):
+    """A matplotlib figure: images in a row (widths by aspect) or a grid of cols columns, each with its title.
+
+    Colour frames are shown opaque; 2-D arrays (masks, stencil values, errors) through cmap between vmin and vmax.
+    """
+    import matplotlib.pyplot as plt
+
+    if not images:
+        raise ValueError("show() needs at least one image")
+    titles = list(titles) + [""] * (len(images) - len(titles))
+    shown = [_shown(im) for im in images]
+    if cols is None:
+        ratios = [im.shape[1] / im.shape[0] for im in shown]
+        fig, axes = plt.subplots(1, len(shown), figsize=(size * sum(ratios), size), squeeze=False,
+                                 gridspec_kw={"width_ratios": ratios})
+    else:
+        rows = (len(shown) + cols - 1) // cols
+        fig, axes = plt.subplots(rows, cols, figsize=(size * cols, size * rows), squeeze=False)
+    for ax in axes.ravel():
+        ax.axis("off")
+    for ax, im, title in zip(axes.ravel(), shown, titles):
+        ax.imshow(im, cmap=cmap, vmin=vmin, vmax=vmax, interpolation="nearest")
+        ax.set_title(title, fontsize=9)
+    fig.tight_layout()
+    return fig
+
+
+def show(*images, titles=(), size: float = 3.4, cols: int | None = None, vmin=None, vmax=None, cmap: str = "gray"):
+    """Show images side by side with titles (the notebooks' one show()); see panels() for the arguments."""
+    import matplotlib.pyplot as plt
+
+    panels(*images, titles=titles, size=size, cols=cols, vmin=vmin, vmax=vmax, cmap=cmap)
+    plt.show()
