@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 import moderngl
 import numpy as np
 
-from . import enums, gpu, images, meshes, scene, target, transforms as T
+from . import enums, images, meshes, scene, target, transforms as T
 
 FACTORS = tuple(enums.BLEND_FACTORS)        # every glBlendFunc factor, in the enum's order
 SLIDE_FACTORS = ("ZERO", "ONE", "SRC_ALPHA", "DST_ALPHA", "ONE_MINUS_SRC_ALPHA", "ONE_MINUS_DST_ALPHA")
@@ -174,14 +174,27 @@ def _texture_image(image) -> np.ndarray:
 
 
 class Compositor:
-    """Images drawn as full-screen quads, the second one blended over the first, in an 8-bit framebuffer."""
+    """Images drawn as full-screen quads, the second one blended over the first, in an 8-bit framebuffer.
+
+    A user of scene.Renderer: its quads go through Renderer.quad (one state function, one uniform upload) into
+    one Target per (size, alpha), kept for reuse; close() releases them all.
+    """
 
     def __init__(self):
-        self.ctx = gpu.context()
-        self.program = self.ctx.program(vertex_shader=_QUAD_VS, fragment_shader=_QUAD_FS)
-        self.vao = self.ctx.vertex_array(self.program, [])
+        self.renderer = scene.Renderer((1, 1))
+        self.ctx = self.renderer.ctx
+        self.program = self.renderer.make_program(_QUAD_VS, _QUAD_FS)
         self._targets: dict = {}
         self._textures: dict = {}
+
+    def close(self) -> None:
+        """Release the targets, textures and program (through the renderer's close)."""
+        for t in self._targets.values():
+            t.close()
+        for tex in self._textures.values():
+            tex.release()
+        self._targets, self._textures = {}, {}
+        self.renderer.close()
 
     def target(self, size, alpha=True) -> target.Target:
         key = (tuple(size), bool(alpha))
@@ -199,25 +212,10 @@ class Compositor:
         tex.write(np.ascontiguousarray(image[::-1], "f4").tobytes())  # top-down image, GL rows bottom-up
         return tex
 
-    def _quad(self, tex, origin, size):
-        self.ctx.viewport = (*origin, *size)
-        tex.use(0)
-        self.program["u_image"].value = 0
-        self.program["u_origin"].value = tuple(int(v) for v in origin)
-        self.vao.render(moderngl.TRIANGLE_STRIP, vertices=4)
-
-    def _set_blend(self, b: scene.Blend | None):
-        ctx = self.ctx
-        if b is None:
-            ctx.disable(moderngl.BLEND)
-            return
-        ctx.enable_only(moderngl.BLEND)
-        f = lambda n: enums.value("blend factor", n)  # noqa: E731
-        ctx.blend_func = (f(b.src), f(b.dst), f(b.src_alpha), f(b.dst_alpha))
-        ctx.blend_equation = (enums.value("blend equation", b.equation), enums.value("blend equation", b.equation_alpha))
-        from . import rawgl
-
-        rawgl.set_blend_color(b.color)
+    def _quad(self, tgt, tex, origin, size, blend: scene.Blend | None):
+        self.renderer.quad(self.program, state=scene.RenderState(depth_test=False, blend=blend), framebuffer=tgt,
+                           textures=[tex], uniforms={"u_image": 0, "u_origin": tuple(int(v) for v in origin)},
+                           viewport=(*origin, *size))
 
     def grid(self, src, dst, src_factors=FACTORS, dst_factors=FACTORS, *, equation="ADD", constant=(0, 0, 0, 0),
              gap=0, background=(1.0, 1.0, 1.0, 1.0), alpha=True, **separate) -> np.ndarray:
@@ -232,18 +230,13 @@ class Compositor:
         size = (cols * (w + gap) + gap, rows * (h + gap) + gap)
         tgt = self.target(size, alpha)
         tgt.clear(background)
-        ctx = self.ctx
-        ctx.disable(moderngl.DEPTH_TEST | moderngl.CULL_FACE)
         ts, td = self._texture(0, s), self._texture(1, d)
         for i, fs in enumerate(src_factors):
             for j, fd in enumerate(dst_factors):
                 origin = (gap + j * (w + gap), size[1] - (i + 1) * (h + gap))
-                self._set_blend(None)
-                self._quad(td, origin, (w, h))
-                self._set_blend(scene.Blend(fs, fd, equation, color=tuple(constant), **separate))
-                self._quad(ts, origin, (w, h))
-        self._set_blend(None)
-        ctx.viewport = (0, 0, *size)
+                self._quad(tgt, td, origin, (w, h), None)
+                self._quad(tgt, ts, origin, (w, h), scene.Blend(fs, fd, equation, color=tuple(constant), **separate))
+        tgt.use()
         return tgt.read()
 
     def blend(self, src, dst, src_factor, dst_factor, *, equation="ADD", constant=(0, 0, 0, 0), alpha=True,
@@ -616,22 +609,28 @@ void main() {
 
 
 class WeightedOIT:
-    """The GPU version: one accumulation pass into float targets (any order), then one composite over the opaque frame."""
+    """The GPU version: one accumulation pass into float targets (any order), then one composite over the opaque frame.
+
+    A user of the scene's Renderer: its passes are Renderer.draw with the accumulation program and framebuffer,
+    and Renderer.quad for the composite; close() releases the float targets (the programs go with the renderer).
+    """
+
+    ACCUMULATE = scene.Blend("ONE", "ONE", src_alpha="ZERO", dst_alpha="ONE_MINUS_SRC_ALPHA")
+    COMPOSITE = scene.Blend("SRC_ALPHA", "ONE_MINUS_SRC_ALPHA", src_alpha="ZERO", dst_alpha="ONE")
 
     def __init__(self, renderer: scene.Renderer):
         self.renderer = renderer
         self.ctx = renderer.ctx
-        self.program = self.ctx.program(vertex_shader=scene._shader("scene.vert.glsl"),
-                                        fragment_shader=scene._shader("blending_wboit.frag.glsl"))
-        self.composite = self.ctx.program(vertex_shader=_QUAD_VS, fragment_shader=_COMPOSITE_FS)
-        self.quad = self.ctx.vertex_array(self.composite, [])
-        self._vaos: dict = {}
+        self.program = renderer.make_program("scene.vert.glsl", "blending_wboit.frag.glsl")
+        self.composite = renderer.make_program(_QUAD_VS, _COMPOSITE_FS)
         self._size = None
+        self._gl = ()
 
     def _alloc(self):
         size = self.renderer.size
         if self._size == size:
             return
+        self.close()
         ctx = self.ctx
         self.accum = ctx.texture(size, 4, dtype="f2")
         self.weight = ctx.texture(size, 4, dtype="f2")
@@ -639,97 +638,33 @@ class WeightedOIT:
             t.filter = (moderngl.NEAREST, moderngl.NEAREST)
         self.depth = ctx.depth_renderbuffer(size)
         self.fbo = ctx.framebuffer([self.accum, self.weight], self.depth)
+        self._gl = (self.fbo, self.accum, self.weight, self.depth)
         self._size = size
 
-    def _vao(self, mesh):
-        entry = self._vaos.get(id(mesh))
-        if entry is None or entry[0] is not mesh:
-            data = np.hstack([mesh.positions, mesh.normals, mesh.uvs]).astype("f4")
-            vbo, ibo = self.ctx.buffer(data.tobytes()), self.ctx.buffer(mesh.indices.astype("u4").tobytes())
-            names = [n for n in ("in_position", "in_normal", "in_uv") if n in self.program]
-            fmt = " ".join(f if n in names else f"{int(f[0]) * 4}x" for f, n in zip(("3f", "3f", "2f"),
-                                                                                 ("in_position", "in_normal", "in_uv")))
-            vao = self.ctx.vertex_array(self.program, [(vbo, fmt, *names)], index_buffer=ibo, index_element_size=4)
-            entry = (mesh, vbo, ibo, vao)
-            self._vaos[id(mesh)] = entry
-        return entry[3]
-
-    def _set(self, name, value):
-        if name in self.program:
-            u = self.program[name]
-            if isinstance(value, bytes):
-                u.write(value)
-            else:
-                u.value = value
-
-    def _draw(self, objects, camera, lights):
-        w, h = self._size
-        self._set("u_view", T.to_gl(camera.view()))
-        self._set("u_proj", T.to_gl(camera.projection(w / h)))
-        self._set("u_eye_world", tuple(float(c) for c in camera.eye))
-        self._set("u_nlights", len(lights))
-        vec = np.zeros((scene.MAX_LIGHTS, 4), "f4")
-        col = np.zeros((scene.MAX_LIGHTS, 3), "f4")
-        for i, light in enumerate(lights):
-            vec[i], col[i] = light.vector, light.color
-        self._set("u_light_vec", vec.tobytes())
-        self._set("u_light_color", col.tobytes())
-        self._set("u_fog_mode", 0)
-        self._set("u_clip_plane", (0.0, 0.0, 0.0, 1.0))
-        for obj in objects:
-            self._set("u_model", T.to_gl(obj.model))
-            self._set("u_normal_matrix", np.ascontiguousarray(T.normal_matrix(obj.model).T, "f4").tobytes())
-            m = obj.material
-            self._set("u_color", tuple(m.color))
-            self._set("u_ambient", float(m.ambient))
-            self._set("u_specular", float(m.specular))
-            self._set("u_shininess", float(m.shininess))
-            self._set("u_use_texture", 0)
-            self._vao(obj.mesh).render(moderngl.TRIANGLES)
+    def close(self) -> None:
+        """Release the accumulation framebuffer and its textures (made again on the next draw)."""
+        for obj in self._gl:
+            obj.release()
+        self._gl, self._size = (), None
 
     def draw(self, gs: GlassScene, camera=None) -> None:
         """Clear the renderer, draw the opaque pass, then the translucent objects order-independently."""
         camera = camera or gs.camera
-        r, ctx = self.renderer, self.ctx
+        r = self.renderer
         self._alloc()
         r.clear(gs.background)
         r.draw(gs.opaque, camera, gs.lights, state=gs.opaque_state, label="opaque")
         # The opaque depth, into the accumulation framebuffer's own depth buffer.
-        self.fbo.use()
-        ctx.viewport = (0, 0, *self._size)
-        self.fbo.color_mask = ((True,) * 4, (True,) * 4)
-        self.fbo.depth_mask = True
-        self.fbo.clear(0.0, 0.0, 0.0, 1.0, depth=1.0)  # accum (0, 0, 0, revealage 1); weight 0
-        ctx.enable_only(moderngl.DEPTH_TEST | moderngl.CULL_FACE)
-        ctx.depth_func = "<"
-        ctx.cull_face = "back"
-        ctx.front_face = "ccw"
-        self.fbo.color_mask = ((False,) * 4, (False,) * 4)
-        self.fbo.use()
-        self._set("u_pass", 0)
-        self._draw(gs.opaque, camera, gs.lights)
+        r.clear((0.0, 0.0, 0.0, 1.0), framebuffer=self.fbo)  # accum (0, 0, 0, revealage 1); weight 0
+        r.draw(gs.opaque, camera, gs.lights, state=scene.RenderState(cull="BACK", color_mask=(False,) * 4),
+               program=self.program, framebuffer=self.fbo, uniforms={"u_pass": 0})
         # Accumulate: RGB += c·a·w (ONE, ONE); A *= (1 − a) (ZERO, ONE_MINUS_SRC_ALPHA); weight.r += a·w.
-        self.fbo.color_mask = ((True,) * 4, (True,) * 4)
-        self.fbo.depth_mask = False
-        self.fbo.use()
-        ctx.enable_only(moderngl.DEPTH_TEST | moderngl.CULL_FACE | moderngl.BLEND)
-        ctx.blend_func = (moderngl.ONE, moderngl.ONE, moderngl.ZERO, moderngl.ONE_MINUS_SRC_ALPHA)
-        ctx.blend_equation = moderngl.FUNC_ADD
-        self._set("u_pass", 1)
-        self._draw(gs.translucent, camera, gs.lights)
-        self.fbo.depth_mask = True
+        r.draw(gs.translucent, camera, gs.lights, state=scene.RenderState(cull="BACK", depth_write=False,
+                                                                          blend=self.ACCUMULATE),
+               program=self.program, framebuffer=self.fbo, uniforms={"u_pass": 1}, label="oit accumulate")
         # Composite over the opaque frame: C = avg·(1 − revealage) + C_opaque·revealage.
-        r.target.use()
-        ctx.enable_only(moderngl.BLEND)
-        ctx.blend_func = (moderngl.SRC_ALPHA, moderngl.ONE_MINUS_SRC_ALPHA, moderngl.ZERO, moderngl.ONE)
-        self.accum.use(0)
-        self.weight.use(1)
-        self.composite["u_accum"].value = 0
-        self.composite["u_weight"].value = 1
-        self.quad.render(moderngl.TRIANGLE_STRIP, vertices=4)
-        ctx.disable(moderngl.BLEND)
-        r.stats["passes"] += 2
-        r.log += ["oit accumulate", "oit composite"]
+        r.quad(self.composite, state=scene.RenderState(depth_test=False, blend=self.COMPOSITE),
+               textures=[self.accum, self.weight], uniforms={"u_accum": 0, "u_weight": 1}, label="oit composite")
 
 
 # ---------------------------------------------------------------------------------------------------------------

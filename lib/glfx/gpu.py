@@ -15,6 +15,7 @@ REQUIRE = 330
 
 _ctx = None
 _backend = None
+_pending: list = []   # raw GL names of collected objects, deleted by collect() on the GL thread
 
 INSTALL_HINTS = {
     "linux": (
@@ -76,6 +77,7 @@ def context():
             errors.append(f"  {backend}: {type(exc).__name__}: {exc}")
             continue
         _backend = backend
+        _ctx.gc_mode = "context_gc"   # a collected moderngl object is queued, and released by collect()
         return _ctx
     platform = "linux" if sys.platform.startswith("linux") else sys.platform
     raise NoOpenGLError(
@@ -101,3 +103,98 @@ def is_software() -> bool:
     """True when OpenGL runs on the CPU (Mesa llvmpipe, softpipe or Microsoft's GDI renderer)."""
     r = info()["renderer"].lower()
     return any(word in r for word in ("llvmpipe", "softpipe", "swrast", "gdi generic"))
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# GL objects: released when collected (on the GL thread), and counted
+# ---------------------------------------------------------------------------------------------------------------
+class Closable:
+    """What owns GL objects: close() releases them once (then it is a no-op), `with` closes, a closed one refuses use."""
+
+    closed = False
+
+    def close(self) -> None:
+        """Release every GL object this made; using it afterwards raises RuntimeError."""
+        if self.closed:
+            return
+        self.closed = True
+        self._release_all()
+
+    def _release_all(self) -> None:
+        raise NotImplementedError
+
+    def _check_open(self) -> None:
+        if self.closed:
+            name = type(self).__name__
+            raise RuntimeError(f"this {name} was closed (its GL objects are released); make a new {name}")
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+def defer_delete(kind: str, name: int) -> None:
+    """Queue a raw GL name for deletion by the next collect() (safe from __del__, on any thread)."""
+    if kind not in ("renderbuffers", "framebuffers"):
+        raise ValueError(f"defer_delete takes renderbuffers or framebuffers, got {kind!r}")
+    _pending.append((kind, int(name)))
+
+
+def collect() -> int:
+    """Release the GL objects of garbage-collected glfx and moderngl objects; call on the GL thread. How many."""
+    if _ctx is None:
+        return 0
+    count, queue = 0, _ctx.objects
+    while queue:  # ctx.gc() as moderngl writes it, minus the objects released before they were collected
+        obj = queue.popleft()
+        if hasattr(obj, "release"):
+            obj.release()
+            count += 1
+    if _pending:
+        from OpenGL.raw.GL.VERSION import GL_3_0 as gl3
+
+        while _pending:
+            kind, name = _pending.pop()
+            ids = (gl3.GLuint * 1)(name)
+            (gl3.glDeleteRenderbuffers if kind == "renderbuffers" else gl3.glDeleteFramebuffers)(1, ids)
+            count += 1
+    return count
+
+
+def _gl_kinds():
+    from OpenGL.raw.GL.VERSION import GL_1_1 as gl1, GL_1_5 as gl15, GL_2_0 as gl2, GL_3_0 as gl3
+
+    return {  # kind: (is-a test, a fresh name, its deletion)
+        "buffers": (gl15.glIsBuffer, gl15.glGenBuffers, gl15.glDeleteBuffers),
+        "textures": (gl1.glIsTexture, gl1.glGenTextures, gl1.glDeleteTextures),
+        "renderbuffers": (gl3.glIsRenderbuffer, gl3.glGenRenderbuffers, gl3.glDeleteRenderbuffers),
+        "framebuffers": (gl3.glIsFramebuffer, gl3.glGenFramebuffers, gl3.glDeleteFramebuffers),
+        "vertex arrays": (gl3.glIsVertexArray, gl3.glGenVertexArrays, gl3.glDeleteVertexArrays),
+        "programs": (gl2.glIsProgram, None, None),
+    }, gl3.GLuint, gl2
+
+
+def live_objects() -> dict:
+    """How many GL objects of each kind exist now in the context, asked of OpenGL itself (glIsBuffer, ...).
+
+    Every name from 1 up to a freshly generated one is tested: drivers that hand out names above those in use
+    (Mesa does) are counted exactly. Collected objects are released first (collect()).
+    """
+    context()
+    collect()
+    kinds, GLuint, gl2 = _gl_kinds()
+    gl2.glUseProgram(0)  # a deleted program stays alive while it is the current one (moderngl binds its own per draw)
+    out = {}
+    for kind, (is_a, gen, delete) in kinds.items():
+        if gen is None:          # programs share their names with shaders: a fresh shader name bounds both
+            top = int(gl2.glCreateShader(0x8B31))   # GL_VERTEX_SHADER
+            gl2.glDeleteShader(top)
+        else:
+            ids = (GLuint * 1)()
+            gen(1, ids)
+            top = int(ids[0])
+            delete(1, ids)
+        out[kind] = sum(1 for name in range(1, top) if is_a(name))
+    return out

@@ -212,6 +212,65 @@ _DEPTH_FUNCS = {"NEVER": "0", "LESS": "<", "EQUAL": "==", "LEQUAL": "<=", "GREAT
 _FOG_MODE = {"linear": 1, "exp": 2, "exp2": 3}
 
 
+def apply_state(ctx, framebuffer, s: RenderState) -> None:
+    """The one place GL state is set: bind the framebuffer, then depth, culling, masks, offset, blending, clipping.
+
+    framebuffer: a glfx Target or a moderngl Framebuffer (several colour attachments get the same colour mask).
+    The stencil state is set apart, by ``glfx.stencil_state.state(...)`` around the passes that use it.
+    """
+    fbo = _bind(ctx, framebuffer)
+    flags = 0
+    if s.depth_test:
+        flags |= moderngl.DEPTH_TEST
+    if s.cull is not None:
+        flags |= moderngl.CULL_FACE
+    if s.blend is not None:
+        flags |= moderngl.BLEND
+    ctx.enable_only(flags)
+    ctx.depth_func = _DEPTH_FUNCS[s.depth_func]
+    if s.cull is not None:
+        ctx.cull_face = s.cull.lower()
+    ctx.front_face = s.front_face.lower()
+    _set_masks(fbo, s.color_mask, s.depth_write)
+    _bind(ctx, framebuffer)  # moderngl applies the masks of the bound framebuffer on use()
+    ctx.polygon_offset = s.polygon_offset
+    if s.blend is not None:
+        b = s.blend
+        f = lambda n: enums.value("blend factor", n)  # noqa: E731
+        ctx.blend_func = (f(b.src), f(b.dst), f(b.src_alpha), f(b.dst_alpha))
+        ctx.blend_equation = (enums.value("blend equation", b.equation),
+                              enums.value("blend equation", b.equation_alpha))
+        rawgl.set_blend_color(b.color)
+    rawgl.set_clip_distance(0, s.clip_plane is not None)
+
+
+def _bind(ctx, framebuffer):
+    """Bind a Target (its use()) or a moderngl Framebuffer with its full-size viewport; return the moderngl one."""
+    if isinstance(framebuffer, target.Target):
+        framebuffer.use()
+        return framebuffer.fbo
+    framebuffer.use()
+    ctx.viewport = (0, 0, *framebuffer.size)
+    return framebuffer
+
+
+def _set_masks(fbo, color_mask, depth_write) -> None:
+    n = len(fbo.color_attachments or ())  # a detected framebuffer (a Target) lists none
+    fbo.color_mask = tuple(color_mask) if n <= 1 else (tuple(color_mask),) * n
+    fbo.depth_mask = bool(depth_write)
+
+
+def _write(uniforms: dict, name: str, value) -> None:
+    """Upload one uniform if the program has it (bytes for matrices and arrays, a value otherwise)."""
+    u = uniforms.get(name)
+    if u is None:
+        return
+    if isinstance(value, bytes):
+        u.write(value)
+    else:
+        u.value = value
+
+
 def _normal_matrix(model) -> np.ndarray:
     """The normal matrix; a flattening matrix (a shadow projection) has none, so use its pseudo-inverse."""
     try:
@@ -229,17 +288,27 @@ def _shader(name: str) -> str:
 # ---------------------------------------------------------------------------------------------------------------
 # The renderer
 # ---------------------------------------------------------------------------------------------------------------
-class Renderer:
-    """Draws objects into an offscreen Target in passes; GL objects are made once per mesh and reused."""
+class Renderer(gpu.Closable):
+    """Draws objects into an offscreen Target in passes; GL objects are made once per mesh and reused.
+
+    ``draw(..., program=, framebuffer=)`` draws with another program (same vertex inputs) into another
+    framebuffer (a Target or a moderngl Framebuffer); ``quad(program, ...)`` draws a full-screen quad. Every pass
+    sets its GL state through ``apply_state``. ``close()`` (or ``with Renderer(...) as r:``) releases every GL
+    object the renderer made; a renderer that is garbage-collected has them released at the next frame.
+    """
 
     def __init__(self, size=(512, 512), *, alpha: bool = True):
         self.ctx = gpu.context()
+        gpu.collect()
         self.target = target.Target(size, alpha=alpha)
         self.program = self.ctx.program(vertex_shader=_shader("scene.vert.glsl"),
                                          fragment_shader=_shader("scene.frag.glsl"))
-        self._u = {name: self.program[name] for name in self.program}
-        self._meshes: dict[int, tuple] = {}
+        self._programs = [self.program]         # every program this renderer compiled (released on close)
+        self._uniform_maps: dict[int, tuple] = {}
+        self._u = self._uniforms(self.program)
+        self._meshes: dict[tuple, tuple] = {}
         self._textures: dict[int, tuple] = {}
+        self._quad_vaos: dict[int, tuple] = {}
         self.stats = {"draws": 0, "triangles": 0, "passes": 0}
         self.log: list[str] = []
 
@@ -248,19 +317,52 @@ class Renderer:
         return self.target.size
 
     def resize(self, size) -> None:
+        self._check_open()
         self.target.resize(size)
 
+    # -- life -----------------------------------------------------------------------
+    def make_program(self, vertex_shader: str, fragment_shader: str):
+        """A program from two glfx/shaders files (or GLSL sources), owned by this renderer and released on close()."""
+        src = [_shader(x) if x.endswith(".glsl") else x for x in (vertex_shader, fragment_shader)]
+        self._check_open()
+        prog = self.ctx.program(vertex_shader=src[0], fragment_shader=src[1])
+        self._programs.append(prog)
+        return prog
+
+    def _release_all(self) -> None:  # close(): its target, programs, buffers, vertex arrays, textures
+        for entry in [*self._meshes.values(), *self._quad_vaos.values()]:
+            for obj in entry[1:]:
+                obj.release()
+        for _, tex in self._textures.values():
+            tex.release()
+        for prog in self._programs:
+            prog.release()
+        self._meshes, self._textures, self._quad_vaos, self._uniform_maps, self._programs = {}, {}, {}, {}, []
+        self._u = {}
+        self.target.close()
+
     # -- caches ---------------------------------------------------------------------
-    def _vao(self, mesh: meshes.Mesh):
-        entry = self._meshes.get(id(mesh))
+    def _uniforms(self, program) -> dict:
+        entry = self._uniform_maps.get(id(program))
+        if entry is None or entry[0] is not program:
+            entry = (program, {name: program[name] for name in program})
+            self._uniform_maps[id(program)] = entry
+        return entry[1]
+
+    def _vao(self, mesh: meshes.Mesh, program=None):
+        program = program or self.program
+        key = (id(mesh), id(program))
+        entry = self._meshes.get(key)
         if entry is None or entry[0] is not mesh:
             data = np.hstack([mesh.positions, mesh.normals, mesh.uvs]).astype("f4")
             vbo = self.ctx.buffer(data.tobytes())
             ibo = self.ctx.buffer(mesh.indices.astype("u4").tobytes())
-            vao = self.ctx.vertex_array(self.program, [(vbo, "3f 3f 2f", "in_position", "in_normal", "in_uv")],
-                                        index_buffer=ibo, index_element_size=4)
+            attrs = ("in_position", "in_normal", "in_uv")
+            names = [n for n in attrs if n in program]   # a program may not read every input: skip its bytes
+            fmt = " ".join(f if n in names else f"{int(f[0]) * 4}x" for f, n in zip(("3f", "3f", "2f"), attrs))
+            vao = self.ctx.vertex_array(program, [(vbo, fmt, *names)], index_buffer=ibo, index_element_size=4)
             entry = (mesh, vbo, ibo, vao)
-            self._meshes[id(mesh)] = entry
+            self._meshes[key] = entry
         return entry[3]
 
     def _texture(self, image: np.ndarray):
@@ -277,116 +379,132 @@ class Renderer:
         return entry[1]
 
     def _set(self, name, value):
-        u = self._u.get(name)
-        if u is None:
-            return
-        if isinstance(value, bytes):
-            u.write(value)
-        else:
-            u.value = value
+        _write(self._u, name, value)
 
     # -- frames ---------------------------------------------------------------------
-    def clear(self, color=(0.0, 0.0, 0.0, 1.0), *, depth: float = 1.0, stencil: int = 0) -> None:
-        """Start a frame: clear colour, depth and stencil, and reset the draw counters."""
+    def clear(self, color=(0.0, 0.0, 0.0, 1.0), *, depth: float = 1.0, stencil: int = 0, framebuffer=None) -> None:
+        """Start a frame: clear colour, depth and stencil, and reset the draw counters.
+
+        framebuffer: clear that moderngl Framebuffer's colour attachments and depth instead (no counters reset).
+        """
+        self._check_open()
+        if framebuffer is not None:
+            _set_masks(framebuffer, (True, True, True, True), True)
+            _bind(self.ctx, framebuffer)
+            framebuffer.clear(*color, depth=depth)
+            return
+        gpu.collect()
         self.target.clear(color, depth=depth, stencil=stencil)
         self.stats = {"draws": 0, "triangles": 0, "passes": 0}
         self.log = []
 
     def draw(self, objects, camera: Camera, lights=(), *, extra=None, state: RenderState | None = None,
-             label: str = "") -> None:
-        """One pass: every object drawn through extra @ model with the given state (no clear)."""
+             label: str = "", program=None, framebuffer=None, uniforms: dict | None = None) -> None:
+        """One pass: every object drawn through extra @ model with the given state (no clear).
+
+        program: another program reading the scene's vertex inputs and uniforms (default: the scene's Phong);
+        framebuffer: a Target or a moderngl Framebuffer to draw into (default: this renderer's target);
+        uniforms: more uniform values for that program, set once for the pass.
+        """
+        self._check_open()
         state = state or RenderState()
         lights = list(lights)
         if len(lights) > MAX_LIGHTS:
             raise ValueError(f"at most {MAX_LIGHTS} lights, got {len(lights)}")
-        fbo = self.target.fbo
-        self._apply_state(state)
-        w, h = self.target.size
-        view = camera.view()
-        self._set("u_view", T.to_gl(view))
-        self._set("u_proj", T.to_gl(camera.projection(w / h)))
-        self._set("u_eye_world", tuple(float(c) for c in camera.eye))
-        self._set("u_lighting", int(state.lighting and state.color_override is None))
-        self._set("u_nlights", len(lights))
+        program = program or self.program
+        fb = self.target if framebuffer is None else framebuffer
+        apply_state(self.ctx, fb, state)
+        u = self._uniforms(program)
+        self._pass_uniforms(u, camera, lights, state, fb, uniforms)
+        extra = np.eye(4) if extra is None else np.asarray(extra, np.float64)
+        for obj in objects:
+            self._object_uniforms(u, obj, extra @ obj.model, state)
+            self._vao(obj.mesh, program).render(moderngl.TRIANGLES)
+            self.stats["draws"] += 1
+            self.stats["triangles"] += obj.mesh.triangle_count
+        self._end_pass(fb, label)
+
+    def quad(self, program, *, state: RenderState | None = None, framebuffer=None, textures=(),
+             uniforms: dict | None = None, viewport=None, label: str = "") -> None:
+        """A full-screen quad (4 vertices, no buffers; the program makes them from gl_VertexID) in one pass.
+
+        textures: moderngl textures bound to units 0, 1, ...; viewport: (x, y, w, h) to draw into a part only.
+        """
+        self._check_open()
+        fb = self.target if framebuffer is None else framebuffer
+        apply_state(self.ctx, fb, state or RenderState(depth_test=False))
+        if viewport is not None:
+            self.ctx.viewport = tuple(int(v) for v in viewport)
+        for unit, tex in enumerate(textures):
+            tex.use(unit)
+        u = self._uniforms(program)
+        for name, value in (uniforms or {}).items():
+            _write(u, name, value)
+        entry = self._quad_vaos.get(id(program))
+        if entry is None or entry[0] is not program:
+            entry = (program, self.ctx.vertex_array(program, []))
+            self._quad_vaos[id(program)] = entry
+        entry[1].render(moderngl.TRIANGLE_STRIP, vertices=4)
+        self._end_pass(fb, label)
+
+    def _pass_uniforms(self, u, camera, lights, state, fb, uniforms) -> None:
+        w, h = fb.size
+        _write(u, "u_view", T.to_gl(camera.view()))
+        _write(u, "u_proj", T.to_gl(camera.projection(w / h)))
+        _write(u, "u_eye_world", tuple(float(c) for c in camera.eye))
+        _write(u, "u_lighting", int(state.lighting and state.color_override is None))
+        _write(u, "u_nlights", len(lights))
         if lights:
             vec = np.zeros((MAX_LIGHTS, 4), "f4")
             col = np.zeros((MAX_LIGHTS, 3), "f4")
             for i, light in enumerate(lights):
                 vec[i], col[i] = light.vector, light.color
-            self._set("u_light_vec", vec.tobytes())
-            self._set("u_light_color", col.tobytes())
-        self._set_fog(state.fog)
-        self._set("u_clip_plane", tuple(state.clip_plane) if state.clip_plane else (0.0, 0.0, 0.0, 1.0))
-        extra = np.eye(4) if extra is None else np.asarray(extra, np.float64)
-        for obj in objects:
-            model = extra @ obj.model
-            self._set("u_model", T.to_gl(model))
-            self._set("u_normal_matrix", np.ascontiguousarray(_normal_matrix(model).T, "f4").tobytes())
-            m = obj.material
-            color = state.color_override or m.color
-            self._set("u_color", tuple(color))
-            self._set("u_ambient", float(m.ambient))
-            self._set("u_specular", float(m.specular))
-            self._set("u_shininess", float(m.shininess))
-            self._set("u_alpha_test", float(obj.alpha_test))
-            if obj.texture is not None and state.color_override is None:
-                self._texture(obj.texture).use(0)
-                self._set("u_texture", 0)
-                self._set("u_use_texture", 1)
-            else:
-                self._set("u_use_texture", 0)
-            self._vao(obj.mesh).render(moderngl.TRIANGLES)
-            self.stats["draws"] += 1
-            self.stats["triangles"] += obj.mesh.triangle_count
+            _write(u, "u_light_vec", vec.tobytes())
+            _write(u, "u_light_color", col.tobytes())
+        self._set_fog(u, state.fog)
+        _write(u, "u_clip_plane", tuple(state.clip_plane) if state.clip_plane else (0.0, 0.0, 0.0, 1.0))
+        for name, value in (uniforms or {}).items():
+            _write(u, name, value)
+
+    def _object_uniforms(self, u, obj, model, state) -> None:
+        _write(u, "u_model", T.to_gl(model))
+        _write(u, "u_normal_matrix", np.ascontiguousarray(_normal_matrix(model).T, "f4").tobytes())
+        m = obj.material
+        _write(u, "u_color", tuple(state.color_override or m.color))
+        _write(u, "u_ambient", float(m.ambient))
+        _write(u, "u_specular", float(m.specular))
+        _write(u, "u_shininess", float(m.shininess))
+        _write(u, "u_alpha_test", float(obj.alpha_test))
+        if obj.texture is not None and state.color_override is None and "u_texture" in u:
+            self._texture(obj.texture).use(0)
+            _write(u, "u_texture", 0)
+            _write(u, "u_use_texture", 1)
+        else:
+            _write(u, "u_use_texture", 0)
+
+    def _end_pass(self, fb, label) -> None:
         self.stats["passes"] += 1
         if label:
             self.log.append(label)
-        fbo.color_mask = (True, True, True, True)
-        fbo.depth_mask = True
+        _set_masks(fb.fbo if isinstance(fb, target.Target) else fb, (True, True, True, True), True)
 
-    def _apply_state(self, s: RenderState) -> None:
-        ctx, fbo = self.ctx, self.target.fbo
-        self.target.use()
-        flags = 0
-        if s.depth_test:
-            flags |= moderngl.DEPTH_TEST
-        if s.cull is not None:
-            flags |= moderngl.CULL_FACE
-        if s.blend is not None:
-            flags |= moderngl.BLEND
-        ctx.enable_only(flags)
-        ctx.depth_func = _DEPTH_FUNCS[s.depth_func]
-        if s.cull is not None:
-            ctx.cull_face = s.cull.lower()
-        ctx.front_face = s.front_face.lower()
-        fbo.depth_mask = bool(s.depth_write)
-        fbo.color_mask = s.color_mask
-        self.target.use()  # moderngl applies the masks of the bound framebuffer on use()
-        ctx.polygon_offset = s.polygon_offset
-        if s.blend is not None:
-            b = s.blend
-            f = lambda n: enums.value("blend factor", n)  # noqa: E731
-            ctx.blend_func = (f(b.src), f(b.dst), f(b.src_alpha), f(b.dst_alpha))
-            ctx.blend_equation = (enums.value("blend equation", b.equation),
-                                  enums.value("blend equation", b.equation_alpha))
-            rawgl.set_blend_color(b.color)
-        rawgl.set_clip_distance(0, s.clip_plane is not None)
-
-    def _set_fog(self, fog: Fog | None) -> None:
+    @staticmethod
+    def _set_fog(u, fog: Fog | None) -> None:
         if fog is None:
-            self._set("u_fog_mode", 0)
+            _write(u, "u_fog_mode", 0)
             return
-        self._set("u_fog_mode", _FOG_MODE[fog.mode])
-        self._set("u_fog_coord", FOG_COORDINATES.index(fog.coordinate))
-        self._set("u_fog_per_vertex", int(fog.per_vertex))
-        self._set("u_fog_density", fog.density)
-        self._set("u_fog_start", fog.start)
-        self._set("u_fog_end", fog.end)
-        self._set("u_fog_height", fog.height)
-        self._set("u_fog_color", tuple(fog.color))
+        _write(u, "u_fog_mode", _FOG_MODE[fog.mode])
+        _write(u, "u_fog_coord", FOG_COORDINATES.index(fog.coordinate))
+        _write(u, "u_fog_per_vertex", int(fog.per_vertex))
+        _write(u, "u_fog_density", fog.density)
+        _write(u, "u_fog_start", fog.start)
+        _write(u, "u_fog_end", fog.end)
+        _write(u, "u_fog_height", fog.height)
+        _write(u, "u_fog_color", tuple(fog.color))
 
     def read(self) -> np.ndarray:
         """The frame as a top-down (H, W, 4) uint8 image."""
+        self._check_open()
         return self.target.read()
 
     def render(self, objects, camera: Camera, lights=(), *, background=(0.1, 0.1, 0.12, 1.0),

@@ -16,8 +16,8 @@ def _check_size(size) -> tuple[int, int]:
     return w, h
 
 
-class Target:
-    """An offscreen framebuffer with colour, depth and stencil; reused across frames, resizable."""
+class Target(gpu.Closable):
+    """An offscreen framebuffer with colour, depth and stencil; reused across frames, resizable; close() frees it."""
 
     def __init__(self, size=(512, 512), *, alpha: bool = True):
         self.ctx = gpu.context()
@@ -32,9 +32,11 @@ class Target:
     def resize(self, size) -> None:
         """Reallocate the attachments for a new (width, height); a no-op when the size is unchanged."""
         size = _check_size(size)
+        self._check_open()
         if self.fbo is not None and size == self.size:
             return
         self.release()
+        gpu.collect()
         gl = rawgl.GL()
         w, h = size
         self._color = self.ctx.renderbuffer(size, components=4 if self.alpha else 3)
@@ -59,14 +61,25 @@ class Target:
             return
         gl = rawgl.GL()
         self.ctx.screen.use() if self.ctx.screen is not None else None
-        gl.glDeleteFramebuffers(1, [self._fbo_id])
+        self.fbo.release()                  # the detected wrapper deletes the framebuffer (glDeleteFramebuffers)
         gl.glDeleteRenderbuffers(1, [self._ds_id])
         self._color.release()
-        self.fbo = None
+        self.fbo = self._color = self._ds_id = self._fbo_id = None
+
+    def _release_all(self) -> None:  # close(): the framebuffer and its renderbuffers, for good
+        self.release()
+
+    def __del__(self):
+        # Collected without close(): moderngl queues the colour renderbuffer itself (gc_mode "context_gc"), not
+        # the framebuffer it only detected; the raw names are queued here. gpu.collect() frees them all.
+        if getattr(self, "_ds_id", None) is not None and gpu is not None:   # (gpu is None at interpreter exit)
+            gpu.defer_delete("renderbuffers", self._ds_id)
+            gpu.defer_delete("framebuffers", self._fbo_id)
 
     # -- drawing --------------------------------------------------------------------
     def use(self) -> None:
         """Bind this framebuffer and its full-size viewport."""
+        self._check_open()
         self.fbo.use()
         self.ctx.viewport = (0, 0, *self.size)
 
@@ -92,23 +105,24 @@ class Target:
     # -- readback -------------------------------------------------------------------
     def read(self) -> np.ndarray:
         """The colour buffer as a top-down uint8 array of shape (H, W, 4) (alpha 255 on an RGB target)."""
+        self._check_open()
         self.fbo.read_into(self._rgba, components=4, alignment=1)
         return self._rgba[::-1].copy()
 
     def read_depth(self) -> np.ndarray:
         """The depth buffer as a top-down float32 array of shape (H, W), 0 near to 1 far."""
         gl = rawgl.GL()
-        self.use()
-        w, h = self.size
-        gl.glPixelStorei(gl.GL_PACK_ALIGNMENT, 1)
-        data = gl.glReadPixels(0, 0, w, h, gl.GL_DEPTH_COMPONENT, gl.GL_FLOAT)
-        return np.frombuffer(data, np.float32).reshape(h, w)[::-1].copy()
+        return self._read_plane(gl.GL_DEPTH_COMPONENT, gl.GL_FLOAT, np.float32)
 
     def read_stencil(self) -> np.ndarray:
         """The stencil buffer as a top-down uint8 array of shape (H, W)."""
         gl = rawgl.GL()
+        return self._read_plane(gl.GL_STENCIL_INDEX, gl.GL_UNSIGNED_BYTE, np.uint8)
+
+    def _read_plane(self, fmt, gl_type, dtype) -> np.ndarray:
+        gl = rawgl.GL()
         self.use()
         w, h = self.size
         gl.glPixelStorei(gl.GL_PACK_ALIGNMENT, 1)
-        data = gl.glReadPixels(0, 0, w, h, gl.GL_STENCIL_INDEX, gl.GL_UNSIGNED_BYTE)
-        return np.frombuffer(data, np.uint8).reshape(h, w)[::-1].copy()
+        data = gl.glReadPixels(0, 0, w, h, fmt, gl_type)
+        return np.frombuffer(data, dtype).reshape(h, w)[::-1].copy()

@@ -4,13 +4,7 @@
 // glBlendFuncSeparate(ONE, ONE, ZERO, ONE_MINUS_SRC_ALPHA):
 //   accum.rgb += c * a * w      accum.a *= (1 - a)   (the revealage, cleared to 1)
 //   weight.r  += a * w
-in vec3 v_world;
-in vec3 v_normal;
-in vec2 v_uv;
-in vec3 v_eye;
-in float v_fog;
-
-uniform vec4 u_color;
+#include "fragment_inputs.glsl"
 uniform int u_pass;              // 0: depth only (opaque objects), 1: accumulate
 
 #include "phong.glsl"

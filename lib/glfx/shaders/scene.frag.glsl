@@ -1,12 +1,6 @@
 #version 330
 // Phong shading with up to 4 lights, an optional texture with alpha test, then fog.
-in vec3 v_world;
-in vec3 v_normal;
-in vec2 v_uv;
-in vec3 v_eye;
-in float v_fog;
-
-uniform vec4 u_color;            // material colour, alpha = opacity
+#include "fragment_inputs.glsl"
 uniform int u_lighting;          // 0: the flat material colour (shadows, stencil passes)
 uniform int u_use_texture;
 uniform float u_alpha_test;      // discard when alpha < this (0 disables)
