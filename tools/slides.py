@@ -264,7 +264,7 @@ def shrink(text: str, limit: int = MAX_DECK_BYTES) -> str:
     import numpy as np
     from PIL import Image
 
-    from glfx.viewer import encode_jpeg
+    from glfx.encode import encode_jpeg
 
     for quality in (60, 45, 30):
         if len(text.encode()) <= limit:
