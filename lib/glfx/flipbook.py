@@ -17,7 +17,7 @@ import os
 
 import numpy as np
 
-from .encode import DEFAULT_BUDGET, QUALITIES, SIDES, _resize, data_uri, encode_frames  # noqa: F401 (re-exported)
+from .encode import DEFAULT_BUDGET, data_uri, encode_frames
 
 DEFAULT_FRAMES = 24
 DEFAULT_QUALITY = 80
