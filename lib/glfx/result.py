@@ -323,11 +323,9 @@ def floor_footprint(scene: DemoScene, camera: Camera, size) -> np.ndarray:
     y = float(lo[1])
     corners = np.array([[lo[0], y, lo[2]], [hi[0], y, lo[2]], [hi[0], y, hi[2]], [lo[0], y, hi[2]]])
     corners = T.apply(scene.floor.model, corners)
-    clip = camera.projection(w / h) @ camera.view() @ np.c_[corners, np.ones(4)].T
-    if np.any(clip[3] <= 0):
+    px, clip_w = T.to_screen(corners, camera, (w, h))                 # top-down pixel coordinates
+    if np.any(clip_w <= 0):
         raise ValueError("floor_footprint needs the whole floor in front of the camera")
-    ndc = clip[:2] / clip[3]
-    px = np.c_[(ndc[0] + 1) * 0.5 * w, (1 - ndc[1]) * 0.5 * h]       # top-down pixel coordinates
     yy, xx = np.mgrid[0:h, 0:w] + 0.5
     inside = np.ones((h, w), bool)
     for i in range(4):
