@@ -1,4 +1,4 @@
-"""GL objects are released: Renderer and Target close() (and `with`), garbage collection, and the one renderer's overrides."""
+"""GL objects are released (Renderer and Target close(), `with`, garbage collection); the renderer's overrides."""
 import gc
 
 import numpy as np

@@ -109,7 +109,7 @@ def is_software() -> bool:
 # GL objects: released when collected (on the GL thread), and counted
 # ---------------------------------------------------------------------------------------------------------------
 class Closable:
-    """What owns GL objects: close() releases them once (then it is a no-op), `with` closes, a closed one refuses use."""
+    """What owns GL objects: close() releases them once (again is a no-op), `with` closes, a closed one refuses use."""
 
     closed = False
 

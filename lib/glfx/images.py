@@ -212,7 +212,10 @@ def _legend(h, vmax, cmap, label) -> np.ndarray:
     """The colour bar strip of heat() (kept: a slider that moves something else redraws the same one)."""
     from PIL import Image, ImageDraw
 
-    lut = _lut(cmap) if cmap != "fire" else (np.c_[_fire(np.linspace(0, 1, 256)), np.ones(256)] * 255).round().astype(np.uint8)
+    if cmap == "fire":
+        lut = (np.c_[_fire(np.linspace(0, 1, 256)), np.ones(256)] * 255).round().astype(np.uint8)
+    else:
+        lut = _lut(cmap)
     bar = np.full((h, 110, 4), 255, np.uint8)
     ramp = lut[np.linspace(255, 0, h - 40).astype(np.intp)]
     bar[20:h - 20, 8:30] = ramp[:, None, :]

@@ -1,4 +1,8 @@
-"""Camera, lights, materials and objects, drawn in passes: one list of objects, an extra matrix, a render state."""
+"""Camera, lights, materials and objects, drawn in passes: one list of objects, an extra matrix, a render state.
+
+``RenderState`` describes a pass's draw state and ``apply_state`` is the one function that sets it; the
+``Renderer`` draws every pass with it (its own program and target, or a program= and framebuffer= given).
+"""
 from __future__ import annotations
 
 import re

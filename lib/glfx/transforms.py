@@ -58,7 +58,8 @@ def check_light(light) -> np.ndarray:
     try:
         v = np.asarray(light, dtype=np.float64).reshape(-1)
     except (TypeError, ValueError):
-        raise ValueError(f"a light is 4 numbers (x, y, z, w), w = 1 a point, w = 0 a direction; got {light!r}") from None
+        raise ValueError(f"a light is 4 numbers (x, y, z, w), w = 1 a point, w = 0 a direction; "
+                         f"got {light!r}") from None
     if v.shape != (4,):
         raise ValueError(f"a light is 4 numbers (x, y, z, w) (w = 1 a point light, w = 0 a directional light), "
                          f"got shape {np.shape(light)}")
