@@ -24,12 +24,12 @@ The returned image has alpha 255 everywhere; the raw alpha is only used for the 
 from __future__ import annotations
 
 import html
-import math
 from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from . import stencil, transforms as T, viewer
+from . import images, transforms as T, viewer
+from . import stencil_state as stencil  # the state primitive
 from .figures import RendererFigure
 from .switches import REFLECTION_FOG, ZFIGHT_FIXES, Switches
 from .scene import Blend, Camera, DemoScene, Fog, Light, RenderState, demo_scene
@@ -81,8 +81,7 @@ LIGHT_AZIMUTH, LIGHT_ELEVATION = 320.0, 40.0
 def light_from_angles(azimuth: float, elevation: float) -> Light:
     """A directional light whose rays come down from elevation degrees above the horizon, from azimuth."""
     for name, v in (("azimuth", azimuth), ("elevation", elevation)):
-        if isinstance(v, bool) or not math.isfinite(float(v)):
-            raise ValueError(f"light {name} must be a finite number of degrees, got {v!r}")
+        T.number(v, f"light {name} (degrees)")
     if not 0.0 < float(elevation) <= 90.0:
         raise ValueError(f"light elevation must be in (0, 90] degrees (above the floor), got {elevation}")
     towards_light = T.orbit_eye(azimuth, elevation, 1.0)
@@ -92,12 +91,10 @@ def light_from_angles(azimuth: float, elevation: float) -> Light:
 def _as_light(light) -> Light:
     if isinstance(light, Light):
         return light
-    v = np.asarray(light, dtype=np.float64).reshape(-1)
+    v = T.vector(light, "the light")
     if v.shape not in ((3,), (4,)):
         raise ValueError(f"a light is a glfx.scene.Light, a direction (x, y, z) or a vector (x, y, z, w); "
                          f"got shape {v.shape}")
-    if not np.all(np.isfinite(v)):
-        raise ValueError(f"the light must be finite numbers, got {v.tolist()}")
     return Light.directional(v) if v.shape == (3,) else Light(tuple(v))
 
 
@@ -303,7 +300,7 @@ def changed_pixels(a: np.ndarray, b: np.ndarray, tolerance: int = 8) -> np.ndarr
     a, b = np.asarray(a), np.asarray(b)
     if a.shape != b.shape:
         raise ValueError(f"frames must have the same shape, got {a.shape} and {b.shape}")
-    return np.abs(a[..., :3].astype(np.int16) - b[..., :3].astype(np.int16)).max(axis=-1) > tolerance
+    return images.diff(a, b) > tolerance
 
 
 def floor_footprint(scene: DemoScene, camera: Camera, size) -> np.ndarray:
@@ -313,11 +310,9 @@ def floor_footprint(scene: DemoScene, camera: Camera, size) -> np.ndarray:
     y = float(lo[1])
     corners = np.array([[lo[0], y, lo[2]], [hi[0], y, lo[2]], [hi[0], y, hi[2]], [lo[0], y, hi[2]]])
     corners = T.apply(scene.floor.model, corners)
-    clip = camera.projection(w / h) @ camera.view() @ np.c_[corners, np.ones(4)].T
-    if np.any(clip[3] <= 0):
+    px, clip_w = T.to_screen(corners, camera, (w, h))                 # top-down pixel coordinates
+    if np.any(clip_w <= 0):
         raise ValueError("floor_footprint needs the whole floor in front of the camera")
-    ndc = clip[:2] / clip[3]
-    px = np.c_[(ndc[0] + 1) * 0.5 * w, (1 - ndc[1]) * 0.5 * h]       # top-down pixel coordinates
     yy, xx = np.mgrid[0:h, 0:w] + 0.5
     inside = np.ones((h, w), bool)
     for i in range(4):

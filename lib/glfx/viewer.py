@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import asyncio
 import collections
-import io
 import math
 import os
 import threading
@@ -21,8 +20,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import gpu
+from . import flipbook, gpu, transforms as T
 from . import viewport as _vp
+from .encode import encode_jpeg, encode_png  # noqa: F401 (viewer.encode_jpeg / encode_png stay importable)
 from .scene import Camera
 
 CONTROL_TYPES = ("float", "int", "choice", "toggle", "color")
@@ -72,11 +72,7 @@ def hex_to_rgb(value: str) -> tuple:
 
 
 def _finite_number(name, v):
-    if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)):
-        raise ValueError(f"control {name!r} needs a number, got {v!r}")
-    if not math.isfinite(float(v)):
-        raise ValueError(f"control {name!r} refused {v!r}: the value must be a finite number")
-    return v
+    return T.finite(v, f"control {name!r}")
 
 
 def check_spec(spec) -> dict:
@@ -134,6 +130,50 @@ def _check_value(spec, v):
 _SLIDERS = {}
 
 
+class _EchoGuard:
+    """Slider mixin: the browser's slider (noUiSlider) re-snaps a value the kernel set with its own float arithmetic
+    (0.455 -> 0.45500000000000007) and sends it back. Behind a burst of kernel-side changes that echo can arrive
+    after the last one and would undo it: echoes of the kernel's own values are dropped."""
+
+    def set_state(self, sync_data):
+        if "value" in sync_data and self._is_echo(sync_data["value"]):
+            sync_data = {k: v for k, v in sync_data.items() if k != "value"}
+            if not sync_data:
+                return
+        self._from_front = True
+        try:
+            super().set_state(sync_data)
+        finally:
+            self._from_front = False
+        if "value" in sync_data:
+            self._kernel_values.clear()
+
+    def _is_echo(self, v) -> bool:
+        try:
+            v, current = float(v), float(self.value)
+        except (TypeError, ValueError):
+            return False
+
+        def near(a, b):
+            return a != b and abs(a - b) <= 1e-9 * max(1.0, abs(b))
+
+        if near(v, current):
+            return True                      # the current value, re-snapped: nothing changes
+        if any(near(v, k) for k in self._kernel_values):
+            self.send_state("value")         # a stale one: put the browser back on the current value
+            return True
+        return False
+
+
+def _refusal(description, kind, v) -> str | None:
+    """Why a slider refuses v (NaN and infinities; non-integers on an integer slider), or None."""
+    if not math.isfinite(float(v)):
+        return f"control {description!r} refused {v!r}: the value must be a finite number"
+    if kind == "int" and not float(v).is_integer():
+        return f"control {description!r} refused {v!r}: it takes whole numbers"
+    return None
+
+
 def _finite_slider(kind):
     """FloatSlider/IntSlider that refuses NaN and infinities instead of clamping them to the range."""
     if kind not in _SLIDERS:
@@ -142,7 +182,7 @@ def _finite_slider(kind):
 
         base = W.FloatSlider if kind == "float" else W.IntSlider
 
-        class Finite(base):
+        class Finite(_EchoGuard, base):
             if kind == "int":   # IntSlider's CInt would cast 2.7 to 2 without a word: refuse non-integers
                 value = Int(0, help="Int value").tag(sync=True)
 
@@ -155,11 +195,7 @@ def _finite_slider(kind):
             @validate("value")
             def _validate_value(self, proposal):
                 v = proposal["value"]
-                msg = None
-                if not math.isfinite(float(v)):
-                    msg = f"control {self.description!r} refused {v!r}: the value must be a finite number"
-                elif kind == "int" and not float(v).is_integer():
-                    msg = f"control {self.description!r} refused {v!r}: it takes whole numbers"
+                msg = _refusal(self.description, kind, v)
                 if msg is not None:
                     if getattr(self, "_on_refuse", None):
                         self._on_refuse(msg)
@@ -168,38 +204,6 @@ def _finite_slider(kind):
                 if not getattr(self, "_from_front", True):
                     self._kernel_values.append(float(v))
                 return v
-
-            def set_state(self, sync_data):
-                # The browser's slider (noUiSlider) re-snaps a value the kernel set with its own float arithmetic
-                # (0.455 -> 0.45500000000000007) and sends it back. Behind a burst of kernel-side changes that
-                # echo can arrive after the last one and would undo it: drop echoes of the kernel's own values.
-                if "value" in sync_data and self._is_echo(sync_data["value"]):
-                    sync_data = {k: v for k, v in sync_data.items() if k != "value"}
-                    if not sync_data:
-                        return
-                self._from_front = True
-                try:
-                    super().set_state(sync_data)
-                finally:
-                    self._from_front = False
-                if "value" in sync_data:
-                    self._kernel_values.clear()
-
-            def _is_echo(self, v) -> bool:
-                try:
-                    v, current = float(v), float(self.value)
-                except (TypeError, ValueError):
-                    return False
-
-                def near(a, b):
-                    return a != b and abs(a - b) <= 1e-9 * max(1.0, abs(b))
-
-                if near(v, current):
-                    return True                      # the current value, re-snapped: nothing changes
-                if any(near(v, k) for k in self._kernel_values):
-                    self.send_state("value")         # a stale one: put the browser back on the current value
-                    return True
-                return False
 
         Finite.__name__ = f"Finite{base.__name__}"
         _SLIDERS[kind] = Finite
@@ -233,27 +237,6 @@ def _widget(spec, on_refuse=None):
 # ---------------------------------------------------------------------------------------------------------------
 # Encoding
 # ---------------------------------------------------------------------------------------------------------------
-def encode_jpeg(frame: np.ndarray, quality: int = 85) -> bytes:
-    """A frame as JPEG bytes (libjpeg-turbo through simplejpeg)."""
-    import simplejpeg
-
-    frame = np.asarray(frame)
-    if frame.ndim == 3 and frame.shape[2] == 4 and frame.dtype == np.uint8 and frame.flags.c_contiguous:
-        # RGBA as it comes from read(): libjpeg-turbo skips the 4th byte itself (same bytes, no RGB copy)
-        return simplejpeg.encode_jpeg(frame, quality=quality, colorspace="RGBX")
-    rgb = np.ascontiguousarray(frame[..., :3])
-    return simplejpeg.encode_jpeg(rgb, quality=quality, colorspace="RGB")
-
-
-def encode_png(frame: np.ndarray) -> bytes:
-    """A frame as lossless PNG bytes."""
-    from PIL import Image
-
-    buf = io.BytesIO()
-    Image.fromarray(np.ascontiguousarray(frame)).save(buf, format="PNG", compress_level=1)
-    return buf.getvalue()
-
-
 def _check_frame(frame) -> np.ndarray:
     f = np.asarray(frame)
     if f.dtype != np.uint8 or f.ndim != 3 or f.shape[2] not in (3, 4):
@@ -925,8 +908,6 @@ class Figure:
         data["image/png"] = encode_png(_vp.opaque_rgb(self.frame))
         if os.environ.get("GLFX_FLIPBOOK") and not self.closed:
             # Slide decks (make slides): a precomputed sweep of the main control, pure HTML + JS, no kernel.
-            from . import flipbook
-
             data["text/html"] = flipbook.html(self)
         data["text/plain"] = f"<glfx figure: {', '.join(self.specs) or 'no controls'}>"
         return data
