@@ -21,15 +21,17 @@ def _frame(r, world):
 
 
 def test_live_objects_sees_a_real_leak(world):
+    with scene.Renderer(SIZE) as r:
+        _frame(r, world)                  # the shared program exists from now on
     before = gpu.live_objects()
     assert set(before) == set(KINDS)
     kept = [scene.Renderer(SIZE) for _ in range(5)]
     for r in kept:
         _frame(r, world)
     during = gpu.live_objects()
-    # per renderer: 1 program, 1 framebuffer, 2 renderbuffers (colour, depth-stencil), 1 texture (the floor's),
-    # 1 vertex array and 2 buffers per mesh (4 meshes): unreleased objects are counted
-    expect = {"programs": 1, "framebuffers": 1, "renderbuffers": 2, "textures": 1, "vertex arrays": 4, "buffers": 8}
+    # per renderer: 1 framebuffer, 2 renderbuffers (colour, depth-stencil), 1 texture (the floor's), 1 vertex
+    # array and 2 buffers per mesh (4 meshes): unreleased objects are counted; the program is shared by all
+    expect = {"programs": 0, "framebuffers": 1, "renderbuffers": 2, "textures": 1, "vertex arrays": 4, "buffers": 8}
     for kind, n in expect.items():
         assert during[kind] - before[kind] == 5 * n, (kind, before[kind], during[kind])
     for r in kept:
@@ -78,8 +80,7 @@ def test_close_is_idempotent_and_a_closed_one_says_so(world):
             use()
 
 
-def test_oit_and_compositor_release_what_they_made():
-    before = gpu.live_objects()
+def _oit_and_compositor():
     gs = blending.glass_scene(0.5)
     with scene.Renderer(SIZE) as r:
         oit = blending.WeightedOIT(r)
@@ -89,7 +90,24 @@ def test_oit_and_compositor_release_what_they_made():
     src = np.full((4, 4, 4), 0.5)
     comp.blend(src, src, "SRC_ALPHA", "ONE_MINUS_SRC_ALPHA")
     comp.close()
+
+
+def test_oit_and_compositor_release_what_they_made():
+    _oit_and_compositor()                 # their shared programs are compiled once, then kept
+    before = gpu.live_objects()
+    for _ in range(3):
+        _oit_and_compositor()
     assert gpu.live_objects() == before
+
+
+def test_programs_are_compiled_once_per_source_and_shared():
+    a, b = scene.Renderer(SIZE), scene.Renderer(SIZE)
+    assert a.program is b.program
+    src = ("scene.vert.glsl", "scene.frag.glsl")
+    assert a.make_program(*src) is b.make_program(*src) is a.program
+    a.close()
+    assert b.program.glo > 0 and np.any(b.render([], scene.demo_scene().camera) >= 0), "closing a keeps b's program"
+    b.close()
 
 
 def test_draw_into_another_framebuffer_gives_the_same_pixels(world):

@@ -177,3 +177,12 @@ def test_a_figure_made_off_the_gl_thread_names_the_thread_rule():
     scene.Renderer((8, 8))                        # the context exists, owned by this (main) thread
     msg = refusal_on_a_thread(lambda: viewer.Figure(Gradient()), RuntimeError, "maker")
     assert "maker" in msg and "thread that owns the OpenGL context" in msg
+
+
+@pytest.mark.parametrize("spec", [viewer.slider("a", 0, 1), viewer.int_slider("n", 0, 9), viewer.color("c"),
+                                  viewer.toggle("t"), viewer.choice("m", ["a", "b"])])
+@pytest.mark.parametrize("route", ["viewport", "image"])
+def test_no_widget_outlives_its_figure_whatever_the_control(spec, route):
+    before = live_widgets()
+    viewer.Figure(lambda **kw: np.zeros((8, 8, 4), np.uint8), [spec], route=route, title="t").close()
+    assert live_widgets() == before

@@ -62,7 +62,6 @@ def run_three_times(name: str) -> list[dict]:
     cells = [(c.get("id"), "".join(c["source"])) for c in nb["cells"] if c["cell_type"] == "code"]
     k = Kernel(NOTEBOOKS)
     try:
-        k.run("import matplotlib; matplotlib.use('Agg')")
         probes = []
         for _ in range(3):
             for cell_id, code in cells:

@@ -18,6 +18,7 @@ _ctx = None
 _backend = None
 _owner = None          # the thread that made the context: every GL call must come from it
 PYOPENGL_PLATFORMS = {"egl": ("egl",), "native": ("glx", "wgl", "darwin", "nt", "windows")}
+_malloc_trim = None   # glibc's malloc_trim, looked up on first use (False where there is none)
 _pending: list = []   # raw GL names of collected objects, deleted by collect() on the GL thread
 
 INSTALL_HINTS = {
@@ -125,6 +126,7 @@ def context():
             errors.append(f"  {backend}: {type(exc).__name__}: {exc}")
             continue
         _backend, _owner = backend, threading.current_thread()
+        _steady_heap()
         _ctx.gc_mode = "context_gc"   # a collected moderngl object is queued, and released by collect()
         return _ctx
     platform = "linux" if sys.platform.startswith("linux") else sys.platform
@@ -208,7 +210,36 @@ def collect() -> int:
             ids = (gl3.GLuint * 1)(name)
             (gl3.glDeleteRenderbuffers if kind == "renderbuffers" else gl3.glDeleteFramebuffers)(1, ids)
             count += 1
+    if count:
+        trim_heap()
     return count
+
+
+def _steady_heap() -> None:
+    """Large numpy arrays (a chapter's reference images, 100 MB in 02) are given their own pages and returned to the
+    system when freed: glibc otherwise raises its mmap threshold after the first such free, and a re-run cell then
+    leaves the kernel at its peak. M_MMAP_THRESHOLD = 1 MiB, fixed (glibc only; elsewhere nothing to do)."""
+    try:
+        import ctypes
+
+        ctypes.CDLL("libc.so.6").mallopt(-3, 1 << 20)   # M_MMAP_THRESHOLD
+    except (OSError, AttributeError):
+        pass
+
+
+def trim_heap() -> None:
+    """Give freed heap memory back to the system (glibc's malloc_trim): llvmpipe's framebuffers and compiled
+    shaders are large, and a re-run cell would otherwise leave the kernel's resident memory at its peak."""
+    global _malloc_trim
+    if _malloc_trim is None:
+        try:
+            import ctypes
+
+            _malloc_trim = ctypes.CDLL("libc.so.6").malloc_trim
+        except (OSError, AttributeError):  # not glibc (macOS, Windows, musl): nothing to do
+            _malloc_trim = False
+    if _malloc_trim:
+        _malloc_trim(0)
 
 
 def _gl_kinds():

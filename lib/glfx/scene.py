@@ -5,6 +5,7 @@
 """
 from __future__ import annotations
 
+import gc
 import re
 from dataclasses import dataclass, field, replace
 from importlib import resources
@@ -292,6 +293,24 @@ def _shader(name: str) -> str:
 # ---------------------------------------------------------------------------------------------------------------
 # The renderer
 # ---------------------------------------------------------------------------------------------------------------
+_PROGRAMS: dict = {}
+
+
+def shared_program(ctx, vertex_shader: str, fragment_shader: str):
+    """The one program of the process for these two GLSL sources, compiled on first use and kept.
+
+    Renderers come and go with re-run cells; their programs do not: llvmpipe compiles a new machine-code variant
+    of a program for every blend and depth state it meets (the blend explorer meets dozens), and memory it gave to
+    compiled code is not handed back when a program is deleted. One program per source keeps a kernel's memory
+    flat over re-runs (tests/test_rerun.py) and makes a re-run cell skip the compile.
+    """
+    key = (id(ctx), vertex_shader, fragment_shader)
+    prog = _PROGRAMS.get(key)
+    if prog is None:
+        prog = _PROGRAMS[key] = ctx.program(vertex_shader=vertex_shader, fragment_shader=fragment_shader)
+    return prog
+
+
 class Renderer(gpu.Closable):
     """Draws objects into an offscreen Target in passes; GL objects are made once per mesh and reused.
 
@@ -303,11 +322,10 @@ class Renderer(gpu.Closable):
 
     def __init__(self, size=(512, 512), *, alpha: bool = True):
         self.ctx = gpu.context()
+        gc.collect()      # renderers a re-run cell dropped (often in reference cycles) go before this one is made
         gpu.collect()
         self.target = target.Target(size, alpha=alpha)
-        self.program = self.ctx.program(vertex_shader=_shader("scene.vert.glsl"),
-                                         fragment_shader=_shader("scene.frag.glsl"))
-        self._programs = [self.program]         # every program this renderer compiled (released on close)
+        self.program = shared_program(self.ctx, _shader("scene.vert.glsl"), _shader("scene.frag.glsl"))
         self._uniform_maps: dict[int, tuple] = {}
         self._u = self._uniforms(self.program)
         self._meshes: dict[tuple, tuple] = {}
@@ -326,12 +344,10 @@ class Renderer(gpu.Closable):
 
     # -- life -----------------------------------------------------------------------
     def make_program(self, vertex_shader: str, fragment_shader: str):
-        """A program from two glfx/shaders files (or GLSL sources), owned by this renderer and released on close()."""
+        """A program from two glfx/shaders files (or GLSL sources); shared by every renderer (see shared_program)."""
         src = [_shader(x) if x.endswith(".glsl") else x for x in (vertex_shader, fragment_shader)]
         self._check_open()
-        prog = self.ctx.program(vertex_shader=src[0], fragment_shader=src[1])
-        self._programs.append(prog)
-        return prog
+        return shared_program(self.ctx, *src)
 
     def _release_all(self) -> None:  # close(): its target, programs, buffers, vertex arrays, textures
         for entry in [*self._meshes.values(), *self._quad_vaos.values()]:
@@ -339,9 +355,7 @@ class Renderer(gpu.Closable):
                 obj.release()
         for _, tex in self._textures.values():
             tex.release()
-        for prog in self._programs:
-            prog.release()
-        self._meshes, self._textures, self._quad_vaos, self._uniform_maps, self._programs = {}, {}, {}, {}, []
+        self._meshes, self._textures, self._quad_vaos, self._uniform_maps = {}, {}, {}, {}
         self._u = {}
         self.target.close()
 

@@ -216,7 +216,7 @@ def _widget(spec, on_refuse=None):
     label = spec.get("label") or spec["name"].replace("_", " ")
     kind = spec["type"]
     style = {"description_width": "initial"}
-    layout = W.Layout(width="360px")
+    layout = {"width": "360px"}    # a dict: ipywidgets makes the Layout widget only for the widget that takes it
     if kind == "float":
         step = spec.get("step") or (spec["max"] - spec["min"]) / 100
         return _finite_slider("float")(value=spec["value"], min=spec["min"], max=spec["max"], step=step,
@@ -536,8 +536,8 @@ class Figure:
         if owns and callable(getattr(self.source, "close", None)):
             self.source.close()
         _forget(self)
-        # IPython's output history (Out, _) may keep this figure: let it keep nothing but the last frame
-        self.source = self.render_fn = self._events = None
+        # IPython's output history (Out, _) keeps every figure a cell showed: a closed one holds nothing large
+        self.source = self.render_fn = self._events = self.frame = None
         self.controls, self.view, self.widget = {}, None, None
 
     def __enter__(self):
@@ -904,9 +904,11 @@ class Figure:
         self._update(lossy=True)
 
     def _repr_mimebundle_(self, **kwargs):
-        data = dict(self.widget._repr_mimebundle_(**kwargs) or {}) if not self.closed else {}
+        if self.closed:
+            return {"text/plain": f"<glfx figure, closed: {', '.join(self.specs) or 'no controls'}>"}
+        data = dict(self.widget._repr_mimebundle_(**kwargs) or {})
         data["image/png"] = encode_png(_vp.opaque_rgb(self.frame))
-        if os.environ.get("GLFX_FLIPBOOK") and not self.closed:
+        if os.environ.get("GLFX_FLIPBOOK"):
             # Slide decks (make slides): a precomputed sweep of the main control, pure HTML + JS, no kernel.
             data["text/html"] = flipbook.html(self)
         data["text/plain"] = f"<glfx figure: {', '.join(self.specs) or 'no controls'}>"
