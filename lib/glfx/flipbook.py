@@ -1,8 +1,10 @@
 """Flipbooks: an interactive figure as a precomputed sweep of its main control, for slide decks without a kernel.
 
-``make slides`` runs every notebook with ``GLFX_FLIPBOOK=1``; ``viewer.Figure`` then shows ``html(fig)``: the
-frames of ``fig.sweep(n)`` as base64 JPEG data URIs, a range slider and a few lines of plain JavaScript that swap
-the image. No kernel, no network, nothing loaded from anywhere: the fragment is the whole figure.
+``make slides`` runs every notebook with ``GLFX_FLIPBOOK=1``; ``viewer.Figure`` then shows ``html(fig)``: one
+frame for each value of ``sweep_values(fig, n)`` as base64 JPEG data URIs, a range slider and a few lines of plain
+JavaScript that swap the image. No kernel, no network, nothing loaded from anywhere: the fragment is the whole
+figure. The values are positions the notebook's own slider can take (its min plus a whole number of steps), the
+notebook's value among them, and the flipbook opens on that value, as the live figure does.
 
 Size: every frame of one flipbook together stays under a byte budget (``GLFX_FLIPBOOK_BUDGET``, 1.5 MB by
 default) by lowering the JPEG quality, then the frame size; the frame count never drops, so the slider always
@@ -14,6 +16,7 @@ import base64
 import html as _html
 import itertools
 import json
+import math
 import os
 
 import numpy as np
@@ -85,15 +88,68 @@ def data_uri(jpeg: bytes) -> str:
     return "data:image/jpeg;base64," + base64.b64encode(jpeg).decode("ascii")
 
 
+def _slider_step(spec) -> float:
+    """The step of a slider control as the live figure's widget has it (viewer's default for floats: range/200)."""
+    if spec["type"] == "int":
+        return spec.get("step") or 1
+    return spec.get("step") or (spec["max"] - spec["min"]) / 200
+
+
+def _positions(steps: int, at: int, n: int) -> list:
+    """At most n of the slider's positions 0..steps, evenly spaced where possible, always holding 0, steps and at."""
+    if steps + 1 <= n:
+        return list(range(steps + 1))
+    for stride in range(2, steps + 1):  # a grid from the minimum that passes through the notebook's value
+        count = steps // stride + 1 + (steps % stride != 0)
+        if count > n:
+            continue
+        if count < n // 2:
+            break
+        if at % stride == 0:
+            return sorted(set(range(0, steps + 1, stride)) | {steps})
+    for stride in range(2, steps + 1):  # else a grid through the notebook's value, and the two ends
+        grid = set(range(at % stride, steps + 1, stride)) | {0, steps}
+        if len(grid) <= n:
+            return sorted(grid)
+    return sorted({0, at, steps})
+
+
+def sweep_values(fig, n: int = DEFAULT_FRAMES) -> list:
+    """The values of the figure's main control a flipbook shows: on the slider's own step, the notebook's value
+    among them; every option of a choice; off and on for a toggle."""
+    if fig.main is None:
+        return [None]
+    spec, current = fig.specs[fig.main], fig.values[fig.main]
+    kind = spec["type"]
+    if kind == "choice":
+        return list(spec["options"])
+    if kind == "toggle":
+        return [False, True]
+    if kind not in ("float", "int"):
+        return [current]
+    lo, hi, step = spec["min"], spec["max"], _slider_step(spec)
+    steps = max(1, int(math.floor((hi - lo) / step + 1e-9)))
+    at = min(steps, max(0, int(round((current - lo) / step))))
+    values = []
+    for k in _positions(steps, at, max(2, int(n))):
+        if k == at:
+            v = current
+        elif kind == "int":
+            v = int(lo + k * step)
+        else:
+            v = min(float(hi), float(round(lo + k * step, 12)))
+        values.append(v)
+    return values
+
+
 def html(fig, n: int | None = None, *, budget: int | None = None, quality: int | None = None) -> str:
     """A self-contained HTML flipbook of the figure: its main control swept, a slider flips the frames."""
     n = _env_int("GLFX_FLIPBOOK_FRAMES", DEFAULT_FRAMES, 2) if n is None else int(n)
     if n < 2:
         raise ValueError(f"a flipbook needs at least 2 frames, got n={n}")
     budget = _env_int("GLFX_FLIPBOOK_BUDGET", DEFAULT_BUDGET, 10_000) if budget is None else int(budget)
-    sweep = fig.sweep(n)
-    values = [v for v, _ in sweep]
-    blobs, q, (h, w) = encode_frames([f for _, f in sweep], budget, quality)
+    values, frames = _render_all(fig, sweep_values(fig, n))
+    blobs, q, (h, w) = encode_frames(frames, budget, quality)
     current = fig.values.get(fig.main) if fig.main is not None else None
     start = _nearest(values, current)
     uid = f"{CLASS}-{next(_ids)}"
@@ -105,7 +161,8 @@ def html(fig, n: int | None = None, *, budget: int | None = None, quality: int |
     payload = json.dumps(data, separators=(",", ":")).replace("</", "<\\/")
     title = f'<div class="{CLASS}-title"><b>{_html.escape(fig.title)}</b></div>' if fig.title else ""
     others = ", ".join(f"{k} = {_label(v)}" for k, v in fig.values.items() if k != fig.main)
-    caption = f'<div class="{CLASS}-others" style="font-size:60%;color:#666">{_html.escape(others)}</div>' if others else ""
+    caption = (f'<div class="{CLASS}-others" style="font-size:15px;line-height:1.3;color:#555">{_html.escape(others)}</div>'
+               if others else "")
     alt = _html.escape(fig.title or f"glfx figure, {label} swept")
     slider = (f'<input type="range" min="0" max="{len(blobs) - 1}" step="1" value="{start}" '
               f'aria-label="{_html.escape(label)}" style="width:{min(w, 420)}px;vertical-align:middle">')
@@ -114,7 +171,7 @@ def html(fig, n: int | None = None, *, budget: int | None = None, quality: int |
         f"{title}"
         f'<img class="{CLASS}-view" src="{data["frames"][start]}" width="{w}" height="{h}" alt="{alt}" '
         f'style="margin:0;max-height:70vh;width:auto">'
-        f'<div class="{CLASS}-controls" style="font-size:70%">'
+        f'<div class="{CLASS}-controls" style="font-size:16px;line-height:1.6">'
         f"<label>{_html.escape(label)} {slider}</label> "
         f'<output>{_html.escape(data["labels"][start])}</output></div>'
         f"{caption}"
@@ -128,6 +185,25 @@ def html(fig, n: int | None = None, *, budget: int | None = None, quality: int |
         "})();</script>"
         "</div>"
     )
+
+
+def _render_all(fig, values) -> tuple:
+    """(values, frames): a frame for each value; a value whose render fails is left out (the live figure shows
+    the error there, a deck has no room for it), the notebook's own value never."""
+    if values == [None]:
+        return values, [fig.frame]
+    current = fig.values[fig.main]
+    kept, frames = [], []
+    for v in values:
+        try:
+            frame = fig.render_direct(**{fig.main: v})
+        except Exception:
+            if v == current:
+                raise
+            continue
+        kept.append(v)
+        frames.append(frame)
+    return kept, frames
 
 
 def _nearest(values, current) -> int:
