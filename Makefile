@@ -47,9 +47,11 @@ slides: $(STAMP)
 student: $(STAMP)
 	$(BIN)/python tools/student.py notebooks --out build/student
 
-# the decks on 127.0.0.1 for reveal's speaker view (S), which browsers refuse to file:// pages
+# the decks on 127.0.0.1 for reveal's speaker view (S), which browsers refuse to file:// pages.
+# make present PORT=8001 picks another port (8000 by default: `make lab`'s PORT default, 8888, is not used here)
+PRESENT_PORT := $(if $(filter command line environment,$(origin PORT)),$(PORT),8000)
 present: $(STAMP)
-	$(BIN)/python tools/slides.py --serve --out build/slides
+	$(BIN)/python tools/slides.py --serve --port $(PRESENT_PORT) --out build/slides
 
 # Real-browser tests and the latency benchmark: JupyterLab in headless Chromium (Debian: apt-get install chromium
 # chromium-driver), driven by Playwright. Not part of `make test`, which stays the fast suite.

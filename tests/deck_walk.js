@@ -71,15 +71,16 @@ async () => {
       const tops = new Set(Array.from(range.getClientRects()).filter((r) => r.width > 0).map((r) => Math.round(r.top)));
       if (tops.size > 1) out.wrapped.push(text);
     });
-    // text tables (printed columns in <pre>) must not wrap either: as many line boxes as lines of text
+    // printed text: never cut at the right; a printed table (2+ lines in columns) must not wrap either
     slide.querySelectorAll(".jp-OutputArea-output pre").forEach((pre) => {
-      if (!visible(pre) || !/\d/.test(pre.textContent)) return;
+      if (!visible(pre)) return;
       const lines = pre.textContent.replace(/\n$/, "").split("\n");
+      const table = lines.length >= 2 && lines.filter((l) => /\S {2,}\S/.test(l)).length >= 2 && /\d/.test(pre.textContent);
       const range = document.createRange();
       range.selectNodeContents(pre);
       const tops = new Set(Array.from(range.getClientRects()).filter((r) => r.width > 0).map((r) => Math.round(r.top)));
       const cut = pre.scrollWidth > pre.clientWidth + 1;
-      if (tops.size > lines.length || cut) out.wrapped.push(lines.find((l) => /\d/.test(l)).trim().slice(0, 60) + (cut ? " (cut)" : ""));
+      if ((table && tops.size > lines.length) || cut) out.wrapped.push(lines[0].trim().slice(0, 60) + (cut ? " (cut)" : ""));
     });
     return out;
   }

@@ -152,32 +152,61 @@ def _figure(controls, main=None):
 
 
 @pytest.mark.parametrize("controls, main, expected", [
-    ([viewer.slider("density", 0.0, 2.0, 0.5)], None, 24),
-    ([viewer.int_slider("steps", 0, 5, 2), viewer.slider("x", 0, 1)], "steps", 6),
-    ([viewer.choice("mode", ["linear", "exp", "exp2"], "exp")], None, 3),
-    ([viewer.toggle("fog", True), viewer.slider("x", 0, 1)], "fog", 2),
+    # no step given: viewer's widget steps by range/200 = 0.01; 21 frames, 0.1 apart, through the value 0.5
+    ([viewer.slider("density", 0.0, 2.0, 0.5)], None, [round(0.1 * k, 10) for k in range(21)]),
+    ([viewer.int_slider("steps", 0, 5, 2), viewer.slider("x", 0, 1)], "steps", [0, 1, 2, 3, 4, 5]),
+    ([viewer.slider("d", 0.0, 1.0, 0.3, step=0.1)], None, [round(0.1 * k, 10) for k in range(11)]),
+    ([viewer.choice("mode", ["linear", "exp", "exp2"], "exp")], None, ["linear", "exp", "exp2"]),
+    ([viewer.toggle("fog", True), viewer.slider("x", 0, 1)], "fog", [False, True]),
 ])
-def test_flipbook_holds_every_frame_of_the_sweep(controls, main, expected):
+def test_flipbook_holds_a_frame_for_every_value_it_shows(controls, main, expected):
     fig = _figure(controls, main)
     text = flipbook.html(fig)
     (count, data), = flipbook_data(text)
-    sweep = fig.sweep(flipbook.DEFAULT_FRAMES)
-    assert count == len(data["frames"]) == len(data["values"]) == len(sweep) == expected
-    assert data["values"] == [flipbook._jsonable(v) for v, _ in sweep]
-    for uri, (_, frame) in zip(data["frames"], sweep):
+    assert count == len(data["frames"]) == len(data["values"]) == len(expected)
+    assert [round(v, 10) if isinstance(v, float) else v for v in data["values"]] == expected
+    for uri, v in zip(data["frames"], data["values"]):
+        frame = fig.render_direct(**{fig.main: v})
         got = decode(uri).astype(int)
         assert got.shape == frame[..., :3].shape
         # JPEG is lossy: flat test frames come back within 6 levels on average
         assert np.abs(got - frame[..., :3]).mean() < 6
-    # the still shown before the slider moves is the frame of the control's current value
+    # the still shown before the slider moves is the frame of the notebook's value, exactly
     (_, _, start, still), = slides.flipbooks(text)
     assert still == data["frames"][start]
-    current = fig.values[fig.main]
-    if isinstance(current, float):
-        assert abs(sweep[start][0] - current) == min(abs(v - current) for v, _ in sweep)
-    else:
-        assert sweep[start][0] == current
+    assert data["values"][start] == fig.values[fig.main]
     assert "http:" not in text and "https:" not in text
+
+
+@pytest.mark.parametrize("spec", [
+    viewer.slider("density", 0.0, 2.0, 0.37, step=0.01),
+    viewer.slider("elevation", 10, 80, 55, step=1),
+    viewer.slider("t", 0.0, 1.0, 0.0),
+    viewer.slider("t", -1.0, 1.0, 1.0, step=0.25),
+    viewer.int_slider("k", 0, 100, 37),
+    viewer.int_slider("k", 0, 9, 6, step=3),
+])
+def test_flipbook_values_follow_the_slider_step_and_hold_the_notebook_value(spec):
+    fig = _figure([spec])
+    values = flipbook.sweep_values(fig, 24)
+    step = spec["step"] or (spec["max"] - spec["min"]) / 200
+    assert 2 <= len(values) <= 24
+    assert values == sorted(values) and len(set(values)) == len(values)
+    assert values[0] == spec["min"] and values[-1] <= spec["max"]
+    assert spec["value"] in values
+    for v in values:  # every value is a position the notebook's own slider can take
+        k = (v - spec["min"]) / step
+        assert abs(k - round(k)) < 1e-6, f"{v} is not min + a whole number of steps of {step}"
+        assert isinstance(v, int) == (spec["type"] == "int")
+    (_, data, start, _), = slides.flipbooks(flipbook.html(fig))
+    assert data["values"][start] == spec["value"]
+
+
+def test_flipbook_text_is_sized_in_px_not_relative_to_the_page():
+    text = flipbook.html(_figure([viewer.slider("t", 0, 1), viewer.slider("x", 0, 1)]))
+    sizes = [float(v) for v in re.findall(r"font-size:\s*(\d+(?:\.\d+)?)px", text)]
+    assert not re.search(r"font-size:\s*\d+%", text)
+    assert len(sizes) == 2 and min(sizes) >= 14
 
 
 def test_flipbook_fits_its_budget_by_quality_then_size_never_by_frames():
@@ -293,8 +322,9 @@ def test_deck_flipbooks_have_all_their_frames_and_the_deck_fits(deck):
     books = flipbook_data(deck["html"])
     assert len(books) == 1
     count, data = books[0]
-    assert count == len(data["frames"]) == flipbook.DEFAULT_FRAMES
-    assert data["control"] == "t"
+    assert count == len(data["frames"]) == len(data["values"])
+    assert 2 <= count <= flipbook.DEFAULT_FRAMES
+    assert data["control"] == "t" and 0.5 in data["values"]
     first, last = decode(data["frames"][0]), decode(data["frames"][-1])
     assert first[:, 64:, 0].mean() < 30 and last[:, 64:, 0].mean() > 200  # t = 0 vs t = 1
     assert deck["info"]["bytes"] < slides.MAX_DECK_BYTES
@@ -306,7 +336,8 @@ def test_shrink_keeps_every_frame(deck):
     smaller = slides.shrink(text, limit=len(text) // 2)
     assert len(smaller) < len(text)
     (count, data), = flipbook_data(smaller)
-    assert count == len(data["frames"]) == flipbook.DEFAULT_FRAMES and data["quality"] < 80
+    (count_before, _), = flipbook_data(text)
+    assert count == len(data["frames"]) == count_before and data["quality"] < 80
     (_, _, start, still), = slides.flipbooks(smaller)
     assert still == data["frames"][start]
 
@@ -504,7 +535,10 @@ def test_real_chapter_deck_builds_offline_and_its_student_checks_fail(path, tmp_
     nb = nbformat.read(path, as_version=4)
     assert slides.check_deck(info["path"]) == []
     assert info["bytes"] < slides.MAX_DECK_BYTES
-    assert list(dict.fromkeys(int(v) for v in re.findall(r'<section[^>]*data-glfx-cell="(\d+)"', text))) == starts(nb)
+    # the notebook's slides in its order; long ones go on over continuation slides (which start mid-slide)
+    opened = list(dict.fromkeys(int(v) for v in re.findall(r'<section[^>]*data-glfx-cell="(\d+)"', text)))
+    assert opened == sorted(opened) and set(starts(nb)) <= set(opened)
+    assert info["slides"] == slides.count_slides(text) >= len(starts(nb))
     for count, data in flipbook_data(text):
         assert count == len(data["frames"]) >= 2
     attrs = body_attrs(dump_dom(info["path"].as_uri()))
@@ -516,3 +550,186 @@ def test_real_chapter_deck_builds_offline_and_its_student_checks_fail(path, tmp_
         stud = student.student_edition(nb)
         errors = run_notebook(stud, path.parent)
         assert all(errors[i] is not None for i in checks), [(i, errors[i]) for i in checks]
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# Fitting a projector (the browser walk of every real deck is tests/test_decks_browser.py)
+# ---------------------------------------------------------------------------------------------------------------
+def _prepared(cells):
+    nb = nbformat.v4.new_notebook()
+    nb.cells = cells
+    return slides.prepare(nb)
+
+
+def _slide_groups(nb):
+    groups = []
+    for c in nb.cells:
+        st = c.metadata["slideshow"]["slide_type"]
+        if st in ("notes", "skip"):
+            continue
+        if st in ("slide", "subslide") or not groups:
+            groups.append([])
+        groups[-1].append(c)
+    return groups
+
+
+def test_a_long_slide_is_split_into_slides_that_fit_and_nothing_is_lost():
+    paragraphs = [f"Paragraph {k}: " + "words that fill a line of a slide " * 6 for k in range(30)]
+    table = "| name | value |\n|---|---|\n" + "\n".join(f"| row {k} | {1000 + k} |" for k in range(40))
+    code = "\n".join(f"x{k} = {k}" for k in range(10))
+    nb = _prepared([
+        _cell("md", "## A long slide\n\n" + "\n\n".join(paragraphs), "slide"),
+        _cell("md", "NOTE", "notes"),
+        _cell("md", table, "-"),
+        _cell("code", code, "-"),
+    ])
+    nb.cells[3].outputs = [nbformat.v4.new_output("stream", name="stdout", text="".join(f"line {k}\n" for k in range(90)))]
+    before = sum(slides.cell_height(c) for c in nb.cells)
+    fitted = slides.fit_slides(copy_nb(nb))
+    groups = _slide_groups(fitted)
+    assert len(groups) >= 4
+    for group in groups:  # each slide's cells fit the budget (a single uncuttable piece may be alone)
+        assert len(group) == 1 or sum(slides.cell_height(c) for c in group) <= slides.BUDGET
+        assert all(slides.cell_height(c) <= slides.BUDGET for c in group)
+    text = "\n".join(c.source for c in fitted.cells if c.cell_type == "markdown")
+    assert all(p in text for p in paragraphs) and "NOTE" in text
+    assert all(f"| row {k} | {1000 + k} |" in text for k in range(40))
+    assert text.count("| name | value |") >= 2  # a split table repeats its header
+    printed = "".join(o["text"] for c in fitted.cells if c.cell_type == "code" for o in c.outputs)
+    assert printed == "".join(f"line {k}\n" for k in range(90))
+    shown = [c for c in fitted.cells if c.cell_type == "code" and not c.metadata.get("transient", {}).get("remove_source")]
+    assert len(shown) == 1 and shown[0].source == code  # the source once, above its first outputs
+    ids = [c.get("id") for c in fitted.cells]
+    assert len(set(ids)) == len(ids)
+    assert sum(slides.cell_height(c) for c in fitted.cells) >= before * 0.9
+
+
+def copy_nb(nb):
+    import copy
+
+    return copy.deepcopy(nb)
+
+
+def test_a_short_slide_is_left_alone():
+    nb = _prepared([_cell("md", "# Title", "slide"), _cell("code", "x = 1", "-"), _cell("md", "End.", "fragment")])
+    fitted = slides.fit_slides(copy_nb(nb))
+    assert [c.metadata["slideshow"]["slide_type"] for c in fitted.cells] == ["slide", "-", "fragment"]
+
+
+def test_a_wide_printed_table_becomes_an_html_table_and_a_narrow_one_stays_text():
+    wide = ("            shadow pixels              expected   spill off the floor\n"
+            "raw P (w < 0)                        0                 12384                     0\n"
+            "scaled (w > 0)                   12385                 12384                     0\n")
+    wide = wide.replace("expected", "expected" + " " * 90)
+    nb = _prepared([_cell("code", "print(table)", "slide"), _cell("code", "print(small)", "-")])
+    nb.cells[0].outputs = [nbformat.v4.new_output("stream", name="stdout", text=wide)]
+    nb.cells[1].outputs = [nbformat.v4.new_output("stream", name="stdout", text="a  1\nb  2\n")]
+    slides.wide_tables_as_html(nb)
+    out = nb.cells[0].outputs[0]
+    assert out["output_type"] == "display_data" and out["data"]["text/plain"] == wide
+    html = out["data"]["text/html"]
+    assert html.count("<tr>") == 3 and "<td>12384</td>" in html and "<th></th>" in html
+    assert nb.cells[1].outputs[0]["output_type"] == "stream"
+    assert slides.text_table("one line only\n") is None
+    assert slides.text_table("a  1  2\nb  3\n") is None  # ragged: not a table
+
+
+def test_count_slides_counts_vertical_slides():
+    html = ("<section><section>a</section><section>b</section></section>"
+            "<section>c</section><section><section>d</section></section>")
+    assert slides.count_slides(html) == 4
+
+
+def test_index_counts_every_slide_of_a_split_deck(tmp_path):
+    nb = nbformat.v4.new_notebook()
+    nb.cells = [_cell("md", "# Long\n\n" + "\n\n".join("A paragraph of a slide. " * 8 for _ in range(40)), "slide"),
+                _cell("md", "## Next", "slide")]
+    nbformat.write(nb, tmp_path / "long.ipynb")
+    info, = slides.build([tmp_path / "long.ipynb"], tmp_path / "out", run=False, stream=io.StringIO())
+    text = info["path"].read_text()
+    assert info["slides"] == slides.count_slides(text) > 2
+    index = (tmp_path / "out" / "index.html").read_text()
+    assert f'{info["slides"]} slides' in index
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# make present: the loopback server
+# ---------------------------------------------------------------------------------------------------------------
+@pytest.fixture
+def served(deck):
+    """The tiny deck's folder served by slides.serve on a free port: yields its base URL."""
+    import threading
+
+    box = {}
+    started = threading.Event()
+
+    def ready(srv):
+        box["srv"] = srv
+        started.set()
+
+    t = threading.Thread(target=slides.serve, args=(deck["out"], 0), kwargs={"ready": ready}, daemon=True)
+    t.start()
+    assert started.wait(10), "the server did not start"
+    yield f"http://127.0.0.1:{box['srv'].server_address[1]}"
+    box["srv"].shutdown()
+    t.join(10)
+
+
+def _get(url):
+    import urllib.error
+    import urllib.request
+
+    try:
+        with urllib.request.urlopen(url, timeout=10) as r:
+            return r.status, r.read().decode("utf-8", "replace")
+    except urllib.error.HTTPError as e:
+        return e.code, e.read().decode("utf-8", "replace")
+
+
+def test_present_serves_the_decks_but_lists_no_folder(served):
+    status, body = _get(served + "/index.html")
+    assert status == 200 and "tiny.html" in body
+    assert _get(served + "/tiny.html")[0] == 200
+    assert _get(served + "/_static/reveal.js/dist/reveal.js")[0] == 200
+    for folder in ("/_static/", "/_static/mathjax/", "/_static/reveal.js/dist/"):
+        status, body = _get(served + folder)
+        assert status == 404, f"{folder} answered {status}"
+        assert "Directory listing" not in body and "MathJax.js" not in body
+
+
+def test_present_on_a_port_in_use_says_so_and_how_to_pick_another(deck, capsys):
+    import socket
+
+    with socket.socket() as busy:
+        busy.bind(("127.0.0.1", 0))
+        busy.listen(1)
+        port = busy.getsockname()[1]
+        with pytest.raises(SystemExit) as exc:
+            slides.main(["--serve", "--port", str(port), "--out", str(deck["out"])])
+    message = str(exc.value)
+    assert f"port {port}" in message and "in use" in message
+    assert "PORT=" in message and "--port" in message
+
+
+def test_make_present_passes_port_on():
+    make = shutil.which("make")
+    assert make, "make is needed to check the Makefile"
+    run = lambda *args: subprocess.run([make, "-n", "present", *args], cwd=ROOT, capture_output=True, text=True).stdout
+    assert "--port 8123" in run("PORT=8123")
+    assert "--port 8000" in run()
+
+
+def test_flipbook_leaves_out_a_value_whose_render_fails_but_not_the_notebook_value():
+    def render(t, camera=None):
+        if t == 0.0:
+            raise ValueError("the light lies on the plane")
+        return np.full((8, 8, 4), 200, np.uint8)
+
+    fig = viewer.Figure(render, [viewer.slider("t", 0.0, 1.0, 0.5, step=0.25)])
+    (_, data, start, _), = slides.flipbooks(flipbook.html(fig))
+    assert data["values"] == [0.25, 0.5, 0.75, 1.0] and data["values"][start] == 0.5
+    bad = viewer.Figure(lambda t, camera=None: np.full((8, 8, 4), 200, np.uint8), [viewer.slider("t", 0.0, 1.0, 0.5)])
+    bad.render_fn = render
+    bad.values["t"] = 0.0
+    with pytest.raises(ValueError, match="lies on the plane"):
+        flipbook.html(bad)

@@ -23,7 +23,10 @@ from __future__ import annotations
 import argparse
 import base64
 import copy
+import errno
+import functools
 import html as _html
+import http.server
 import io
 import json
 import os
@@ -170,6 +173,293 @@ def prepare(nb):
 
 
 # ---------------------------------------------------------------------------------------------------------------
+# Fitting a projector: long slides split over several, by the height their cells will take on screen
+# ---------------------------------------------------------------------------------------------------------------
+# The deck is designed for 1280x720 at scale 1 (the template's CSS: 19 px text, 15 px code). The heights below
+# are estimates of what Chromium lays out, measured on the chapter decks; the browser test walks every slide
+# and checks the real thing. Figures have a known height; what the estimate misses, the deck's glfxFit absorbs
+# by shrinking the slide's figures.
+DESIGN = (1280, 720)
+BUDGET = 690                 # px of a slide's height the cells may fill (the rest: breathing room)
+TEXT_W = DESIGN[0] - 40 - 16  # the width a cell's text has (slide padding, cell margins)
+MAX_IMAGE = 600              # no output image taller than this (CSS max-height)
+MAX_FLIPBOOK = 560           # no flipbook picture taller than this: with its title and slider it fits a slide
+LINE_MD, CHAR_MD = 28.5, 10.0    # px a line and a character of Markdown text
+LINE_CODE, CHAR_CODE = 18.0, 9.0  # px a line and a character of code or printed output
+STREAM_PAD = 25              # px around a block of printed text
+CELL_GAP = 10                # px between two cells
+HEADINGS = {1: 112, 2: 56, 3: 46, 4: 40, 5: 36, 6: 34}
+
+
+def _wrapped_lines(text: str, chars: int) -> int:
+    return sum(max(1, -(-len(line) // chars)) for line in text.splitlines() or [""])
+
+
+def markdown_height(src: str) -> float:
+    """About how tall a Markdown cell's rendered text is on a slide, in px."""
+    chars = int(TEXT_W / CHAR_MD)
+    h, in_math, in_code = 16.0, False, False
+    for line in src.splitlines():
+        st = line.strip()
+        if in_code:
+            in_code = not st.startswith("```")
+            h += LINE_CODE if in_code else 16
+            continue
+        if st.startswith("```"):
+            in_code, h = True, h + 16
+            continue
+        if st.startswith("$$") or in_math:
+            opens = st.startswith("$$") and not in_math
+            closes = st.endswith("$$") and (len(st) > 2 or in_math)
+            h += (56 if opens else 0) + (28 if not opens else 0) + (18 if "\\frac" in st else 0)
+            in_math = (opens or in_math) and not closes
+            continue
+        if not st:
+            h += 6
+        elif st.startswith("#"):
+            level = len(st) - len(st.lstrip("#"))
+            h += HEADINGS.get(level, 34) * _wrapped_lines(st, int(chars * 0.6) if level <= 2 else chars)
+        elif st.startswith("|"):
+            h += 0 if set(st) <= set("|-: ") else _table_row_height(st)
+        else:
+            indent = len(line) - len(line.lstrip())
+            h += LINE_MD * _wrapped_lines(st, chars - indent // 2 - 4)
+            h += 4 if st[:2] in ("- ", "* ") or re.match(r"\d+\. ", st) else 0
+    return h
+
+
+def _table_row_height(row: str) -> float:
+    """A Markdown table row's height: its tallest cell, the columns sharing the text width."""
+    cells = [c.strip() for c in row.strip().strip("|").split("|")]
+    chars = max(4, int((TEXT_W / max(len(cells), 1) - 14) / (CHAR_MD * 0.92)))
+    return 14 + 29 * max(_wrapped_lines(re.sub(r"[`*]", "", c), chars) for c in cells)
+
+
+def _image_size(out):
+    for mime in ("image/png", "image/jpeg"):
+        data = out.get("data", {}).get(mime)
+        if data:
+            from PIL import Image
+
+            w, h = Image.open(io.BytesIO(base64.b64decode(data if isinstance(data, str) else "".join(data)))).size
+            return w, h
+    return None
+
+
+def _shown_size(w, h, max_h):
+    k = min(1.0, TEXT_W / w, max_h / h)
+    return w * k, h * k
+
+
+def output_height(out) -> float:
+    """About how tall one output is on a slide, in px."""
+    kind = out.get("output_type")
+    if kind == "stream":
+        return STREAM_PAD + LINE_CODE * _wrapped_lines(out.get("text", "").rstrip("\n"), 10_000)
+    if kind == "error":
+        return 12 + LINE_CODE * _wrapped_lines("".join(out.get("traceback", [])), 10_000)
+    data = out.get("data", {})
+    html = data.get("text/html")
+    html = "".join(html) if isinstance(html, list) else html
+    if html and 'class="glfx-flipbook"' in html:
+        m = re.search(r'class="glfx-flipbook-view"[^>]*?width="(\d+)" height="(\d+)"', html)
+        w, h = (int(m.group(1)), int(m.group(2))) if m else (512, 384)
+        extra = 34 * html.count('class="glfx-flipbook-title"') + 34 + 24 * html.count('class="glfx-flipbook-others"')
+        return _shown_size(w, h, MAX_FLIPBOOK)[1] + extra
+    size = _image_size(out)
+    if size and not html:
+        return 60 + _shown_size(*size, MAX_IMAGE)[1]
+    if html:
+        rows = len(re.findall(r"<tr\b", html, re.I))
+        text = re.sub(r"<[^>]+>", " ", re.sub(r"<(style|script)\b.*?</\1>", "", html, flags=re.S | re.I))
+        breaks = len(re.findall(r"<(br|p|div|li|h\d)\b", html, re.I))
+        return 12 + 36 * rows + LINE_MD * max(breaks, _wrapped_lines(" ".join(text.split()), int(TEXT_W / CHAR_MD)) if not rows else 0)
+    if "text/markdown" in data:
+        md = data["text/markdown"]
+        return markdown_height("".join(md) if isinstance(md, list) else md)
+    text = data.get("text/plain", "")
+    return 12 + LINE_CODE * _wrapped_lines("".join(text) if isinstance(text, list) else text, 10_000)
+
+
+def input_height(cell) -> float:
+    """About how tall a code cell's source is on a slide, in px (0 when the deck hides it)."""
+    if cell.get("metadata", {}).get("transient", {}).get("remove_source"):
+        return 0.0
+    return 29 + LINE_CODE * _wrapped_lines(cell.get("source", "").rstrip("\n"), int(TEXT_W / CHAR_CODE))
+
+
+def cell_height(cell) -> float:
+    """About how tall a prepared cell is on a slide, in px: its text, or its source and its outputs."""
+    if cell.get("cell_type") == "markdown":
+        return markdown_height(cell.get("source", ""))
+    if cell.get("cell_type") != "code":
+        return 0.0
+    return input_height(cell) + sum(output_height(o) for o in cell.get("outputs", []))
+
+
+def _blocks(src: str) -> list:
+    """A Markdown source cut at its blank lines, never inside a code fence, a $$ block or a table."""
+    blocks, cur, fence, math = [], [], False, False
+    for line in src.splitlines():
+        st = line.strip()
+        if st.startswith("```"):
+            fence = not fence
+        if st.startswith("$$") and not fence:
+            math = not math if not (len(st) > 2 and st.endswith("$$")) else math
+        elif st.endswith("$$") and math and not fence:
+            math = False
+        if not st and not fence and not math and cur:
+            blocks.append("\n".join(cur))
+            cur = []
+        else:
+            cur.append(line)
+    if cur:
+        blocks.append("\n".join(cur))
+    return blocks
+
+
+def _table_parts(block: str, budget: float) -> list:
+    """A Markdown table too tall for a slide as several tables, each with the header row again."""
+    lines = block.splitlines()
+    if (len(lines) < 3 or not all(line.strip().startswith("|") for line in lines)
+            or markdown_height(block) <= budget or not set(lines[1].strip()) <= set("|-: ")):
+        return [block]
+    head, parts, cur = lines[:2], [], []
+    for row in lines[2:]:
+        if cur and markdown_height("\n".join(head + cur + [row])) > budget:
+            parts.append("\n".join(head + cur))
+            cur = []
+        cur.append(row)
+    parts.append("\n".join(head + cur))
+    return parts
+
+
+def _pieces(cell, budget: float) -> list:
+    """A cell too tall for one slide as several cells that each fit (where it can be cut): Markdown at its
+    paragraphs, code between its source and its outputs, between outputs, and long printed text at its lines."""
+    if cell_height(cell) <= budget:
+        return [cell]
+    if cell.get("cell_type") == "markdown":
+        pieces, cur = [], []
+        for block in (b for whole in _blocks(cell.get("source", "")) for b in _table_parts(whole, budget)):
+            if cur and markdown_height("\n\n".join(cur + [block])) > budget:
+                pieces.append("\n\n".join(cur))
+                cur = []
+            cur.append(block)
+        pieces.append("\n\n".join(cur))
+        return [cell if len(pieces) == 1 else _copy_cell(cell, k, source=p) for k, p in enumerate(pieces)]
+    if cell.get("cell_type") != "code":
+        return [cell]
+    head = input_height(cell)
+    pieces = []
+    outs = list(cell.get("outputs", []))
+    groups, cur, cur_h = [], [], head
+    for out in outs:
+        parts = _split_stream(out, budget) if output_height(out) > budget else [out]
+        for part in parts:
+            h = output_height(part)
+            if cur_h and cur_h + h > budget:
+                groups.append(cur)
+                cur, cur_h = [], 0
+            cur.append(part)
+            cur_h += h
+    groups.append(cur)
+    if len(groups) == 1:
+        return [cell]
+    for k, group in enumerate(groups):
+        piece = _copy_cell(cell, k, outputs=group)
+        if k:  # the source shows once, above the first outputs
+            piece.setdefault("metadata", {}).setdefault("transient", {})["remove_source"] = True
+        pieces.append(piece)
+    return pieces
+
+
+def _split_stream(out, budget):
+    if out.get("output_type") != "stream":
+        return [out]
+    lines = out.get("text", "").splitlines(keepends=True)
+    per = max(1, int((budget - STREAM_PAD) // LINE_CODE))
+    return [{**out, "text": "".join(lines[i:i + per])} for i in range(0, len(lines), per)]
+
+
+def _copy_cell(cell, k: int, **changes):
+    """Piece k of a cell: a copy with some fields changed and an id of its own (HTML ids stay unique)."""
+    new = copy.deepcopy(cell)
+    new.update(changes)
+    if k:
+        new["id"] = f"{cell.get('id') or 'cell'}-{k + 1}"
+    return new
+
+
+_COLUMNS = re.compile(r"\s{2,}")
+
+
+def text_table(text: str):
+    """A printed table (a header line, then rows of the same columns parted by 2+ spaces) as rows of cells;
+    None when the text is not one. The header may lack the first column (the rows' labels)."""
+    lines = [line for line in text.rstrip("\n").splitlines()]
+    if len(lines) < 2 or any(not line.strip() for line in lines):
+        return None
+    rows = [_COLUMNS.split(line.strip()) for line in lines]
+    width = len(rows[1])
+    if width < 2 or any(len(r) != width for r in rows[1:]):
+        return None
+    head = rows[0]
+    if len(head) == width - 1:
+        head = [""] + head
+    if len(head) != width:
+        return None
+    return [head] + rows[1:]
+
+
+def wide_tables_as_html(nb, chars: int = int(TEXT_W / CHAR_CODE)):
+    """Printed tables wider than a slide become HTML tables (in place): monospace at 14 px or more cannot hold
+    their fixed-width columns in 1280 px, and a wrapped row is no table."""
+    for cell in nb.cells:
+        outputs = cell.get("outputs") or []
+        for k, out in enumerate(outputs):
+            if out.get("output_type") != "stream" or out.get("name") != "stdout":
+                continue
+            text = out.get("text", "")
+            if max((len(line) for line in text.splitlines()), default=0) <= chars:
+                continue
+            rows = text_table(text)
+            if rows is None:
+                continue
+            head = "".join(f"<th>{_html.escape(c)}</th>" for c in rows[0])
+            body = "".join("<tr>" + "".join(f"<td>{_html.escape(c)}</td>" for c in r) + "</tr>" for r in rows[1:])
+            table = f'<table class="glfx-text-table"><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>'
+            outputs[k] = {"output_type": "display_data", "metadata": {},
+                          "data": {"text/html": table, "text/plain": text}}
+    return nb
+
+
+def fit_slides(nb, budget: float = BUDGET):
+    """Split every slide whose cells would be taller than the budget into sub-slides that fit (in place)."""
+    cells = []
+    used = 0.0
+    for cell in nb.cells:
+        st = cell["metadata"]["slideshow"]["slide_type"]
+        if st in ("notes", "skip"):
+            cells.append(cell)
+            continue
+        for k, piece in enumerate(_pieces(cell, budget)):
+            h = cell_height(piece)
+            pst = piece["metadata"]["slideshow"]
+            if k and pst["slide_type"] != "-":
+                pst["slide_type"] = "-"  # a piece continues its cell; only the first may open a slide
+            if pst["slide_type"] in ("slide", "subslide"):
+                used = 0.0
+            elif used and used + CELL_GAP + h > budget:
+                pst["slide_type"] = "subslide"  # a continuation slide under the same heading
+                used = 0.0
+            used += (CELL_GAP if used else 0) + h
+            cells.append(piece)
+    nb.cells = cells
+    return nb
+
+
+# ---------------------------------------------------------------------------------------------------------------
 # Export
 # ---------------------------------------------------------------------------------------------------------------
 def exporter():
@@ -189,8 +479,23 @@ def export(nb, name: str) -> str:
     """The deck's HTML for a prepared notebook."""
     ex = exporter()
     body, _ = ex.from_notebook_node(nb, resources={"metadata": {"name": name},
-                                                   "glfx": {"mathjax": f"{MATHJAX_DIR}/MathJax.js"}})
+                                                   "glfx": {"mathjax": f"{MATHJAX_DIR}/MathJax.js",
+                                                            "width": DESIGN[0], "height": DESIGN[1],
+                                                            "max_image": MAX_IMAGE, "max_flipbook": MAX_FLIPBOOK}})
     return body
+
+
+def count_slides(text: str) -> int:
+    """How many slides reveal shows for a deck's HTML: every <section> that holds no other (vertical ones count)."""
+    count, inner = 0, []  # inner[k]: whether the k-th open section holds a section
+    for m in re.finditer(r"<(/?)section\b", text):
+        if m.group(1):
+            count += not inner.pop()
+        else:
+            if inner:
+                inner[-1] = True
+            inner.append(False)
+    return count
 
 
 # ---------------------------------------------------------------------------------------------------------------
@@ -344,8 +649,12 @@ def title_of(nb, fallback: str) -> str:
     return fallback
 
 
-def build_deck(nb_path: Path, out_dir: Path, *, run: bool = True, timeout: int = 600, progress=None) -> dict:
-    """Execute one notebook and write its deck to out_dir/<name>.html; returns name, title, path, bytes, slides."""
+def build_deck(nb_path: Path, out_dir: Path, *, run: bool = True, timeout: int = 600, progress=None,
+               keep_executed=None) -> dict:
+    """Execute one notebook and write its deck to out_dir/<name>.html; returns name, title, path, bytes, slides.
+
+    keep_executed: a folder where the executed notebook is written too, so that a later build with run=False
+    (``--no-execute``) makes the decks again in seconds while the template is being worked on."""
     import nbformat
 
     nb_path, out_dir = Path(nb_path), Path(out_dir)
@@ -355,7 +664,10 @@ def build_deck(nb_path: Path, out_dir: Path, *, run: bool = True, timeout: int =
         progress.start(name, len(nb.cells))
     if run:
         execute(nb, nb_path.parent.resolve(), timeout=timeout, on_cell=progress.step if progress else None)
-    text = export(prepare(nb), name)
+        if keep_executed is not None:
+            Path(keep_executed).mkdir(parents=True, exist_ok=True)
+            nbformat.write(nb, Path(keep_executed) / nb_path.name)
+    text = export(fit_slides(wide_tables_as_html(prepare(nb))), name)
     if len(text.encode()) > MAX_DECK_BYTES:
         text = shrink(text)
     size = len(text.encode())
@@ -367,7 +679,7 @@ def build_deck(nb_path: Path, out_dir: Path, *, run: bool = True, timeout: int =
     problems = check_deck(out)
     if problems:
         raise RuntimeError(f"{name}: the deck would not work offline: " + "; ".join(problems[:5]))
-    slides = sum(1 for c in nb.cells if slide_type(c) == "slide")
+    slides = count_slides(text)
     info = {"name": name, "title": title_of(nb, name), "path": out, "bytes": size, "slides": slides,
             "flipbooks": text.count('class="glfx-flipbook"')}
     if progress:
@@ -416,7 +728,7 @@ def find_notebooks(args) -> list:
     return paths
 
 
-def build(notebooks, out_dir, *, run: bool = True, timeout: int = 600, stream=None) -> list:
+def build(notebooks, out_dir, *, run: bool = True, timeout: int = 600, stream=None, keep_executed=None) -> list:
     """Write every deck, the shared _static/ files and index.html into out_dir; returns the decks' info."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -426,7 +738,8 @@ def build(notebooks, out_dir, *, run: bool = True, timeout: int = 600, stream=No
     decks, failed = [], []
     for path in notebooks:
         try:
-            decks.append(build_deck(path, out_dir, run=run, timeout=timeout, progress=progress))
+            decks.append(build_deck(path, out_dir, run=run, timeout=timeout, progress=progress,
+                                    keep_executed=keep_executed))
         except Exception as exc:  # one broken chapter must not stop the others
             progress.finish("FAILED")
             failed.append((Path(path).name, exc))
@@ -437,22 +750,43 @@ def build(notebooks, out_dir, *, run: bool = True, timeout: int = 600, stream=No
     return decks
 
 
-def serve(out_dir, port: int = 8000) -> None:
-    """Serve the decks on 127.0.0.1 only (no network needed): reveal's speaker view needs an http:// page."""
-    import functools
-    import http.server
+class DeckHandler(http.server.SimpleHTTPRequestHandler):
+    """The decks' files and nothing else: no folder listings (a folder without index.html is a 404), no log."""
 
+    def list_directory(self, path):
+        self.send_error(404, "No listing here: open index.html")
+        return None
+
+    def log_message(self, *args):
+        pass
+
+
+def serve(out_dir, port: int = 8000, *, ready=None) -> None:
+    """Serve the decks on 127.0.0.1 only (no network needed): reveal's speaker view needs an http:// page.
+
+    A port already in use stops with a message saying so and how to pick another. ready(server), when given,
+    is called once the server listens (tests use it to learn the port and to stop the server)."""
     out_dir = Path(out_dir)
     if not (out_dir / "index.html").is_file():
         raise SystemExit(f"slides: no decks in {out_dir}; run make slides first")
-
-    class Handler(http.server.SimpleHTTPRequestHandler):
-        def log_message(self, *args):
-            pass
-
-    with http.server.ThreadingHTTPServer(("127.0.0.1", port), functools.partial(Handler, directory=str(out_dir))) as srv:
+    if not 0 <= int(port) <= 65535:
+        raise SystemExit(f"slides: port {port} is not a TCP port (0 to 65535); for example make present PORT=8001")
+    try:
+        srv = http.server.ThreadingHTTPServer(("127.0.0.1", int(port)),
+                                              functools.partial(DeckHandler, directory=str(out_dir)))
+    except OSError as exc:
+        if exc.errno in (errno.EADDRINUSE, errno.EACCES):
+            why = "is in use (another make present, or another server?)" if exc.errno == errno.EADDRINUSE \
+                else "needs privileges"
+            raise SystemExit(f"slides: port {port} on 127.0.0.1 {why}; pick another: make present PORT=8001 "
+                             f"(or python tools/slides.py --serve --port 8001)") from None
+        raise
+    with srv:
         print(f"slides: decks at http://127.0.0.1:{srv.server_address[1]}/index.html "
-              "(this machine only, no network needed); press S in a deck for the speaker view; Ctrl-C stops")
+              "(this machine only, no network needed); press S in a deck for the speaker view; Ctrl-C stops",
+              flush=True)
+        if ready is not None:
+            ready(srv)
         try:
             srv.serve_forever()
         except KeyboardInterrupt:
@@ -465,6 +799,9 @@ def main(argv=None) -> int:
     parser.add_argument("--out", default=str(ROOT / "build" / "slides"), help="output folder (default build/slides)")
     parser.add_argument("--timeout", type=int, default=600, help="seconds allowed per cell (default 600)")
     parser.add_argument("--no-execute", action="store_true", help="use the outputs saved in the notebooks")
+    parser.add_argument("--keep-executed", metavar="DIR",
+                        help="also write the executed notebooks to DIR; `slides.py DIR --no-execute` then rebuilds "
+                             "the decks from them in seconds")
     parser.add_argument("--serve", action="store_true",
                         help="serve the built decks on 127.0.0.1 for the speaker view, build nothing")
     parser.add_argument("--port", type=int, default=8000, help="port for --serve (default 8000)")
@@ -477,7 +814,8 @@ def main(argv=None) -> int:
         print("slides: no notebooks found", file=sys.stderr)
         return 1
     try:
-        decks = build(notebooks, args.out, run=not args.no_execute, timeout=args.timeout)
+        decks = build(notebooks, args.out, run=not args.no_execute, timeout=args.timeout,
+                      keep_executed=args.keep_executed)
     except RuntimeError as exc:
         print(f"slides: {exc}", file=sys.stderr)
         return 1
