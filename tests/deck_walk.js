@@ -44,6 +44,15 @@ async () => {
       bottom = Math.max(bottom, (el.getBoundingClientRect().bottom - top) / scale);
     });
     out.content = Math.round(bottom);
+    // nothing reaches past the screen's right edge (or its left one)
+    out.wide = [];
+    slide.querySelectorAll("*").forEach((el) => {
+      if (out.wide.length >= 3 || el.closest("aside.notes") || !visible(el)) return;
+      const r = el.getBoundingClientRect();
+      if (r.width > 0 && (r.right > innerWidth + 1 || r.left < -1)) {
+        out.wide.push(el.tagName.toLowerCase() + "." + String(el.className).split(" ")[0] + " " + JSON.stringify(box(r)));
+      }
+    });
     slide.querySelectorAll(".glfx-flipbook").forEach((book) => {
       const img = book.querySelector("img"), range = book.querySelector("input[type=range]");
       const ri = img.getBoundingClientRect(), rr = range.getBoundingClientRect();

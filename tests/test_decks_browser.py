@@ -1,7 +1,7 @@
 """Every chapter deck on a 1280x720 projector, opened from disk with no network, walked slide by slide in Chromium.
 
 For every slide and sub-slide of every deck (tests/deck_walk.js measures them in the page): the slide fits the
-deck's design height without scrolling, each flipbook shows its picture and its slider on screen together, no
+deck's design height without scrolling and the screen's width, each flipbook shows its picture and its slider on screen together, no
 text is smaller than 14 px on screen, rendered math shows no literal backslash (``\\texttt{GL\\_LINEAR}``), numbers
 in tables and printed text tables do not wrap, the notes that S shows from disk leave the slide's left edge on
 screen, and index.html counts every slide reveal counts, vertical ones included.
@@ -104,6 +104,11 @@ def test_every_slide_fits_the_design_height(walked):
             for d, s in _slides(walked) if s["scrolls"] or max(s["height"], s["content"]) > s["design"] + 1]
     total = len(_slides(walked))
     assert not tall, f"{len(tall)} of {total} slides do not fit their design height:\n" + "\n".join(tall)
+
+
+def test_every_slide_fits_the_screen_width(walked):
+    wide = [f"{_where(d, s)}: {', '.join(s['wide'])}" for d, s in _slides(walked) if s["wide"]]
+    assert not wide, f"{len(wide)} slides reach past the screen's edges:\n" + "\n".join(wide)
 
 
 def test_the_deck_is_designed_for_the_screen(walked):
