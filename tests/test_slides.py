@@ -657,22 +657,17 @@ def test_index_counts_every_slide_of_a_split_deck(tmp_path):
 # ---------------------------------------------------------------------------------------------------------------
 @pytest.fixture
 def served(deck):
-    """The tiny deck's folder served by slides.serve on a free port: yields its base URL."""
-    import threading
-
-    box = {}
-    started = threading.Event()
-
-    def ready(srv):
-        box["srv"] = srv
-        started.set()
-
-    t = threading.Thread(target=slides.serve, args=(deck["out"], 0), kwargs={"ready": ready}, daemon=True)
-    t.start()
-    assert started.wait(10), "the server did not start"
-    yield f"http://127.0.0.1:{box['srv'].server_address[1]}"
-    box["srv"].shutdown()
-    t.join(10)
+    """`slides.py --serve` on the tiny deck's folder, on a free port, in its own process: yields its base URL."""
+    proc = subprocess.Popen([sys.executable, "-u", str(ROOT / "tools" / "slides.py"), "--serve", "--port", "0",
+                             "--out", str(deck["out"])], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    try:
+        line = proc.stdout.readline()
+        m = re.search(r"http://127\.0\.0\.1:(\d+)/", line)
+        assert m, f"the server printed {line!r}"
+        yield f"http://127.0.0.1:{m.group(1)}"
+    finally:
+        proc.terminate()
+        proc.wait(10)
 
 
 def _get(url):

@@ -7,6 +7,14 @@ flipbook (lib/glfx/flipbook.py): its main control swept in advance, a slider fli
 The deck follows the notebooks' ``slideshow.slide_type`` metadata; ``notes`` cells go to reveal's speaker view
 (press S); cells tagged ``setup`` are hidden (input and output, or only the input when they display something).
 
+Decks fit a 1280x720 projector at scale 1: a slide whose cells would be taller than the screen goes on over
+sub-slides, cut between cells, Markdown between paragraphs or table rows, code between its source and its
+outputs (``fit_slides``, by estimated heights; the notebooks' metadata is not touched); printed tables too wide
+for the screen become HTML tables; the template caps figures and shrinks them when a slide would still overflow.
+
+    python tools/slides.py notebooks --keep-executed build/executed    (once: runs the notebooks)
+    python tools/slides.py build/executed --no-execute                 (then: the decks again in seconds)
+
     python tools/slides.py --serve [--port 8000]     (make present)
 
 serves the built decks on 127.0.0.1 only. Browsers isolate file:// pages from each other, so reveal's speaker
