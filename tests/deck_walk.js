@@ -44,6 +44,7 @@ async () => {
       bottom = Math.max(bottom, (el.getBoundingClientRect().bottom - top) / scale);
     });
     out.content = Math.round(bottom);
+    out.shrunk = slide.querySelectorAll("img[data-glfx-height]").length;  // figures glfxFit made smaller
     // nothing reaches past the screen's right edge (or its left one)
     out.wide = [];
     slide.querySelectorAll("*").forEach((el) => {

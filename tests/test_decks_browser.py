@@ -1,10 +1,11 @@
 """Every chapter deck on a 1280x720 projector, opened from disk with no network, walked slide by slide in Chromium.
 
 For every slide and sub-slide of every deck (tests/deck_walk.js measures them in the page): the slide fits the
-deck's design height without scrolling and the screen's width, each flipbook shows its picture and its slider on screen together, no
-text is smaller than 14 px on screen, rendered math shows no literal backslash (``\\texttt{GL\\_LINEAR}``), numbers
-in tables and printed text tables do not wrap, the notes that S shows from disk leave the slide's left edge on
-screen, and index.html counts every slide reveal counts, vertical ones included.
+deck's design height without scrolling and the screen's width; each flipbook shows its picture and its slider
+on screen together; no text is smaller than 14 px on screen (a formula counts at its own size: MathJax's sub-
+and superscripts are smaller by design); rendered math shows no literal backslash (``\\texttt{GL\\_LINEAR}``);
+numbers in tables and printed text tables do not wrap; the notes that S shows from disk leave the slide's left
+edge on screen; and index.html counts every slide reveal counts, vertical ones included.
 
 The decks are those of ``make slides`` in build/slides/ when they are newer than the notebooks and the code that
 makes them; otherwise this builds them there first (several minutes: it runs every notebook). GLFX_DECKS=<folder>
