@@ -14,7 +14,8 @@ LAB_FLAGS += $(if $(filter 0,$(shell id -u 2>/dev/null)),--allow-root,)
 
 venv: $(STAMP)
 
-$(STAMP): pyproject.toml
+# the Jupyter set-up files are copied into the environment by the install (data-files): a change re-installs
+$(STAMP): pyproject.toml $(shell find jupyter-config -name '*.json' 2>/dev/null)
 	@$(PYTHON) -c 'import sys; sys.exit(0 if sys.version_info >= (3, 10) else "glfx needs Python 3.10 or newer; this is " + sys.version.split()[0])'
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV) || { \
 	  echo "Could not create $(VENV). On Debian/Ubuntu: sudo apt-get install python3-venv"; exit 1; }

@@ -15,6 +15,7 @@ dependencies:
   - pytest=9.2.0
   - psutil=7.2.2
   - pyyaml=6.0.4
+  - tornado=6.6.2
   - nbconvert=7.18.0
   - pip:
       - moderngl==5.13.0

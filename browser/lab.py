@@ -54,9 +54,13 @@ def free_port() -> int:
 # The server
 # ---------------------------------------------------------------------------------------------------------------
 class LabServer:
-    """A JupyterLab server on 127.0.0.1 with a temporary, token-free configuration, serving a copy of notebooks."""
+    """A JupyterLab server on 127.0.0.1 with a temporary configuration (token-free by default), serving a copy of
+    notebooks. The environment's own Jupyter set-up (glfx.jupyter, JupyterLab's overrides) applies, as for `make lab`.
 
-    def __init__(self, notebooks, python=sys.executable):
+    args: more command-line options (the benchmark's --GlfxServer.nodelay=False); token: require this token.
+    """
+
+    def __init__(self, notebooks, python=sys.executable, args=(), token=""):
         self.tmp = Path(tempfile.mkdtemp(prefix="glfx-browser-"))
         self.root = self.tmp / "work"
         self.root.mkdir()
@@ -82,9 +86,10 @@ class LabServer:
         env.pop("JUPYTER_TOKEN", None)
         env["GLFX_BROWSER_TEST"] = "1"
         cmd = [python, "-m", "jupyterlab", "--no-browser", "--ip=127.0.0.1", f"--port={self.port}",
-               "--port-retries=0", f"--ServerApp.root_dir={self.root}", "--IdentityProvider.token=",
+               "--port-retries=0", f"--ServerApp.root_dir={self.root}", f"--IdentityProvider.token={token}",
                "--ServerApp.password=", "--ServerApp.disable_check_xsrf=True", "--LabApp.expose_app_in_browser=True",
-               "--ServerApp.open_browser=False", "--ServerApp.allow_root=True", "--LabApp.news_url="]
+               "--ServerApp.open_browser=False", "--ServerApp.allow_root=True", "--LabApp.news_url=", *args]
+        self.token = token
         self.log = open(self.tmp / "server.log", "w")
         self.proc = subprocess.Popen(cmd, env=env, stdout=self.log, stderr=subprocess.STDOUT, cwd=self.root)
         self._wait_up()
@@ -111,9 +116,8 @@ class LabServer:
             if self.proc.poll() is not None:
                 raise RuntimeError(f"JupyterLab exited early:\n{self.server_log()}")
             try:
-                with urllib.request.urlopen(f"{self.url}/api/status", timeout=2) as r:
-                    if r.status == 200:
-                        return
+                self.api("/api/status")
+                return
             except OSError:
                 time.sleep(0.3)
         raise RuntimeError(f"JupyterLab did not answer on {self.url} within {timeout}s:\n{self.server_log()}")
@@ -122,9 +126,15 @@ class LabServer:
         self.log.flush()
         return (self.tmp / "server.log").read_text()[-4000:]
 
-    def api(self, path):
-        with urllib.request.urlopen(f"{self.url}{path}", timeout=10) as r:
-            return json.loads(r.read())
+    def api(self, path, method="GET", body=None):
+        """A request to the server's REST API; the JSON answer (None when empty)."""
+        headers = {"Content-Type": "application/json"}
+        if self.token:
+            headers["Authorization"] = f"token {self.token}"
+        data = None if body is None else json.dumps(body).encode()
+        req = urllib.request.Request(f"{self.url}{path}", data=data, method=method, headers=headers)
+        with urllib.request.urlopen(req, timeout=30) as r:
+            return json.loads(r.read() or b"null")
 
     def kernel_id(self, notebook_name: str) -> str:
         """The id of the kernel behind an open notebook."""
