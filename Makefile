@@ -64,5 +64,7 @@ test-browser: $(BROWSER_STAMP)
 	$(BIN)/python -m pytest -p no:cacheprovider -m browser tests
 	$(BIN)/python -m pytest -p no:cacheprovider browser
 
+# make bench-browser BENCH_ARGS=--settings   the Jupyter set-up, one setting at a time (browser/README.md)
+BENCH_ARGS ?=
 bench-browser: $(BROWSER_STAMP)
-	$(BIN)/python browser/bench_browser.py
+	$(BIN)/python browser/bench_browser.py $(BENCH_ARGS)

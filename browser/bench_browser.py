@@ -10,11 +10,19 @@ at 60 mouse events per second, counting frames painted; then the final frame com
     python browser/bench_browser.py --first  # the first figure of each notebook only
     python browser/bench_browser.py 01_fog   # notebooks whose name contains 01_fog
     python browser/bench_browser.py --no-floor   # without the floor rows (see below)
+    python browser/bench_browser.py --settings [--rounds 2] [01_fog]   # the Jupyter set-up, one setting at a time
 
 After each notebook's figures, two floor rows for its first slider figure, in the same page: the figure with its
 render function replaced by a lookup in frames rendered beforehand, and a plain slider whose kernel observer only
 writes its value into an HTML widget. They show how much of the latency is JupyterLab, ipywidgets and Chromium's
 software compositing rather than glfx's rendering ("kernel render ms": one direct render in the kernel, at rest).
+
+--settings: the text round trip and one figure (the largest slider figure of the first notebook picked, the
+fixture's 512 px figure by default) in a new server and page for each variant of the course's Jupyter set-up: as shipped, then each
+setting undone alone (TCP_NODELAY, comms on the main shell), each of JupyterLab's two busy indicators turned off
+(the notebook toolbar's execution indicator, the busy favicon), and stock Jupyter (both course settings undone).
+Rounds go through every variant in turn, every other round backwards, so that a change in the machine's load
+spreads over all of them.
 
 Prints tables; asserts nothing about time. Targets: median <= 30 ms, p95 <= 60 ms, >= 25 frames/s, never stale.
 """
@@ -68,8 +76,86 @@ def _short(title, n=34):
     return title if len(title) <= n else title[:n - 1] + "…"
 
 
+# What each variant changes against the set-up as shipped (LabServer arguments).
+KERNELS = "@jupyterlab/apputils-extension:kernels-settings"
+VARIANTS = {
+    "as shipped": {},
+    "TCP_NODELAY off": {"args": ["--GlfxServer.nodelay=False"]},
+    "comms over subshells (JupyterLab's default)": {"settings": {KERNELS: {"commsOverSubshells": "perCommTarget"}}},
+    "stock Jupyter (both of the above)": {"args": ["--GlfxServer.nodelay=False"],
+                                          "settings": {KERNELS: {"commsOverSubshells": "perCommTarget"}}},
+    "toolbar execution indicator off": {"settings": {"@jupyterlab/notebook-extension:panel": {
+        "toolbar": [{"name": "executionProgress", "disabled": True}]}}},
+    "busy favicon off": {"disabled": ["@jupyterlab/application-extension:faviconbusy"]},
+}
+SETTINGS_COLUMNS = ("round", "variant", "text median ms", "text p95 ms", "text drag fps", "figure", "size",
+                    "figure median ms", "figure p95 ms", "figure drag fps", "final fresh", "changes on GL thread")
+
+# Kernel side: on which thread each change of the figure's main control arrives (an observer runs on the thread
+# that handles the widget message); the viewer renders at once on the GL thread, or hands over from any other
+COUNT_THREADS = """
+import collections as _co, threading as _th
+_glfx_threads = _co.Counter()
+_glfx_gl = getattr(_glfx_figs[{index}], '_gl_thread', _th.main_thread())
+def _glfx_count(change):
+    _glfx_threads['gl' if _th.current_thread() is _glfx_gl else 'other'] += 1
+_glfx_figs[{index}].controls[_glfx_figs[{index}].main].observe(_glfx_count, names='value')
+_out = True
+"""
+
+
+def settings_bench(argv):
+    """The text round trip and one figure, for each variant of the Jupyter set-up (see the module docstring)."""
+    rounds = int(argv[argv.index("--rounds") + 1]) if "--rounds" in argv else 1
+    pick = [a for a in argv if not a.startswith("--") and not a.isdigit()]
+    books = [b for b in lab.chapter_notebooks() if any(p in b.name for p in pick)][:1] if pick else [lab.FIXTURE]
+    if not books:
+        raise SystemExit(f"no chapter notebook matches {pick}")
+    book, moves, rows = books[0], 100, []
+    t_start = time.time()
+    for k in range(rounds):
+        # every other round in reverse order, so that a load that rises or falls over the run favours no variant
+        for variant, how in list(VARIANTS.items())[::1 if k % 2 == 0 else -1]:
+            srv = lab.LabServer([book], **how)
+            try:
+                with lab.chromium() as ctx:
+                    nb = lab.Notebook(srv, ctx, book.name)
+                    try:
+                        nb.run_all()
+                        fig = max((f for f in nb.own_figures() if f["type"] in ("float", "int")),
+                                  key=lambda f: f["shape"][0] * f["shape"][1])
+                        nb.kernel.run(COUNT_THREADS.format(index=fig["index"]))
+                        _pre, text = lab.floor_views(nb, fig)
+                        t = measure(nb, text, moves, final=False)
+                        m = measure(nb, fig, moves)
+                        threads = nb.kernel.run("_out = dict(_glfx_threads)")
+                    finally:
+                        nb.close()
+            finally:
+                srv.close()
+            on_gl = f"{threads.get('gl', 0)}/{sum(threads.values())}"
+            rows.append((k + 1, variant, t["median"], t["p95"], t["fps"], _short(fig["title"], 24), _size(fig),
+                         m["median"], m["p95"], m["fps"], "yes" if m["fresh"] else "STALE", on_gl))
+            _print(rows[-1])
+    load = os.getloadavg()
+    table(f"The Jupyter set-up, one setting at a time ({book.stem}; {os.cpu_count()} CPUs, load {load[0]:.1f} "
+          f"{load[1]:.1f} {load[2]:.1f}): slider input -> painted frame, a new server and page per row",
+          rows, SETTINGS_COLUMNS)
+    if rounds > 1:
+        summary = []
+        for variant in VARIANTS:
+            rs = [r for r in rows if r[1] == variant]
+            summary.append((variant, len(rs), *(float(np.median([r[i] for r in rs])) for i in (2, 4, 7, 8, 9))))
+        table("Medians over the rounds", summary, ("variant", "rounds", "text median ms", "text drag fps",
+                                                    "figure median ms", "figure p95 ms", "figure drag fps"))
+    print(f"\n{time.time() - t_start:.0f} s in all. 'changes on GL thread': changes of the figure's main control that "
+          f"reached the kernel on its main (OpenGL) thread, of all; the viewer hands the others over to it.")
+
+
 def main(argv=None):
     argv = list(sys.argv[1:] if argv is None else argv)
+    if "--settings" in argv:
+        return settings_bench(argv)
     first_only = "--first" in argv
     with_floor = "--no-floor" not in argv
     moves = 100

@@ -57,10 +57,11 @@ class LabServer:
     """A JupyterLab server on 127.0.0.1 with a temporary configuration (token-free by default), serving a copy of
     notebooks. The environment's own Jupyter set-up (glfx.jupyter, JupyterLab's overrides) applies, as for `make lab`.
 
-    args: more command-line options (the benchmark's --GlfxServer.nodelay=False); token: require this token.
+    args: more command-line options (the benchmark's --GlfxServer.nodelay=False); token: require this token;
+    settings: more JupyterLab settings {"plugin:name": {...}}; disabled: JupyterLab plugins to disable.
     """
 
-    def __init__(self, notebooks, python=sys.executable, args=(), token=""):
+    def __init__(self, notebooks, python=sys.executable, args=(), token="", settings=None, disabled=()):
         self.tmp = Path(tempfile.mkdtemp(prefix="glfx-browser-"))
         self.root = self.tmp / "work"
         self.root.mkdir()
@@ -82,7 +83,11 @@ class LabServer:
             (self.tmp / sub).mkdir()
             env[var] = str(self.tmp / sub)
         self.runtime = self.tmp / "runtime"
-        self._write_settings(self.tmp / "settings")
+        self._write_settings(self.tmp / "settings", settings or {})
+        if disabled:  # the user-level page config, as `jupyter labextension disable <plugin>` writes it
+            (self.tmp / "config" / "labconfig").mkdir()
+            (self.tmp / "config" / "labconfig" / "page_config.json").write_text(
+                json.dumps({"disabledExtensions": {plugin: True for plugin in disabled}}))
         env.pop("JUPYTER_TOKEN", None)
         env["GLFX_BROWSER_TEST"] = "1"
         cmd = [python, "-m", "jupyterlab", "--no-browser", "--ip=127.0.0.1", f"--port={self.port}",
@@ -95,7 +100,7 @@ class LabServer:
         self._wait_up()
 
     @staticmethod
-    def _write_settings(d: Path):
+    def _write_settings(d: Path, extra: dict):
         def put(plugin, name, value):
             p = d / plugin
             p.mkdir(parents=True, exist_ok=True)
@@ -106,7 +111,7 @@ class LabServer:
         put("@jupyterlab/notebook-extension", "tracker", {"windowingMode": "none"})
         # GLFX_LAB_SETTINGS='{"@jupyterlab/statusbar-extension:plugin": {"visible": false}}': other JupyterLab
         # settings, to measure what a piece of JupyterLab's own interface costs (browser/README.md)
-        for key, value in json.loads(os.environ.get("GLFX_LAB_SETTINGS") or "{}").items():
+        for key, value in {**extra, **json.loads(os.environ.get("GLFX_LAB_SETTINGS") or "{}")}.items():
             plugin, _, name = key.partition(":")
             put(plugin, name, value)
 
