@@ -8,7 +8,7 @@ __version__ = "0.1.0"
 
 _SUBMODULES = ("gpu", "rawgl", "target", "transforms", "meshes", "enums", "stencil_state", "images", "encode",
                "scene", "switches", "figures", "flipbook", "viewport", "viewer", "intro", "fog", "blending", "shadows",
-               "reflections", "stencil", "result")
+               "reflections", "stencil", "result", "jupyter")
 
 
 def __getattr__(name):
