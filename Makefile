@@ -65,3 +65,28 @@ test-browser: $(BROWSER_STAMP)
 
 bench-browser: $(BROWSER_STAMP)
 	$(BIN)/python browser/bench_browser.py
+
+# The class hub (deploy/, README "A whole class"): JupyterHub from PyPI in this .venv, configurable-http-proxy from
+# the npm registry in deploy/node_modules (npm ci, pinned by deploy/package-lock.json). make test-hub starts the hub
+# on 127.0.0.1 with four test students and stops everything it started; make bench-class prints the sizing table
+# (BENCH_CLASS_ARGS='--students 1 2 4 8 --seconds 10 --chapter 00_introduction'). Neither is part of make test.
+HUB_STAMP := $(VENV)/.glfx-hub-installed
+HUB_PROXY := deploy/node_modules/.bin/configurable-http-proxy
+BENCH_CLASS_ARGS ?=
+.PHONY: test-hub bench-class hub-deps
+$(HUB_STAMP): $(STAMP)
+	$(BIN)/python -m pip install --quiet -e '.[test,slides,hub]'
+	@touch $@
+
+$(HUB_PROXY): deploy/package.json deploy/package-lock.json
+	cd deploy && npm ci --no-audit --no-fund
+	@touch $@
+
+hub-deps: $(HUB_STAMP) $(HUB_PROXY)
+
+# timeout: a hung hub fails the run instead of holding CI (the test stops the hub's processes on SIGTERM)
+test-hub: hub-deps
+	timeout -k 30 300 $(BIN)/python -m pytest -p no:cacheprovider deploy
+
+bench-class: hub-deps
+	$(BIN)/python bench/class_hub.py $(BENCH_CLASS_ARGS)

@@ -27,4 +27,6 @@ dependencies:
       - sphinx-revealjs==3.2.1
       - jupyter-server-mathjax==0.2.6
       - playwright==1.66.0
+      - jupyterhub==6.1.1
+      - websocket-client==1.9.2
       - -e .

@@ -1,0 +1,163 @@
+"""make test-hub: the class hub of deploy/ serves four students at once, each with their own live figure.
+
+The hub (deploy/jupyterhub_config.py in test mode: a shared password, SimpleLocalProcessSpawner with homes in a
+temporary folder, the real configurable-http-proxy from deploy/node_modules) runs on 127.0.0.1. Each student logs
+in through the hub's REST API, starts their server, runs chapter 00 in their own kernel through the proxy (REST +
+kernel WebSocket), moves the figure's main control with the front end's comm message, and reads the viewport's PNG
+back from the widget's comm. It must equal the figure's direct render of that student's value: the same parameters
+give the same pixels (both frames are lossless PNG of the same GPU read-back), so the tolerance is 0 levels.
+Not collected by `make test` (it lives outside tests/); `make test-hub` runs it.
+"""
+from __future__ import annotations
+
+import pathlib
+import signal
+import sys
+
+import numpy as np
+import pytest
+
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
+
+import classhub  # noqa: E402
+
+STUDENTS = ("ada", "bruno", "chloe", "driss")
+CHAPTER = "glfx-course/00_introduction.ipynb"
+MEM_LIMIT = "1536M"            # the cap every process of a student's server gets (RLIMIT_DATA)
+MEM_BYTES = 1536 * 1024 ** 2
+THREADS = 1                    # LP_NUM_THREADS per student
+
+# make test-hub's time-out sends SIGTERM: stop pytest the way that still runs the fixtures' teardown (the hub's stop)
+signal.signal(signal.SIGTERM, lambda *_: pytest.exit("SIGTERM: stopping the hub and its servers", returncode=143))
+
+
+@pytest.fixture(scope="module")
+def hub():
+    h = classhub.Hub(STUDENTS, mem_limit=MEM_LIMIT, threads=THREADS)
+    try:
+        yield h
+    finally:
+        started = {p.pid for p in h.processes()}
+        leftovers = h.close()
+        alive = [pid for pid in started if _alive(pid)]
+    assert not leftovers, f"the hub left processes running after it stopped (killed now): {leftovers}"
+    assert not alive, f"processes of the hub are still alive: {alive}"
+
+
+def _alive(pid):
+    import psutil
+
+    try:
+        return psutil.Process(pid).status() != psutil.STATUS_ZOMBIE
+    except psutil.NoSuchProcess:
+        return False
+
+
+@pytest.fixture(scope="module")
+def class_session(hub):
+    """Every student logged in, their server started (all at once, as a class does), the chapter run."""
+    students = [hub.login(name) for name in STUDENTS]
+    for s in students:                               # ask for all four servers before waiting for any
+        status, _ = s.hub_api("POST", f"/users/{s.name}/server")
+        assert status in (201, 202), f"{s.name}: the hub answered {status} to a server request"
+    servers = {s.name: s.start_server() for s in students}
+    kernels = {}
+    try:
+        for s in students:
+            k = s.open_notebook(CHAPTER)
+            kernels[s.name] = k
+            cells = k.run_notebook(CHAPTER)
+            assert cells >= 5, f"{CHAPTER} has only {cells} code cells"
+        yield students, servers, kernels
+    finally:
+        for k in kernels.values():
+            k.close()
+
+
+def test_the_hub_refuses_a_wrong_password_and_a_name_not_on_the_roster(hub):
+    with pytest.raises(RuntimeError, match="HTTP 403"):
+        hub.login("ada", password="not the class password")
+    with pytest.raises(RuntimeError, match="HTTP 403"):
+        hub.login("mallory")
+
+
+def test_each_student_has_a_server_a_home_and_the_course(hub, class_session):
+    students, servers, kernels = class_session
+    assert {n: srv["url"] for n, srv in servers.items()} == {n: f"/user/{n}/" for n in STUDENTS}
+    facts = {s.name: kernels[s.name].value("""
+        import os, sys
+        _out = dict(home=os.environ["HOME"], cwd=os.getcwd(), pid=os.getpid(), prefix=sys.prefix,
+                    user=os.environ.get("JUPYTERHUB_USER"))
+    """) for s in students}
+    for name, f in facts.items():
+        home = pathlib.Path(f["home"])
+        assert home == hub.homes / name, f"{name}'s kernel runs with HOME={home}"
+        assert pathlib.Path(f["cwd"]) == home / "glfx-course", f"{name}'s chapter kernel runs in {f['cwd']}"
+        assert f["user"] == name
+        assert pathlib.Path(f["prefix"]) == pathlib.Path(sys.prefix), "the kernel is not the course's own Python"
+        listed = {c["name"] for c in students[STUDENTS.index(name)].api("GET", "/contents/glfx-course")["content"]}
+        repo = {p.name for p in (classhub.ROOT / "notebooks").glob("*.ipynb")}
+        assert repo <= listed, f"{name}'s home misses {sorted(repo - listed)}"
+    assert len({f["pid"] for f in facts.values()}) == len(STUDENTS), "two students share a kernel"
+
+
+def test_every_kernel_gets_its_thread_count_and_memory_cap_and_still_renders(class_session):
+    students, _, kernels = class_session
+    for s in students:
+        f = kernels[s.name].value(f"""
+            import os, resource
+            from glfx import gpu
+            try:
+                bytearray({MEM_BYTES})              # as much as the whole cap: must be refused
+                _refused = False
+            except MemoryError:
+                _refused = True
+            _out = dict(threads=os.environ.get("LP_NUM_THREADS"), data=resource.getrlimit(resource.RLIMIT_DATA),
+                        refused=_refused, renderer=gpu.info()["renderer"])
+        """)
+        assert f["threads"] == str(THREADS), f"{s.name}: LP_NUM_THREADS={f['threads']!r}"
+        assert f["data"] == [MEM_BYTES, MEM_BYTES], f"{s.name}: RLIMIT_DATA is {f['data']}, expected {MEM_BYTES}"
+        assert f["refused"], f"{s.name}: a {MEM_LIMIT} allocation went through the memory cap"
+        assert "llvmpipe" in f["renderer"], f"{s.name}: renders with {f['renderer']!r}, expected Mesa's llvmpipe"
+
+
+def test_each_students_moved_control_ends_on_a_direct_render_of_their_value(class_session):
+    students, _, kernels = class_session
+    frames = {}
+    for k_student, s in enumerate(students):
+        k = kernels[s.name]
+        figures = [f for f in k.value(classhub.FIGURES) if f["type"] in ("float", "int") and f["route"] == "image"]
+        assert figures, f"{CHAPTER} shows no figure with a slider as its main control"
+        fig = figures[0]
+        for comm in (fig["control"], fig["view"]):
+            assert comm in k.models, f"{s.name}: the kernel never opened the comm of widget {comm} to the front end"
+        initial = classhub.decode_rgb(k.image(fig["view"]))
+        value = classhub.control_values(fig, len(students))[k_student]
+        before = k.models[fig["view"]]["updates"]
+        k.move(fig["control"], value)
+        shown = classhub.decode_rgb(k.wait_png(fig["view"], before))
+        direct = classhub.direct_render(k, fig["view"], value)
+        assert direct["value"] == pytest.approx(value), f"{s.name}: the kernel holds {direct['value']}, sent {value}"
+        assert direct["error"] is None, f"{s.name}: the figure refused {value}: {direct['error']}"
+        expected = classhub.rgb_from(direct)
+        assert shown.shape == expected.shape, f"{s.name}: viewport {shown.shape}, direct render {expected.shape}"
+        off = np.abs(shown.astype(int) - expected.astype(int)).max(axis=-1)
+        assert int((off > 0).sum()) == 0, (f"{s.name}, {fig['main']}={value}: {int((off > 0).sum())} pixels of the "
+                                           f"viewport differ from the direct render (largest by {int(off.max())})")
+        assert not np.array_equal(shown, initial), f"{s.name}: moving {fig['main']} to {value} changed nothing"
+        frames[s.name] = shown
+    names = list(frames)
+    for i, a in enumerate(names):
+        for b in names[i + 1:]:
+            assert not np.array_equal(frames[a], frames[b]), f"{a} and {b} see the same frame for different values"
+
+
+def test_every_process_of_the_hub_listens_on_loopback_only(hub, class_session):
+    listening = []
+    for p in hub.processes():
+        for conn in p.net_connections(kind="inet"):
+            if conn.status == "LISTEN":
+                listening.append((p.name(), conn.laddr.ip, conn.laddr.port))
+    assert any(port == hub.port for _, _, port in listening), f"nothing listens on the hub's port: {listening}"
+    outside = [entry for entry in listening if entry[1] not in ("127.0.0.1", "::1")]
+    assert not outside, f"listening beyond the loopback interface: {outside}"
