@@ -30,6 +30,8 @@ import uuid
 HERE = pathlib.Path(__file__).resolve().parent
 ROOT = HERE.parent
 CONFIG = HERE / "jupyterhub_config.py"
+from glfx_hub import COURSE_DIR  # noqa: E402,F401  (the folder the course is copied to in each home)
+
 WS_PROTOCOL = "v1.kernel.websocket.jupyter.org"
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
