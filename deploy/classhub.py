@@ -52,6 +52,8 @@ def _http(method: str, url: str, body=None, token: str | None = None, timeout: f
     try:
         with urllib.request.urlopen(req, timeout=timeout) as r:
             raw = r.read()
+            if "json" not in r.headers.get("Content-Type", ""):
+                return r.status, raw.decode(errors="replace")     # a page, not an API answer
             return r.status, (json.loads(raw) if raw else None)
     except urllib.error.HTTPError as e:
         return e.code, None
@@ -64,10 +66,10 @@ def _terminate_on_sigterm():
 
 
 class Hub:
-    """The glfx class hub in test mode on 127.0.0.1, with a roster of students; close() stops all it started."""
+    """The glfx class hub on 127.0.0.1 (test mode unless told), with a roster; close() stops all it started."""
 
     def __init__(self, students, *, mem_limit: str = "2G", threads: int = 1, python: str = sys.executable,
-                 timeout: float = 120):
+                 timeout: float = 120, mode: str = "test"):
         _terminate_on_sigterm()
         self.tmp = pathlib.Path(tempfile.mkdtemp(prefix="glfx-hub-"))
         self.students = list(students)
@@ -77,7 +79,7 @@ class Hub:
         self.homes = self.tmp / "homes"
         self.env = {k: v for k, v in os.environ.items() if not k.startswith(("GLFX_HUB_", "JUPYTERHUB_"))}
         self.env.update({
-            "GLFX_HUB_MODE": "test", "GLFX_HUB_IP": "127.0.0.1", "GLFX_HUB_PORT": str(self.port),
+            "GLFX_HUB_MODE": mode, "GLFX_HUB_IP": "127.0.0.1", "GLFX_HUB_PORT": str(self.port),
             "GLFX_HUB_HUB_PORT": str(_free_port()), "GLFX_HUB_PROXY_API_PORT": str(_free_port()),
             "GLFX_HUB_STATE": str(self.tmp / "state"), "GLFX_HUB_HOMES": str(self.homes),
             "GLFX_HUB_PASSWORD": self.password, "GLFX_HUB_USERS": ",".join(self.students),
@@ -247,8 +249,8 @@ class KernelSocket:
     def unpack(frame: bytes) -> tuple[str, dict]:
         """(channel, message with its buffers) from a v1 frame."""
         n = int.from_bytes(frame[:8], "little")
-        offsets = [int.from_bytes(frame[8 * (i + 1):8 * (i + 2)], "little") for i in range(n)] + [len(frame)]
-        chunks = [frame[offsets[i]:offsets[i + 1]] for i in range(n)]
+        offsets = [int.from_bytes(frame[8 * (i + 1):8 * (i + 2)], "little") for i in range(n)]   # starts, then the end
+        chunks = [frame[offsets[i]:offsets[i + 1]] for i in range(n - 1)]
         channel = chunks[0].decode()
         header, parent, metadata, content = (json.loads(c) if c else {} for c in chunks[1:5])
         return channel, {"header": header, "parent_header": parent, "metadata": metadata, "content": content,

@@ -79,3 +79,39 @@ def test_configure_fills_jupyterhubs_config(tmp_path):
     assert c.Spawner.environment["LP_NUM_THREADS"] == "2"
     assert c.Spawner.cmd == [str(pathlib.Path(sys.prefix) / "bin" / "jupyterhub-singleuser")]
     assert c.SandboxSpawner.home_dir_template == "/nonexistent/homes/{username}"
+
+
+def test_copied_notebooks_get_the_students_owner(tmp_path):
+    import os
+
+    assert glfx_hub.copy_course(glfx_hub.ROOT / "notebooks", tmp_path, uid=os.getuid(), gid=os.getgid())
+    owners = {(p.stat().st_uid, p.stat().st_gid) for p in (tmp_path / glfx_hub.COURSE_DIR).rglob("*")}
+    assert owners == {(os.getuid(), os.getgid())}
+
+
+def test_the_websocket_frames_agree_with_jupyter_servers_own_v1_codec():
+    import json
+
+    from jupyter_server.services.kernels.connection.base import deserialize_msg_from_ws_v1, serialize_msg_to_ws_v1
+
+    import classhub
+
+    parts = [json.dumps({"msg_id": "a", "msg_type": "comm_msg"}).encode(), b"{}", b"{}",
+             json.dumps({"comm_id": "c", "data": {"method": "update"}}).encode(), b"\x89PNG raw buffer"]
+    channel, back = deserialize_msg_from_ws_v1(classhub.KernelSocket.pack("iopub", parts))
+    assert (channel, back) == ("iopub", parts)
+    channel, msg = classhub.KernelSocket.unpack(serialize_msg_to_ws_v1(parts, "shell"))
+    assert channel == "shell" and msg["msg_type"] == "comm_msg" and msg["buffers"] == [b"\x89PNG raw buffer"]
+    assert msg["content"] == {"comm_id": "c", "data": {"method": "update"}}
+
+
+@pytest.mark.parametrize("spec", [dict(type="float", min=0.0, max=360.0, step=1.0, value=30.0),
+                                  dict(type="float", min=0.0, max=1.5, step=0.0075, value=0.0),
+                                  dict(type="int", min=1, max=6, step=1, value=2)])
+def test_each_student_gets_a_distinct_slider_value_inside_the_range(spec):
+    import classhub
+
+    values = classhub.control_values(spec, 4)
+    assert len(set(values)) == 4 and spec["value"] not in values
+    assert all(spec["min"] <= v <= spec["max"] for v in values)
+    assert all(abs((v - spec["min"]) / spec["step"] - round((v - spec["min"]) / spec["step"])) < 1e-6 for v in values)

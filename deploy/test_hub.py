@@ -161,3 +161,15 @@ def test_every_process_of_the_hub_listens_on_loopback_only(hub, class_session):
     assert any(port == hub.port for _, _, port in listening), f"nothing listens on the hub's port: {listening}"
     outside = [entry for entry in listening if entry[1] not in ("127.0.0.1", "::1")]
     assert not outside, f"listening beyond the loopback interface: {outside}"
+
+
+def test_the_real_class_configuration_starts_with_pam_and_system_accounts():
+    """GLFX_HUB_MODE=system (PAM logins, servers run as the students' Unix accounts) is the same file: it starts."""
+    with classhub.Hub(["nosuchstudent"], mode="system") as real:
+        status, page = classhub._http("GET", f"{real.url}/hub/login")
+        assert status == 200 and "password" in page, f"the login page answered {status}"
+        with pytest.raises(RuntimeError, match="HTTP 403"):
+            real.login("nosuchstudent", password="no such account here")
+        log = real.log_tail(100_000)
+    assert "Using Authenticator: jupyterhub.auth.PAMAuthenticator" in log, "the real class does not log in with PAM"
+    assert "Using Spawner: glfx_hub.StudentSpawner" in log, "the real class does not spawn as the students' accounts"
