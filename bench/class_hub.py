@@ -7,7 +7,8 @@ before it sends the next value), each answered by a new JPEG frame in the viewpo
 second per student (median over students, and the 5th percentile over one-second windows of every student), CPU
 milliseconds per frame (the kernels alone, and everything the hub runs: hub, proxy, servers, kernels), kernel
 memory per student, and the capacity that follows: students per core at 15 frames per second while all drag, and
-at a duty cycle (students drag a few seconds a minute). Prints, never asserts. Not run by `make bench` (its name
+at a duty cycle (students drag a few seconds a minute). The last column is this script's own CPU (it stands for
+the students' browsers; on a small machine it competes with the kernels). Prints, never asserts. Not run by `make bench` (its name
 does not start with bench_) nor by CI.
 """
 from __future__ import annotations
@@ -136,7 +137,8 @@ def run(students: list[int], seconds: float, chapter: str, hz: float, threads: i
                 s.drag(warmup, hz, time.perf_counter())
             everything = hub.processes()
             kernels = [s.proc for s in active]
-            cpu0_all, cpu0_k = _cpu_seconds(everything), _cpu_seconds(kernels)
+            me = psutil.Process()
+            cpu0_all, cpu0_k, cpu0_me = _cpu_seconds(everything), _cpu_seconds(kernels), _cpu_seconds([me])
             rss0 = [_memory_mb(s.proc)[0] for s in active]
             start = time.perf_counter() + 0.2
             workers = [threading.Thread(target=s.drag, args=(seconds, hz, start)) for s in active]
@@ -146,6 +148,7 @@ def run(students: list[int], seconds: float, chapter: str, hz: float, threads: i
                 w.join()
             cpu_all = _cpu_seconds(everything) - cpu0_all
             cpu_k = _cpu_seconds(kernels) - cpu0_k
+            cpu_me = _cpu_seconds([me]) - cpu0_me
             frames = sum(len(s.frames) for s in active)
             fps = [len(s.frames) / seconds for s in active]
             windows = [c for s in active for c in _window_fps(s.frames, start, seconds)]
@@ -156,11 +159,12 @@ def run(students: list[int], seconds: float, chapter: str, hz: float, threads: i
             per_core = 1000 / (TARGET_FPS * ms_all)
             rows.append((n, statistics.median(fps), float(np.percentile(windows, 5)) if windows else 0.0,
                          ms_k, ms_all, statistics.median(m[0] for m in mem), statistics.median(m[1] for m in mem),
-                         growth, per_core, per_core / duty))
+                         growth, per_core, per_core / duty, 1000 * cpu_me / max(frames, 1)))
             summary.append((n, ms_all, statistics.median(m[1] for m in mem)))
         headers = ("students", "fps/student median", "fps p5 (1 s windows)", "CPU ms/frame kernels",
                    "CPU ms/frame all", "kernel RSS MB", "kernel USS MB", "RSS growth MB",
-                   f"students/core @{TARGET_FPS:g} fps", f"students/core @{duty * 60:g} s/min")
+                   f"students/core @{TARGET_FPS:g} fps", f"students/core @{duty * 60:g} s/min",
+                   "client CPU ms/frame")
         table(f"class hub: {chapter}, each student dragging {fig['main']} in their own kernel", rows, headers)
         _sizing(summary, server_mem, duty, idle_rss, idle_ms)
 
