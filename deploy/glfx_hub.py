@@ -130,6 +130,8 @@ def copy_course(notebooks: pathlib.Path, home: pathlib.Path, uid: int | None = N
         return False
     dest.parent.mkdir(parents=True, exist_ok=True)
     tmp = dest.with_name(f".{COURSE_DIR}.partial")
+    if tmp.is_symlink():
+        tmp.unlink()          # the home is the student's: copy into nothing they could point elsewhere
     shutil.rmtree(tmp, ignore_errors=True)
     shutil.copytree(notebooks, tmp, ignore=shutil.ignore_patterns(".ipynb_checkpoints", "__pycache__"))
     if uid is not None:
