@@ -478,6 +478,7 @@ def test_student_edition_of_each_chapter_holds_no_solution(path, tmp_path):
     nb = nbformat.read(path, as_version=4)
     stud = student.student_edition(nb)
     nbformat.validate(stud)
+    nb.cells = [c for c in nb.cells if not student.is_instructor_note(c)]   # the edition drops instructor notes
     assert len(stud.cells) == len(nb.cells)
     whole = "\n".join(c.source for c in stud.cells)
     for a, b in zip(nb.cells, stud.cells):

@@ -2,11 +2,19 @@
 
     python tools/student.py [NOTEBOOK_OR_FOLDER ...] [--out build/student]
 
-Each cell tagged ``solution`` becomes a stub: the same function signatures and docstrings, bodies that raise
-``NotImplementedError``, and every answer variable set to ``...`` followed by a ``raise NotImplementedError``,
-so an old value of the same name can never satisfy a check. Imports in the solution cell are kept. Cells tagged
-``check`` stay as they are, so they fail until the student writes the answer. Outputs are cleared and the
-stub cell is tagged ``exercise`` instead of ``solution``: no worked answer is left in the file.
+What the student edition changes, cell by cell:
+
+- **Instructor notes are dropped**: every cell marked ``metadata.glfx.instructor_note = true`` (and every cell
+  whose ``slideshow.slide_type`` is ``notes``, the decks' speaker notes). ``tools/slides.py`` keeps them.
+- **Solution cells** (tagged ``solution``) lose their answer. The answer is the region between the lines
+  ``### BEGIN SOLUTION`` and ``### END SOLUTION`` (nbgrader's markers); it becomes ``# YOUR CODE HERE`` and
+  ``raise NotImplementedError()`` at the same indentation, exactly what ``nbgrader generate_assignment`` writes.
+  Everything outside the markers is a *given* and stays: data the student needs, a function's signature and
+  docstring, ``answer = ...`` placeholders that the check cell recognises as "not answered yet".
+  A solution cell without markers (older notebooks) falls back to :func:`stub`, which keeps signatures and
+  docstrings and removes every statement.
+- **Check cells** (tagged ``check``) stay as they are: they fail until the student writes the answer.
+- Outputs are cleared and the stub cell is tagged ``exercise`` instead of ``solution``.
 """
 from __future__ import annotations
 
@@ -18,6 +26,9 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 MARK = "# Exercise: replace every NotImplementedError and every ... below with your answer, then run the check cell."
+BEGIN, END = "### BEGIN SOLUTION", "### END SOLUTION"
+# nbgrader's default code stub (ClearSolutions.code_stub["python"]), so both routes give the same student cell
+CODE_STUB = ("# YOUR CODE HERE", "raise NotImplementedError()")
 
 
 def _docstring(node) -> str | None:
@@ -71,23 +82,59 @@ def stub(source: str) -> str:
     return "\n".join(lines) + "\n"
 
 
+def has_markers(source: str) -> bool:
+    """Does the cell mark its answer with ### BEGIN SOLUTION / ### END SOLUTION?"""
+    return any(line.strip() == BEGIN for line in source.splitlines())
+
+
+def clear_solution(source: str, where: str = "cell") -> str:
+    """The cell with every BEGIN/END SOLUTION region replaced by nbgrader's stub; the givens around it kept."""
+    out, inside, indent = [], False, ""
+    for n, line in enumerate(source.splitlines(), 1):
+        s = line.strip()
+        if s == BEGIN:
+            if inside:
+                raise ValueError(f"{where}, line {n}: {BEGIN} inside another solution region (close it with {END})")
+            inside, indent = True, line[: len(line) - len(line.lstrip())]
+            out += [indent + x for x in CODE_STUB]
+        elif s == END:
+            if not inside:
+                raise ValueError(f"{where}, line {n}: {END} without a {BEGIN} before it")
+            inside = False
+        elif not inside:
+            out.append(line)
+    if inside:
+        raise ValueError(f"{where}: {BEGIN} is never closed by {END}")
+    return "\n".join(out) + ("\n" if source.endswith("\n") else "")
+
+
 def tags(cell) -> list:
     """The cell's tags as a list."""
     return list(cell.get("metadata", {}).get("tags") or [])
 
 
+def is_instructor_note(cell) -> bool:
+    """A cell for the instructor only: marked glfx.instructor_note, or a deck speaker note (slide_type notes)."""
+    md = cell.get("metadata", {})
+    return bool((md.get("glfx") or {}).get("instructor_note")) or \
+        (md.get("slideshow") or {}).get("slide_type") == "notes"
+
+
 def student_edition(nb):
-    """A copy of the notebook for students: solution cells stubbed, check cells kept, outputs cleared."""
+    """A copy of the notebook for students: instructor notes dropped, answers stubbed, checks kept, no outputs."""
     nb = copy.deepcopy(nb)
     nb.metadata.pop("widgets", None)
-    for cell in nb.cells:
+    nb.cells = [c for c in nb.cells if not is_instructor_note(c)]
+    for i, cell in enumerate(nb.cells):
         if cell.get("cell_type") != "code":
             continue
         cell["outputs"] = []
         cell["execution_count"] = None
         t = tags(cell)
         if "solution" in t:
-            cell["source"] = stub(cell.get("source", ""))
+            src = cell.get("source", "")
+            where = f"solution cell {cell.get('id', i)}"
+            cell["source"] = clear_solution(src, where) if has_markers(src) else stub(src)
             cell["metadata"]["tags"] = ["exercise" if x == "solution" else x for x in t]
     return nb
 
@@ -112,7 +159,9 @@ def build(notebooks, out_dir) -> list:
         out = out_dir / path.name
         nbformat.write(student, out)
         written.append(out)
-        print(f"student: {path.name}: {len(solution_cells(nb))} solution cell(s) stubbed -> {out}")
+        notes = sum(1 for c in nb.cells if is_instructor_note(c))
+        print(f"student: {path.name}: {len(solution_cells(nb))} solution cell(s) stubbed, "
+              f"{notes} instructor note(s) dropped -> {out}")
     return written
 
 
