@@ -19,7 +19,7 @@ $(STAMP): pyproject.toml
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV) || { \
 	  echo "Could not create $(VENV). On Debian/Ubuntu: sudo apt-get install python3-venv"; exit 1; }
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[test,slides]'
+	$(BIN)/python -m pip install --quiet -e '.[test,slides,grading]'
 	@touch $(STAMP)
 
 lab: $(STAMP)
@@ -56,7 +56,7 @@ present: $(STAMP)
 BROWSER_STAMP := $(VENV)/.glfx-browser-installed
 .PHONY: test-browser bench-browser
 $(BROWSER_STAMP): $(STAMP)
-	$(BIN)/python -m pip install --quiet -e '.[test,slides,browser]'
+	$(BIN)/python -m pip install --quiet -e '.[test,slides,grading,browser]'
 	@touch $@
 
 test-browser: $(BROWSER_STAMP)

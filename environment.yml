@@ -26,5 +26,6 @@ dependencies:
       - nbval==0.11.0
       - sphinx-revealjs==3.2.1
       - jupyter-server-mathjax==0.2.6
+      - nbgrader==0.9.6
       - playwright==1.66.0
       - -e .

@@ -1,0 +1,102 @@
+"""Every exercise's check passes the notebook's own solution and rejects the mistakes students make.
+
+For each exercise (an nbgrader grade_id shared by its solution cell and its check cell) WRONG holds at least two
+plausible wrong answers: each replaces the solution's BEGIN/END SOLUTION region, and the check must then fail with
+an AssertionError that says something. Each chapter is executed once, in a kernel, with every wrong answer and its
+check run just before the notebook's own solution and check, so the rest of the notebook runs as usual.
+
+Run with -s to print, per chapter, the exercises and how many wrong answers each check rejects.
+"""
+import ast
+
+import pytest
+
+import nbrun
+import student
+
+# exercise -> {what the student got wrong: the answer that replaces the solution region}
+WRONG = {
+    "00_introduction.ipynb": {
+        "00_ex1": {
+            "z_ndc stored as it is": "return np.asarray(z_ndc, float)",
+            "halved, not shifted": "return np.asarray(z_ndc, float) / 2.0",
+            "near and far swapped": "return (1.0 - np.asarray(z_ndc, float)) / 2.0",
+        },
+        "00_ex2": {
+            "no divide by w": "w, h = size\n"
+                              "clip = camera.projection(w / h) @ camera.view() @ np.r_[np.asarray(point, float), 1.0]\n"
+                              "return int((1 - clip[1]) / 2 * h), int((clip[0] + 1) / 2 * w)",
+            "y not flipped (bottom-up rows)": "w, h = size\n"
+                              "clip = camera.projection(w / h) @ camera.view() @ np.r_[np.asarray(point, float), 1.0]\n"
+                              "ndc = clip[:3] / clip[3]\n"
+                              "return int((ndc[1] + 1) / 2 * h), int((ndc[0] + 1) / 2 * w)",
+            "(x, y) instead of (row, column)": "w, h = size\n"
+                              "clip = camera.projection(w / h) @ camera.view() @ np.r_[np.asarray(point, float), 1.0]\n"
+                              "ndc = clip[:3] / clip[3]\n"
+                              "return int((ndc[0] + 1) / 2 * w), int((1 - ndc[1]) / 2 * h)",
+        },
+        "00_ex3": {
+            "pixels counted, not a fraction": "floor_fraction = float((stencil_values == 1).sum())",
+            "the part without floor": "floor_fraction = float((stencil_values == 0).mean())",
+            "one row only": "floor_fraction = float((stencil_values[stencil_values.shape[0] // 2] == 1).mean())",
+        },
+    },
+}
+
+CHAPTERS = nbrun.chapters()
+
+
+def exercises(nb):
+    """grade_id stem -> (solution cell, check cell) for every exercise of a notebook."""
+    found = {}
+    for c in nb.cells:
+        t = student.tags(c)
+        if "solution" in t or "check" in t:
+            found.setdefault(nbrun.exercise_id(c), {})["solution" if "solution" in t else "check"] = c
+    return found
+
+
+@pytest.mark.parametrize("name", CHAPTERS)
+def test_every_exercise_is_marked_for_both_routes(name):
+    """Solution cells mark their answer and carry nbgrader's metadata; check cells are graded and assert with messages."""
+    nb = nbrun.read(name)
+    found = exercises(nb)
+    assert None not in found, f"{name}: a solution or check cell has no nbgrader grade_id"
+    for ex, cells in found.items():
+        assert set(cells) == {"solution", "check"}, f"{name} {ex}: needs one solution cell and one check cell"
+        sol, chk = cells["solution"], cells["check"]
+        assert student.has_markers(sol.source), f"{name} {ex}: the solution has no {student.BEGIN} region"
+        g = sol.metadata["nbgrader"]
+        assert g["solution"] and not g["grade"] and not g["locked"], f"{name} {ex}: solution metadata {g}"
+        g = chk.metadata["nbgrader"]
+        assert g["grade"] and not g["solution"] and g["locked"] and g["points"] > 0, f"{name} {ex}: check {g}"
+        for node in ast.walk(ast.parse(chk.source)):
+            if isinstance(node, ast.Assert):
+                assert node.msg is not None, (f"{name} {ex}: `assert {ast.unparse(node.test)}` has no message "
+                                              "(say what was expected, what came out, and a hint)")
+        assert len(WRONG.get(name, {}).get(ex, {})) >= 2, f"{name} {ex}: WRONG needs two or more wrong answers"
+    assert set(WRONG.get(name, {})) <= set(found), f"{name}: WRONG names exercises the notebook does not have"
+
+
+@pytest.mark.parametrize("name", [n for n in CHAPTERS if n in WRONG])
+def test_checks_pass_the_solution_and_reject_every_wrong_answer(name):
+    nb, trials = nbrun.trial_notebook(nbrun.read(name), WRONG[name])
+    errs = nbrun.errors(nb)
+    problems, rejected = [], {}
+    for i, err in enumerate(errs):
+        kind, ex, what = trials.get(i, ("cell", None, None))
+        if kind == "wrong":
+            if err is None:
+                problems.append(f"{ex}: the check PASSES the wrong answer {what!r}")
+            elif err[0] != "AssertionError" or not err[1].strip():
+                problems.append(f"{ex}: the wrong answer {what!r} fails with {err[0]}: {err[1]!r}, not with an "
+                                "assertion that says why")
+            else:
+                rejected.setdefault(ex, []).append(what)
+        elif kind == "wrong-answer":
+            continue                  # a wrong answer may itself raise; its check must still fail
+        elif err is not None:
+            where = f"{ex}'s {kind} cell" if ex else f"cell {i}"
+            problems.append(f"{where} fails: {err[0]}: {err[1][:300]}")
+    print(f"\n{name}: " + "; ".join(f"{ex} rejects {len(v)} wrong answers" for ex, v in sorted(rejected.items())))
+    assert not problems, "\n".join(problems)
