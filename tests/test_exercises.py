@@ -41,6 +41,38 @@ WRONG = {
             "one row only": "floor_fraction = float((stencil_values[stencil_values.shape[0] // 2] == 1).mean())",
         },
     },
+    "01_fog.ipynb": {
+        "01_ex1": {
+            "GL_EXP instead of GL_EXP2": "return np.clip(np.exp(-density * np.asarray(z, float)), 0, 1)",
+            "only z squared": "return np.clip(np.exp(-density * np.asarray(z, float) ** 2), 0, 1)",
+            "no minus sign, clamped": "return np.clip(np.exp((density * np.asarray(z, float)) ** 2), 0, 1)",
+        },
+        "01_ex2": {
+            "the 1/255 cut-off instead of 1/2": "if mode == 'linear':\n    return end - (end - start) / 255\n"
+                                                "if mode == 'exp':\n    return math.log(255) / density\n"
+                                                "return math.sqrt(math.log(255)) / density",
+            "EXP2 without the square root": "if mode == 'linear':\n    return (start + end) / 2\n"
+                                            "return math.log(2) / density",
+            "density multiplied, not divided": "if mode == 'linear':\n    return (start + end) / 2\n"
+                                               "if mode == 'exp':\n    return math.log(2) * density\n"
+                                               "return math.sqrt(math.log(2)) * density",
+        },
+        "01_ex3": {
+            "aspect forgotten": "t = math.tan(math.radians(fovy) / 2)\n"
+                                "return d * np.sqrt((x * t) ** 2 + (y * t) ** 2 + 1.0)",
+            "degrees given to tan": "t = math.tan(fovy / 2)\n"
+                                    "return d * np.sqrt((x * aspect * t) ** 2 + (y * t) ** 2 + 1.0)",
+            "the depth itself (eye-plane)": "return d + 0 * x * y",
+        },
+        "01_ex4": {
+            "f and 1 - f swapped": "f4 = math.exp(-0.1 * 8)\nmy_pixel = tuple(int(round(255 * ((1 - f4) * s + f4 * c))) "
+                                   "for s, c in zip((0.9, 0.2, 0.1), (0.5, 0.6, 0.7)))",
+            "EXP2 instead of EXP": "f4 = math.exp(-(0.1 * 8) ** 2)\nmy_pixel = tuple(int(round(255 * (f4 * s + (1 - f4) * c))) "
+                                   "for s, c in zip((0.9, 0.2, 0.1), (0.5, 0.6, 0.7)))",
+            "colours left in 0..1": "f4 = math.exp(-0.1 * 8)\nmy_pixel = tuple(f4 * s + (1 - f4) * c "
+                                    "for s, c in zip((0.9, 0.2, 0.1), (0.5, 0.6, 0.7)))",
+        },
+    },
 }
 
 CHAPTERS = nbrun.chapters()
