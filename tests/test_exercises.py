@@ -73,6 +73,37 @@ WRONG = {
                                     "for s, c in zip((0.9, 0.2, 0.1), (0.5, 0.6, 0.7)))",
         },
     },
+    "02_blending.ipynb": {
+        "02_ex1": {
+            "factors swapped": "predicted = (0.75 * 0.9 + 0.25 * 0.2, 0.75 * 0.3 + 0.25 * 0.4, 0.75 * 0.1 + 0.25 * 0.8)",
+            "the destination forgotten": "predicted = (0.25 * 0.9, 0.25 * 0.3, 0.25 * 0.1)",
+            "the destination's alpha (1) used": "predicted = (0.9 + 0 * 0.2, 0.3 + 0 * 0.4, 0.1 + 0 * 0.8)",
+        },
+        "02_ex2": {
+            "straight-alpha over (alpha applied twice)":
+                "src, dst = np.asarray(src, float), np.asarray(dst, float)\n"
+                "return np.clip(src * src[..., 3:4] + (1.0 - src[..., 3:4]) * dst, 0.0, 1.0)",
+            "the destination's alpha": "src, dst = np.asarray(src, float), np.asarray(dst, float)\n"
+                                       "return np.clip(src + (1.0 - dst[..., 3:4]) * dst, 0.0, 1.0)",
+            "plain addition": "return np.clip(np.asarray(src, float) + np.asarray(dst, float), 0.0, 1.0)",
+        },
+        "02_ex3": {
+            "additive": "multiply_factors = ('ONE', 'ONE')",
+            "alpha instead of colour": "multiply_factors = ('DST_ALPHA', 'ZERO')",
+            "both terms kept": "multiply_factors = ('DST_COLOR', 'SRC_COLOR')",
+        },
+        "02_ex4": {
+            "front to back": "def depth(obj):\n    lo, hi = obj.mesh.bounds()\n"
+                             "    return -T.apply(camera.view() @ obj.model, (lo + hi) / 2)[2]\n"
+                             "return sorted(objects, key=depth)",
+            "sign of the eye z forgotten": "def depth(obj):\n    lo, hi = obj.mesh.bounds()\n"
+                             "    return T.apply(camera.view() @ obj.model, (lo + hi) / 2)[2]\n"
+                             "return sorted(objects, key=depth, reverse=True)",
+            "world z instead of eye z": "def depth(obj):\n    lo, hi = obj.mesh.bounds()\n"
+                             "    return -T.apply(obj.model, (lo + hi) / 2)[2]\n"
+                             "return sorted(objects, key=depth, reverse=True)",
+        },
+    },
 }
 
 CHAPTERS = nbrun.chapters()
