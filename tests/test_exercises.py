@@ -104,6 +104,36 @@ WRONG = {
                              "return sorted(objects, key=depth, reverse=True)",
         },
     },
+    "03_shadows.ipynb": {
+        "03_ex1": {
+            "towards the sun (GL_POSITION's direction)":
+                "ray = np.asarray(tip, float) - np.asarray(shadow, float)\nreturn ray / np.linalg.norm(ray)",
+            "not normalised": "return np.asarray(shadow, float) - np.asarray(tip, float)",
+            "horizontal only": "ray = np.asarray(shadow, float) - np.asarray(tip, float) * [1, 0, 1]\n"
+                               "return ray / np.linalg.norm(ray)",
+        },
+        "03_ex2": {
+            "d left out of alpha": "P = np.asarray(points, float)\nn = np.asarray(plane[:3], float)\n"
+                                   "Dir = P - np.asarray(light_pos, float)\nalpha = -(P @ n) / (Dir @ n)\n"
+                                   "return P + alpha[:, None] * Dir",
+            "alpha's sign flipped": "P = np.asarray(points, float)\nn, d = np.asarray(plane[:3], float), float(plane[3])\n"
+                                    "Dir = P - np.asarray(light_pos, float)\nalpha = (P @ n + d) / (Dir @ n)\n"
+                                    "return P + alpha[:, None] * Dir",
+            "the ray from the origin": "P = np.asarray(points, float)\nn, d = np.asarray(plane[:3], float), float(plane[3])\n"
+                                       "alpha = -(P @ n + d) / (P @ n)\nreturn P + alpha[:, None] * P",
+        },
+        "03_ex3": {
+            "darkness and alpha swapped": "return np.round(np.asarray(floor_rgb, float) * darkness)",
+            "darkness subtracted": "return np.round(np.asarray(floor_rgb, float) - 255 * darkness)",
+            "in 0..1, not 0..255": "return np.asarray(floor_rgb, float) / 255 * (1.0 - darkness)",
+        },
+        "03_ex4": {
+            "EQUAL 5, KEEP (no guard)": "MY_STENCIL = dict(func='EQUAL', ref=5)",
+            "ALWAYS, ZERO (no floor test)": "MY_STENCIL = dict(func='ALWAYS', ref=5, zpass='ZERO')",
+            "EQUAL 5, INCR (darkened once, but ends at 6)": "MY_STENCIL = dict(func='EQUAL', ref=5, zpass='INCR')",
+            "EQUAL 1, ZERO (the old floor value)": "MY_STENCIL = dict(func='EQUAL', ref=1, zpass='ZERO')",
+        },
+    },
 }
 
 CHAPTERS = nbrun.chapters()
