@@ -134,6 +134,43 @@ WRONG = {
             "EQUAL 1, ZERO (the old floor value)": "MY_STENCIL = dict(func='EQUAL', ref=1, zpass='ZERO')",
         },
     },
+    "04_reflections.ipynb": {
+        "04_ex1": {
+            "unit normal assumed": "a, b, c, d = (float(v) for v in plane)\nn = np.array([a, b, c])\nm = np.eye(4)\n"
+                                   "m[:3, :3] -= 2 * np.outer(n, n)\nm[:3, 3] = -2 * d * n\nreturn m",
+            "d forgotten": "a, b, c, d = (float(v) for v in plane)\nn = np.array([a, b, c])\nm = np.eye(4)\n"
+                           "m[:3, :3] -= 2 * np.outer(n, n) / (n @ n)\nreturn m",
+            "factor 2 missing (a projection)": "a, b, c, d = (float(v) for v in plane)\nn = np.array([a, b, c])\n"
+                           "m = np.eye(4)\nm[:3, :3] -= np.outer(n, n) / (n @ n)\nm[:3, 3] = -d * n / (n @ n)\nreturn m",
+        },
+        "04_ex2": {
+            "always CW through a mirror matrix": "return 'CCW' if np.allclose(matrix, np.eye(4)) else 'CW'",
+            "the sign of the 4x4 determinant's y entry": "return 'CW' if np.asarray(matrix, float)[1, 1] < 0 else 'CCW'",
+            "determinant's sign reversed": "return 'CW' if np.linalg.det(np.asarray(matrix, float)[:3, :3]) > 0 else 'CCW'",
+        },
+        "04_ex3": {
+            "the marker itself, not mirrored": "clip = cam.projection(1.0) @ cam.view() @ np.r_[MARK, 1.0]\n"
+                                              "ndc = clip[:3] / clip[3]\nmy_pixel = ((ndc[0] + 1) * 64, (1 - ndc[1]) * 64)",
+            "y not flipped": "clip = cam.projection(1.0) @ cam.view() @ np.r_[MARK * [1, -1, 1], 1.0]\n"
+                             "ndc = clip[:3] / clip[3]\nmy_pixel = ((ndc[0] + 1) * 64, (ndc[1] + 1) * 64)",
+            "no divide by w": "clip = cam.projection(1.0) @ cam.view() @ np.r_[MARK * [1, -1, 1], 1.0]\n"
+                              "my_pixel = ((clip[0] + 1) * 64, (1 - clip[1]) * 64)",
+        },
+        "04_ex4": {
+            "the forbidden shortcut (|eye - p'|, no X)":
+                "eye, plane, point = (np.asarray(v, float) for v in (eye, plane, point))\n"
+                "n, d = plane[:3], plane[3]\nimage = point - 2 * (n @ point + d) / (n @ n) * n\n"
+                "return np.linalg.norm(eye - image), image",
+            "X = the foot of the point on the mirror":
+                "eye, plane, point = (np.asarray(v, float) for v in (eye, plane, point))\n"
+                "n, d = plane[:3], plane[3]\nX = point - (n @ point + d) / (n @ n) * n\n"
+                "return np.linalg.norm(X - eye) + np.linalg.norm(point - X), X",
+            "the straight line eye -> point": "eye, plane, point = (np.asarray(v, float) for v in (eye, plane, point))\n"
+                "n, d = plane[:3], plane[3]\nimage = point - 2 * (n @ point + d) / (n @ n) * n\n"
+                "s_eye, s_img = n @ eye + d, n @ image + d\nX = eye + s_eye / (s_eye - s_img) * (image - eye)\n"
+                "return np.linalg.norm(point - eye), X",
+        },
+    },
 }
 
 CHAPTERS = nbrun.chapters()
