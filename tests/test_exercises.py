@@ -171,6 +171,48 @@ WRONG = {
                 "return np.linalg.norm(point - eye), X",
         },
     },
+    "05_stencil.ipynb": {
+        "05_ex1": {
+            "stored on the left (stored <= ref)": "answer1 = [True, True, True, True, True, False, True, False]",
+            "mask forgotten": "answer1 = [False, False, False, False, False, False, True, True]",
+            "mask on the stored value only": "answer1 = [False] * 8",
+        },
+        "05_ex2": {
+            "INCR wraps": "v = np.asarray(value, np.int64)\n"
+                          "result = {'KEEP': v, 'ZERO': 0 * v, 'REPLACE': 0 * v + ref, 'INCR': (v + 1) % 256,\n"
+                          "          'DECR': np.maximum(v - 1, 0), 'INVERT': 255 - v, 'INCR_WRAP': (v + 1) % 256,\n"
+                          "          'DECR_WRAP': (v - 1) % 256}[op]\n"
+                          "return (v & ~writemask) | (result & writemask)",
+            "write mask ignored": "v = np.asarray(value, np.int64)\n"
+                          "return {'KEEP': v, 'ZERO': 0 * v, 'REPLACE': 0 * v + ref, 'INCR': np.minimum(v + 1, 255),\n"
+                          "        'DECR': np.maximum(v - 1, 0), 'INVERT': 255 - v, 'INCR_WRAP': (v + 1) % 256,\n"
+                          "        'DECR_WRAP': (v - 1) % 256}[op]",
+            "write mask zeroes the other bits": "v = np.asarray(value, np.int64)\n"
+                          "result = {'KEEP': v, 'ZERO': 0 * v, 'REPLACE': 0 * v + ref, 'INCR': np.minimum(v + 1, 255),\n"
+                          "          'DECR': np.maximum(v - 1, 0), 'INVERT': 255 - v, 'INCR_WRAP': (v + 1) % 256,\n"
+                          "          'DECR_WRAP': (v - 1) % 256}[op]\n"
+                          "return result & writemask",
+        },
+        "05_ex3": {
+            "EQUAL 1 without the mask": "func3, ref3, mask3 = 'EQUAL', 1, 0xFF",
+            "NOTEQUAL 0 (includes 2)": "func3, ref3, mask3 = 'NOTEQUAL', 0, 0xFF",
+            "the comparison the wrong way round": "func3, ref3, mask3 = 'GEQUAL', 1, 0xFF",
+        },
+        "05_ex4": {
+            "zpass: the visible fragments": "renderer.clear(BG, stencil=0)\n"
+                "with stencil.state('ALWAYS', 0, zpass='INCR'):\n"
+                "    renderer.draw(objects, camera, (), state=S.RenderState(cull='BACK', lighting=False))\n"
+                "return renderer.target.read_stencil()",
+            "fail: the stencil test's failures": "renderer.clear(BG, stencil=0)\n"
+                "with stencil.state('ALWAYS', 0, fail='INCR'):\n"
+                "    renderer.draw(objects, camera, (), state=S.RenderState(cull='BACK', lighting=False))\n"
+                "return renderer.target.read_stencil()",
+            "depth test off": "renderer.clear(BG, stencil=0)\n"
+                "with stencil.state('ALWAYS', 0, zfail='INCR', zpass='INCR'):\n"
+                "    renderer.draw(objects, camera, (), state=S.RenderState(cull='BACK', lighting=False, depth_test=False))\n"
+                "return renderer.target.read_stencil()",
+        },
+    },
 }
 
 CHAPTERS = nbrun.chapters()
