@@ -213,6 +213,58 @@ WRONG = {
                 "return renderer.target.read_stencil()",
         },
     },
+    "06_result.ipynb": {
+        "06_ex1": {
+            "a single rounding": "return np.round(np.asarray(D, float) * a * a).astype(np.uint8)",
+            "truncated, not rounded": "return np.floor(np.floor(np.asarray(D, float) * a) * a).astype(np.uint8)",
+            "darkened once": "return np.round(np.asarray(D, float) * a).astype(np.uint8)",
+        },
+        "06_ex2": {
+            "every fragment drawn (no test)": "return [True] * n, [start + k + 1 for k in range(n)]",
+            "the stencil counts the failures too": "drawn, values, s = [], [], start\n"
+                "for _ in range(n):\n    drawn.append(s == 1)\n    s += 1\n    values.append(s)\n"
+                "return drawn, values",
+            "the start value ignored": "drawn, values, s = [], [], 1\n"
+                "for _ in range(n):\n    passes = s == 1\n    drawn.append(passes)\n"
+                "    if passes:\n        s += 1\n    values.append(s)\nreturn drawn, values",
+        },
+        "06_ex3": {
+            "d ignored (points mirrored across the plane through the origin)":
+                "v, p = np.asarray(vector, float), np.asarray(plane, float)\n"
+                "k = (p[:3] @ v[:3]) / (p[:3] @ p[:3])\nreturn v - 2 * k * np.r_[p[:3], 0.0]",
+            "w mirrored too": "v, p = np.asarray(vector, float), np.asarray(plane, float)\n"
+                "k = (p[:3] @ v[:3] + p[3] * v[3]) / (p[:3] @ p[:3])\nreturn v - 2 * k * p",
+            "normal assumed unit": "v, p = np.asarray(vector, float), np.asarray(plane, float)\n"
+                "k = p[:3] @ v[:3] + p[3] * v[3]\nreturn v - 2 * k * np.r_[p[:3], 0.0]",
+        },
+        "06_ex4": {
+            "the distance to the point itself": "distance = np.linalg.norm(np.asarray(point, float) - np.asarray(eye, float))\n"
+                                                "return np.exp(-(density * distance) ** 2)",
+            "GL_EXP instead of GL_EXP2": "mirrored = np.asarray(point, float) * [1, -1, 1]\n"
+                "return np.exp(-density * np.linalg.norm(mirrored - np.asarray(eye, float)))",
+            "only the way down to the floor": "eye = np.asarray(eye, float)\npoint = np.asarray(point, float)\n"
+                "mirrored = point * [1, -1, 1]\nX = eye + eye[1] / (eye[1] - mirrored[1]) * (mirrored - eye)\n"
+                "return np.exp(-(density * np.linalg.norm(X - eye)) ** 2)",
+        },
+        "06_ex5": {
+            "step 1 keeps the stencil (KEEP, not REPLACE)":
+                "floor_into_stencil = stencil.state('ALWAYS', 1)\n"
+                "reflections_on_floor = stencil.state('EQUAL', 1)\n"
+                "shadows_once = stencil.state('EQUAL', 1, zpass='INCR')",
+            "reflections under ALWAYS (they spill)":
+                "floor_into_stencil = stencil.state('ALWAYS', 1, zpass='REPLACE')\n"
+                "reflections_on_floor = stencil.state('ALWAYS', 1)\n"
+                "shadows_once = stencil.state('EQUAL', 1, zpass='INCR')",
+            "shadows without the guard (KEEP)":
+                "floor_into_stencil = stencil.state('ALWAYS', 1, zpass='REPLACE')\n"
+                "reflections_on_floor = stencil.state('EQUAL', 1)\n"
+                "shadows_once = stencil.state('EQUAL', 1)",
+            "the wrong compare function (NOTEQUAL) for the reflections":
+                "floor_into_stencil = stencil.state('ALWAYS', 1, zpass='REPLACE')\n"
+                "reflections_on_floor = stencil.state('NOTEQUAL', 1)\n"
+                "shadows_once = stencil.state('EQUAL', 1, zpass='INCR')",
+        },
+    },
 }
 
 CHAPTERS = nbrun.chapters()
