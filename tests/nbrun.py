@@ -41,6 +41,11 @@ def exercise_id(cell) -> str | None:
     return g.rsplit("_", 1)[0] if g else None
 
 
+def exercises_of(nb) -> list:
+    """The exercises of a notebook (the grade_id stems of its check cells), in order."""
+    return [exercise_id(c) for c in nb.cells if "check" in student.tags(c)]
+
+
 def with_answer(source: str, answer: str) -> str:
     """The solution cell with its BEGIN/END SOLUTION region replaced by another answer, at the same indentation."""
     lines, out, inside = source.splitlines(), [], False
