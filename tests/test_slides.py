@@ -421,9 +421,18 @@ window.addEventListener("load", function () { setTimeout(function () {
 # Student editions
 # ---------------------------------------------------------------------------------------------------------------
 def _solution_statements(source):
-    """The solution's own lines: everything but def lines, docstrings, imports and blanks."""
+    """The solution's own lines: everything but def lines, docstrings, imports and blanks (with nbgrader's
+    BEGIN/END SOLUTION markers, only the lines between them: the rest of the cell is given to the student)."""
     import ast
 
+    if student.has_markers(source):
+        inside, lines = False, set()
+        for line in source.splitlines():
+            if line.strip() in (student.BEGIN, student.END):
+                inside = line.strip() == student.BEGIN
+            elif inside and line.strip() and not line.strip().startswith("#"):
+                lines.add(line.strip())
+        return lines
     tree = ast.parse(source)
     keep = set()
     for node in ast.walk(tree):
@@ -512,8 +521,8 @@ def test_real_chapter_deck_builds_offline_and_its_student_checks_fail(path, tmp_
     assert attrs.get("data-glfx-reveal") == "ready" and attrs.get("data-glfx-mathjax") == "done", attrs
     assert "data-glfx-errors" not in attrs, attrs
 
-    checks = [i for i, c in enumerate(nb.cells) if "check" in student.tags(c)]
-    if checks:
-        stud = student.student_edition(nb)
+    if any("check" in student.tags(c) for c in nb.cells):
+        stud = student.student_edition(nb)          # without the instructor notes: index its own cells
+        checks = [i for i, c in enumerate(stud.cells) if "check" in student.tags(c)]
         errors = run_notebook(stud, path.parent)
         assert all(errors[i] is not None for i in checks), [(i, errors[i]) for i in checks]
