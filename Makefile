@@ -20,7 +20,7 @@ $(STAMP): pyproject.toml $(shell find jupyter-config -name '*.json' 2>/dev/null)
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV) || { \
 	  echo "Could not create $(VENV). On Debian/Ubuntu: sudo apt-get install python3-venv"; exit 1; }
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[test,slides]'
+	$(BIN)/python -m pip install --quiet -e '.[test,slides,grading]'
 	@touch $(STAMP)
 
 lab: $(STAMP)
@@ -59,7 +59,7 @@ present: $(STAMP)
 BROWSER_STAMP := $(VENV)/.glfx-browser-installed
 .PHONY: test-browser bench-browser
 $(BROWSER_STAMP): $(STAMP)
-	$(BIN)/python -m pip install --quiet -e '.[test,slides,browser]'
+	$(BIN)/python -m pip install --quiet -e '.[test,slides,grading,browser]'
 	@touch $@
 
 test-browser: $(BROWSER_STAMP)

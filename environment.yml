@@ -28,6 +28,7 @@ dependencies:
       - nbval==0.11.0
       - sphinx-revealjs==3.2.1
       - jupyter-server-mathjax==0.2.6
+      - nbgrader==0.9.6
       - playwright==1.66.0
       - jupyterhub==6.1.1
       - websocket-client==1.9.2
