@@ -38,7 +38,7 @@ bench: $(STAMP)
 	$(BIN)/python bench/run.py
 
 clean:
-	rm -rf build .pytest_cache
+	rm -rf build notebooks/build .pytest_cache
 
 # Instructor editions: offline reveal.js decks (build/slides/index.html) and student notebooks (build/student/)
 .PHONY: slides student present

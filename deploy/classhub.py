@@ -363,8 +363,9 @@ class KernelSocket:
         return msg_id
 
     def image(self, comm_id: str) -> bytes:
-        """The current bytes of an Image widget's value, as its comms left it."""
-        return self.models[comm_id]["state"].get("value", b"")
+        """The frame a viewport shows, as its comms left it: the glfx viewport's `frame` (an Image route's `value`)."""
+        state = self.models[comm_id]["state"]
+        return state.get("frame") or state.get("value", b"")
 
     def wait_png(self, comm_id: str, after: int, timeout: float = 30) -> bytes:
         """The viewport's next PNG after `after` updates of its model (the still frame once a control rests)."""
@@ -384,7 +385,7 @@ FIGURES = """
 import gc as _gc
 import glfx.viewer as _gv
 _out = []
-for _f in [_o for _o in _gc.get_objects() if isinstance(_o, _gv.Figure)]:
+for _f in [_o for _o in _gc.get_objects() if isinstance(_o, _gv.Figure) and not _o.closed]:
     _s = _f.specs[_f.main]
     _out.append(dict(main=_f.main, type=_s["type"], min=_s.get("min"), max=_s.get("max"),
                      step=getattr(_f.controls[_f.main], "step", None), value=_f.values[_f.main],
@@ -399,7 +400,7 @@ def direct_render(kernel: KernelSocket, view_comm: str, value) -> dict:
         import base64 as _b64, gc as _gc
         import numpy as _np
         import glfx.viewer as _gv
-        _f = next(_o for _o in _gc.get_objects() if isinstance(_o, _gv.Figure) and _o.view.model_id == {view_comm!r})
+        _f = next(_o for _o in _gc.get_objects() if isinstance(_o, _gv.Figure) and not _o.closed and _o.view.model_id == {view_comm!r})
         _d = _np.ascontiguousarray(_f.render_direct(**{{_f.main: {value!r}}})[..., :3])
         _out = dict(shape=list(_d.shape), rgb=_b64.b64encode(_d.tobytes()).decode(), value=_f.values[_f.main],
                     error=_f.error)

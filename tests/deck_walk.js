@@ -55,7 +55,9 @@ async () => {
       }
     });
     slide.querySelectorAll(".glfx-flipbook").forEach((book) => {
-      const img = book.querySelector("img"), range = book.querySelector("input[type=range]");
+      // the picture: the viewport player's canvas once its module ran, else the still <img>
+      const img = book.querySelector("canvas.glfx-flipbook-view") || book.querySelector("img"),
+            range = book.querySelector("input[type=range]");
       const ri = img.getBoundingClientRect(), rr = range.getBoundingClientRect();
       out.books.push({ img: box(ri), range: box(rr), together: inViewport(ri) && inViewport(rr) });
     });

@@ -190,3 +190,12 @@ def test_light_angles_are_checked():
 def test_rgb_target_is_refused(final):
     with pytest.raises(ValueError, match="RGBA"):
         result.final_frame(scene.Renderer((32, 32), alpha=False), final)
+
+
+def test_chapter_06_exports_under_the_repository_build_folder():
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parent.parent
+    assert result.export_dir() == root / "build" / "06_result"
+    assert result.export_dir().is_dir()
+    assert "notebooks/build" in (root / "Makefile").read_text().split("clean:")[1].split("\n\n")[0]

@@ -352,10 +352,12 @@ window.addEventListener("load", function () {
   var ok = [];
   document.querySelectorAll(".glfx-flipbook").forEach(function (root) {
     var data = JSON.parse(root.querySelector(".glfx-flipbook-data").textContent);
-    var range = root.querySelector("input"), img = root.querySelector("img");
+    var range = root.querySelector("input"), player = root.glfxPlayer;
     range.value = String(data.frames.length - 1);
     range.dispatchEvent(new Event("input"));
-    ok.push(img.getAttribute("src") === data.frames[data.frames.length - 1] ? "flipped" : "stuck");
+    // the viewport's player (static/viewport.js) holds every frame and shows the slider's
+    ok.push(player && player.state.cache.size === data.frames.length && player.state.current === data.frames.length - 1
+            && root.querySelector("canvas.glfx-flipbook-view") ? "flipped" : "stuck");
   });
   document.body.setAttribute("data-glfx-flipbooks", ok.join(","));
 });

@@ -21,6 +21,7 @@ import os
 import numpy as np
 
 from .encode import DEFAULT_BUDGET, data_uri, encode_frames
+from .viewport import ESM
 
 DEFAULT_FRAMES = 24
 DEFAULT_QUALITY = 80
@@ -140,15 +141,43 @@ def html(fig, n: int | None = None, *, budget: int | None = None, quality: int |
         f'<output>{_html.escape(data["labels"][start])}</output></div>'
         f"{caption}"
         f'<script type="application/json" class="{CLASS}-data">{payload}</script>'
-        "<script>(function () {"
-        f'var root = document.getElementById("{uid}");'
-        f'var data = JSON.parse(root.querySelector(".{CLASS}-data").textContent);'
-        f'var img = root.querySelector("img"), range = root.querySelector("input"), out = root.querySelector("output");'
-        "function show(i) { img.src = data.frames[i]; out.textContent = data.labels[i]; }"
-        'range.addEventListener("input", function () { show(+range.value); });'
-        "})();</script>"
+        f'<script type="module">{_player_js()}\n{_WIRING % {"uid": uid, "w": w, "h": h, "start": start}}</script>'
         "</div>"
     )
+
+
+# The deck's flipbook is the live figure's front end (static/viewport.js, the same player), fed from the frames
+# embedded in the page instead of the kernel: the still <img> shows until the module runs (and for tools that
+# read the page), then the player's canvas takes its place and the slider flips its frames.
+_WIRING = """
+const root = document.getElementById("%(uid)s");
+const data = JSON.parse(root.querySelector(".glfx-flipbook-data").textContent);
+const img = root.querySelector("img.glfx-flipbook-view"), range = root.querySelector("input"),
+      out = root.querySelector("output");
+const holder = document.createElement("div");
+img.after(holder);
+const player = createPlayer(holder, { width: %(w)d, height: %(h)d });
+player.canvas.classList.add("glfx-flipbook-view");
+player.canvas.style.width = ""; player.canvas.style.height = "";
+const blob = (uri) => {
+  const bin = atob(uri.slice(uri.indexOf(",") + 1)), bytes = new Uint8Array(bin.length);
+  for (let i = 0; i < bin.length; i++) bytes[i] = bin.charCodeAt(i);
+  return new Blob([bytes], { type: "image/jpeg" });
+};
+player.addFrames(0, data.frames.map((_, i) => i), data.frames.map(blob));
+player.show(%(start)d);
+img.style.display = "none";
+range.addEventListener("input", () => { player.show(+range.value); out.textContent = data.labels[+range.value]; });
+root.glfxPlayer = player;
+"""
+_PLAYER: list = []
+
+
+def _player_js() -> str:
+    """The viewport's player (static/viewport.js), as it is, for an inline module script."""
+    if not _PLAYER:
+        _PLAYER.append(ESM.read_text().replace("</script", "<\\/script"))
+    return _PLAYER[0]
 
 
 def _render_all(fig, values) -> tuple:

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import html
 from dataclasses import dataclass, field, replace
+from pathlib import Path
 
 import numpy as np
 
@@ -371,3 +372,13 @@ class ResultFigure(RendererFigure):
         passes = "".join(f"<div>{html.escape(p)}</div>" for p in self.last.passes)
         counts = " · ".join(f"{k.replace('_', ' ')}: <b>{v}</b>" for k, v in self.last.counts.items())
         return f"<div style='font-family:monospace;font-size:11px'>{passes}</div><div>{counts}</div>"
+
+
+def export_dir(name: str = "06_result") -> Path:
+    """Where chapter 06 writes its still and animation: the checkout's build/<name>/ (which make clean removes and
+    git ignores) when glfx runs from its repository, else build/<name>/ under the current folder."""
+    root = Path(__file__).resolve().parents[2]
+    base = root if (root / "pyproject.toml").is_file() and (root / "notebooks").is_dir() else Path.cwd()
+    out = base / "build" / name
+    out.mkdir(parents=True, exist_ok=True)
+    return out

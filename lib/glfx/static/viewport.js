@@ -46,7 +46,7 @@ export function createPlayer(el, { width, height, window: win = 3 }) {
     state.gen = gen;
     state.cache.clear();
     state.bytes = 0;
-    for (const b of state.bitmaps.values()) b.close();
+    for (const b of state.bitmaps.values()) if (b) b.close();   // null: still decoding
     state.bitmaps.clear();
   }
 
@@ -54,7 +54,7 @@ export function createPlayer(el, { width, height, window: win = 3 }) {
   function refreshWindow() {
     const lo = state.current - win, hi = state.current + win;
     for (const [i, b] of state.bitmaps) {
-      if (i < lo || i > hi) { b.close(); state.bitmaps.delete(i); }
+      if (i < lo || i > hi) { if (b) b.close(); state.bitmaps.delete(i); }
     }
     const gen = state.gen;
     for (let i = lo; i <= hi; i++) {
