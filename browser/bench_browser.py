@@ -11,6 +11,7 @@ at 60 mouse events per second, counting frames painted; then the final frame com
     python browser/bench_browser.py 01_fog   # notebooks whose name contains 01_fog
     python browser/bench_browser.py --no-floor   # without the floor rows (see below)
     python browser/bench_browser.py --settings [--rounds 2] [01_fog]   # the Jupyter set-up, one setting at a time
+    python browser/bench_browser.py --settings --only shipped,indicator   # variants whose name contains these
 
 After each notebook's figures, two floor rows for its first slider figure, in the same page: the figure with its
 render function replaced by a lookup in frames rendered beforehand, and a plain slider whose kernel observer only
@@ -107,7 +108,12 @@ _out = True
 def settings_bench(argv):
     """The text round trip and one figure, for each variant of the Jupyter set-up (see the module docstring)."""
     rounds = int(argv[argv.index("--rounds") + 1]) if "--rounds" in argv else 1
-    pick = [a for a in argv if not a.startswith("--") and not a.isdigit()]
+    only = argv[argv.index("--only") + 1].split(",") if "--only" in argv else None
+    variants = {v: how for v, how in VARIANTS.items() if only is None or any(o in v for o in only)}
+    if not variants:
+        raise SystemExit(f"--only {','.join(only)} matches no variant; variants: {', '.join(VARIANTS)}")
+    pick = [a for a in argv if not a.startswith("--") and not a.isdigit() and a not in (only or [])
+            and a != ",".join(only or [])]
     books = [b for b in lab.chapter_notebooks() if any(p in b.name for p in pick)][:1] if pick else [lab.FIXTURE]
     if not books:
         raise SystemExit(f"no chapter notebook matches {pick}")
@@ -115,7 +121,7 @@ def settings_bench(argv):
     t_start = time.time()
     for k in range(rounds):
         # every other round in reverse order, so that a load that rises or falls over the run favours no variant
-        for variant, how in list(VARIANTS.items())[::1 if k % 2 == 0 else -1]:
+        for variant, how in list(variants.items())[::1 if k % 2 == 0 else -1]:
             srv = lab.LabServer([book], **how)
             try:
                 with lab.chromium() as ctx:
@@ -143,7 +149,7 @@ def settings_bench(argv):
           rows, SETTINGS_COLUMNS)
     if rounds > 1:
         summary = []
-        for variant in VARIANTS:
+        for variant in variants:
             rs = [r for r in rows if r[1] == variant]
             summary.append((variant, len(rs), *(float(np.median([r[i] for r in rs])) for i in (2, 4, 7, 8, 9))))
         table("Medians over the rounds", summary, ("variant", "rounds", "text median ms", "text drag fps",
