@@ -201,15 +201,15 @@ WRONG = {
         "05_ex4": {
             "zpass: the visible fragments": "renderer.clear(BG, stencil=0)\n"
                 "with stencil.state('ALWAYS', 0, zpass='INCR'):\n"
-                "    renderer.draw(objects, camera, (), state=S.RenderState(cull='BACK', lighting=False))\n"
+                "    renderer.draw(objects, camera, (), state=scene.RenderState(cull='BACK', lighting=False))\n"
                 "return renderer.target.read_stencil()",
             "fail: the stencil test's failures": "renderer.clear(BG, stencil=0)\n"
                 "with stencil.state('ALWAYS', 0, fail='INCR'):\n"
-                "    renderer.draw(objects, camera, (), state=S.RenderState(cull='BACK', lighting=False))\n"
+                "    renderer.draw(objects, camera, (), state=scene.RenderState(cull='BACK', lighting=False))\n"
                 "return renderer.target.read_stencil()",
             "depth test off": "renderer.clear(BG, stencil=0)\n"
                 "with stencil.state('ALWAYS', 0, zfail='INCR', zpass='INCR'):\n"
-                "    renderer.draw(objects, camera, (), state=S.RenderState(cull='BACK', lighting=False, depth_test=False))\n"
+                "    renderer.draw(objects, camera, (), state=scene.RenderState(cull='BACK', lighting=False, depth_test=False))\n"
                 "return renderer.target.read_stencil()",
         },
     },
