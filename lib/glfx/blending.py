@@ -684,12 +684,9 @@ class GlassFigure(RendererFigure):
         super().__init__(size)
         self.scenes = {False: glass_scene(0.5), True: glass_scene(0.5, intersecting=True)}
         self.camera = self.scenes[False].camera
-        self._oit = None
-        self._cache_key = None
-        self._cache = None
+        self._oit = self._cache_key = self._cache = None      # the OIT pass, made on first use; the last frame
         self.cache_opaque = True
-        self._opaque = None
-        self._opaque_key = None
+        self._opaque = self._opaque_key = None                 # the opaque layer, kept while only alpha moves
 
     @staticmethod
     def controls() -> list:

@@ -6,19 +6,28 @@ control a deck's flipbook sweeps) and ``close()``. ``glfx.viewer.Figure(obj)`` s
 """
 from __future__ import annotations
 
-from . import scene
+from .scene import Camera, Renderer
 
 
 class RendererFigure:
-    """A chapter figure drawing with one Renderer: made here (then close() releases it) or borrowed (then not)."""
+    """A chapter figure drawing with one Renderer: made here (then close() releases it) or borrowed (then not).
+
+    A figure with a scene names the function that makes it (``make_scene``) or is given one (``scene=``); its
+    camera is the scene's unless the class sets its own.
+    """
 
     title: str | None = None
     main: str | None = None
-    camera: scene.Camera | None = None
+    camera: Camera | None = None
+    make_scene = None
 
-    def __init__(self, size=(512, 512), renderer: scene.Renderer | None = None):
+    def __init__(self, size=(512, 512), renderer: Renderer | None = None, scene=None):
         self._owns_renderer = renderer is None
-        self.renderer = renderer or scene.Renderer(size)
+        self.renderer = renderer or Renderer(size)
+        if scene is not None or self.make_scene is not None:
+            self.scene = scene if scene is not None else type(self).make_scene()
+            if self.camera is None:
+                self.camera = self.scene.camera
 
     def close(self) -> None:
         """Release the renderer, if this figure made it."""

@@ -395,10 +395,7 @@ class TiltedFigure(RendererFigure):
     title = "A tilted mirror (any plane)"
     main = "tilt"
     camera = TILTED_CAMERA
-
-    def __init__(self, size=(512, 512)):
-        super().__init__(size)
-        self.scene = reflection_scene()
+    make_scene = staticmethod(reflection_scene)
 
     @staticmethod
     def controls() -> list:
@@ -426,10 +423,10 @@ class FacingFigure(RendererFigure):
     title = "Two facing mirrors"
     main = "depth"
     camera = FACING_CAMERA
+    make_scene = staticmethod(facing_scene)
 
     def __init__(self, size=(512, 512)):
         super().__init__(size)
-        self.scene = facing_scene()
         self.mirrors = facing_mirrors()
 
     @staticmethod

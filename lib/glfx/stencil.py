@@ -101,18 +101,25 @@ STEPS = (
 )
 
 
-class ScenarioFigure(RendererFigure):
-    """The slides' five-step scenario on the demo scene, with a switch for every precaution."""
+class _StencilFigure(RendererFigure):
+    """What chapter 05's figures share: the chapter's scene on a dark background."""
 
     BACKGROUND = (0.10, 0.10, 0.13, 1.0)
+    make_scene = staticmethod(chapter_scene)
+
+    def __init__(self, size=(512, 512), renderer=None, scene=None):
+        self.S = S
+        super().__init__(size, renderer, scene)
+
+
+class ScenarioFigure(_StencilFigure):
+    """The slides' five-step scenario on the demo scene, with a switch for every precaution."""
+
     title = "The five-step scenario: colour | stencil over depth"
     main = "step"
 
     def __init__(self, size=(512, 512), scene=None, renderer=None):
-        self.S = S
-        super().__init__(size, renderer)
-        self.scene = scene or chapter_scene()
-        self.camera = self.scene.camera
+        super().__init__(size, renderer, scene)
         self.light = self.scene.lights[0]
         f = self.scene.floor
         self._floor_tex = f.texture
@@ -223,18 +230,14 @@ def binoculars(size: int = 256) -> np.ndarray:
 PATTERNS = ("bars", "binoculars", "floor", "overdraw")
 
 
-class ExplorerFigure(RendererFigure):
+class ExplorerFigure(_StencilFigure):
     """The stencil explorer: write a pattern into the stencil, then draw the scene under any func, ref, mask, ops."""
 
-    BACKGROUND = (0.10, 0.10, 0.13, 1.0)
     title = "glStencilFunc(func, ref, mask) + glStencilOp(fail, zfail, zpass) + glStencilMask"
     main = "func"
 
     def __init__(self, size=(512, 512), renderer=None, scene=None):
-        self.S = S
-        super().__init__(size, renderer)
-        self.scene = scene or chapter_scene()
-        self.camera = self.scene.camera
+        super().__init__(size, renderer, scene)
         self._mask_tex = binoculars()
         self._objects_cache = {}
 

@@ -424,8 +424,9 @@ class Figure:
         self._settle_handle = None
         self._drag = None
         self._events = None
-        # JupyterLab 4.6 delivers widget messages on a kernel subshell thread, where GL calls silently do nothing and
-        # the read-back would return the previous frame: such updates are handed to the GL thread's loop, one at a time.
+        # The course's JupyterLab settings send widget messages to the main shell (the GL thread). Where comms go over
+        # kernel subshells (JupyterLab 4.6's default with ipykernel 7, or a student's choice), they arrive on another
+        # thread, where GL calls silently do nothing: such updates are handed to the GL thread's loop, one at a time.
         self._gl_thread = threading.current_thread()
         self._gl_loop = _running_loop()
         self._handoff = None
