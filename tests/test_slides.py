@@ -740,3 +740,17 @@ def test_flipbook_leaves_out_a_value_whose_render_fails_but_not_the_notebook_val
     bad.values["t"] = 0.0
     with pytest.raises(ValueError, match="lies on the plane"):
         flipbook.html(bad)
+
+
+def test_a_code_source_taller_than_a_slide_is_shown_over_several():
+    long = "\n".join(f"x{i} = {i}" + ("\n" if i % 7 == 6 else "") for i in range(90))
+    cell = {"cell_type": "code", "id": "c1", "source": long, "metadata": {}, "outputs": [
+        {"output_type": "stream", "name": "stdout", "text": "done\n"}]}
+    budget = 600.0
+    pieces = slides._pieces(cell, budget)
+    assert len(pieces) >= 2
+    assert all(slides.cell_height(p) <= budget for p in pieces), [slides.cell_height(p) for p in pieces]
+    joined = "\n".join(p["source"] for p in pieces if not p.get("metadata", {}).get("transient", {}).get("remove_source"))
+    assert [ln for ln in joined.split("\n") if ln.strip()] == [ln for ln in long.split("\n") if ln.strip()]
+    assert [p["outputs"] for p in pieces[:-1]] == [[]] * (len(pieces) - 1) and pieces[-1]["outputs"]
+    assert len({p["id"] for p in pieces}) == len(pieces)

@@ -358,6 +358,10 @@ def _pieces(cell, budget: float) -> list:
         return [cell if len(pieces) == 1 else _copy_cell(cell, k, source=p) for k, p in enumerate(pieces)]
     if cell.get("cell_type") != "code":
         return [cell]
+    sources = _source_parts(cell, budget)
+    if len(sources) > 1:   # a source taller than a slide: shown over several, the outputs after the last part
+        first = [_copy_cell(cell, k, source=src, outputs=[]) for k, src in enumerate(sources[:-1])]
+        return first + _pieces(_copy_cell(cell, len(sources) - 1, source=sources[-1]), budget)
     head = input_height(cell)
     pieces = []
     outs = list(cell.get("outputs", []))
@@ -380,6 +384,26 @@ def _pieces(cell, budget: float) -> list:
             piece.setdefault("metadata", {}).setdefault("transient", {})["remove_source"] = True
         pieces.append(piece)
     return pieces
+
+
+def _source_parts(cell, budget: float) -> list:
+    """A code cell's source cut into parts that each fit a slide: at blank lines where it can, else at any line."""
+    src = cell.get("source", "")
+    if input_height(cell) <= budget:
+        return [src]
+    fits = lambda lines: input_height({"source": "\n".join(lines)}) <= budget  # noqa: E731
+    parts, cur = [], []
+    for line in src.rstrip("\n").split("\n"):
+        if cur and not fits(cur + [line]):
+            cut = max((i for i, ln in enumerate(cur) if not ln.strip()), default=len(cur))
+            cut = cut if cut > len(cur) // 2 else len(cur)      # a blank line late enough, or here
+            parts.append("\n".join(cur[:cut]).rstrip("\n"))
+            cur = [ln for ln in cur[cut:]]
+            while cur and not cur[0].strip():
+                cur.pop(0)
+        cur.append(line)
+    parts.append("\n".join(cur))
+    return parts
 
 
 def _split_stream(out, budget):
