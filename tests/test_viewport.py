@@ -167,3 +167,14 @@ def test_a_fine_main_slider_gets_the_grid_as_its_step():
     spec = viewer.check_spec(viewer.int_slider("az", 0, 360, 0, 1))
     assert vp.grid_step(spec, 1) == 4 and vp.grid_step(viewer.check_spec(viewer.slider("d", 0, 1.5, 0, 0.001)), 0.001) == 0.02
     assert viewer.Figure(Fine(), cache=False).controls["x"].step == 0.001
+
+
+def test_the_exact_frame_sent_again_still_reaches_the_browser():
+    """The browser may have painted cached frames over the last PNG: sending the same PNG again must still sync."""
+    fig = viewer.Figure(Bars())
+    seq = fig.view.frame_seq
+    fig.set(x=0.8)
+    fig.set(x=0.5)
+    png = bytes(fig.view.frame)
+    fig.refresh()
+    assert bytes(fig.view.frame) == png and fig.view.frame_seq == seq + 3

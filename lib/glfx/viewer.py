@@ -724,6 +724,7 @@ class Figure:
                 self.view.frame_format = fmt
                 self.view.frame = data
                 self.view.frame_key = [self._gen, self._main_index()]
+                self.view.frame_seq += 1
         else:
             self.view.format = fmt
             self.view.value = data

@@ -34,6 +34,9 @@ class Viewport(anywidget.AnyWidget):
     frame = t.Bytes(b"").tag(sync=True)
     frame_format = t.Unicode("png").tag(sync=True)
     frame_key = t.List([0, -1]).tag(sync=True)
+    # counts every frame sent: the same bytes sent again (the exact frame at rest, after the browser painted cached
+    # frames over it) still reach the browser, which traitlets would not sync for an unchanged `frame`
+    frame_seq = t.Int(0).tag(sync=True)
     generation = t.Int(0).tag(sync=True)
     main = t.Instance(Widget, allow_none=True).tag(sync=True, **widget_serialization)
     grid = t.Dict({}).tag(sync=True)            # {"kind", "min", "step", "count"}: how a control value maps to an index

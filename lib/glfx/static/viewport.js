@@ -132,7 +132,7 @@ async function render({ model, el, host }) {
     const format = model.get("frame_format");
     player.offer(new Blob([bytesOf(data)], { type: MIME[format] }), model.get("frame_key"), format);
   };
-  model.on("change:frame", fromModel);
+  model.on("change:frame_seq", fromModel);   // every frame sent, even the same bytes again
   fromModel();
   model.on("msg:custom", (msg, buffers) => {
     if (msg.kind !== "frames") return;
