@@ -64,7 +64,7 @@ class Seat:
         self.kernel = self.student.open_notebook(f"{classhub.COURSE_DIR}/{chapter}.ipynb")
         self.kernel.run_notebook(f"{classhub.COURSE_DIR}/{chapter}.ipynb")
         figures = [f for f in self.kernel.value(classhub.FIGURES)
-                   if f["type"] in ("float", "int") and f["route"] == "image"]
+                   if f["type"] in ("float", "int") and f["route"] in ("viewport", "image")]
         if not figures:
             raise RuntimeError(f"{chapter} shows no figure with a slider as its main control")
         self.figure = figures[0]

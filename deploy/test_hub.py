@@ -126,7 +126,7 @@ def test_each_students_moved_control_ends_on_a_direct_render_of_their_value(clas
     frames = {}
     for k_student, s in enumerate(students):
         k = kernels[s.name]
-        figures = [f for f in k.value(classhub.FIGURES) if f["type"] in ("float", "int") and f["route"] == "image"]
+        figures = [f for f in k.value(classhub.FIGURES) if f["type"] in ("float", "int") and f["route"] in ("viewport", "image")]
         assert figures, f"{CHAPTER} shows no figure with a slider as its main control"
         fig = figures[0]
         for comm in (fig["control"], fig["view"]):
