@@ -552,7 +552,11 @@ class Notebook:
             if self.image_format(fig) == "png" and data == last:
                 return self.image_array(fig)
             last = data
-        raise AssertionError(f"figure {fig['title']!r}: the viewport never settled on a lossless (PNG) frame")
+        shown = self.page.evaluate("(t) => glfx.shown(t)", fig["tag"])
+        kernel = self.kernel.run(f"_f = _glfx_figs[{fig['index']}]\n_out = dict(key=getattr(_f.view, 'frame_key', None), "
+                                 f"value=_f.values[_f.main], seq=getattr(_f.view, 'frame_seq', None))")
+        raise AssertionError(f"figure {fig['title']!r}: the viewport never settled on a lossless (PNG) frame "
+                             f"(the page shows {shown}; the kernel sent {kernel})")
 
     def drag(self, fig, fractions, hz=60.0, hold_end=False):
         """Press the main slider's handle and move it through track fractions at hz events per second."""

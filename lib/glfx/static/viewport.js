@@ -18,7 +18,8 @@ export function createPlayer(el, { width, height, window: win = 3 }) {
   el.appendChild(canvas);
   const ctx = canvas.getContext("2d", { alpha: false });
   const state = {
-    gen: 0, current: -1, shown: null, painted: 0, cache: new Map(), bitmaps: new Map(), bytes: 0, seq: 0,
+    gen: 0, current: -1, shown: null, pending: null, painted: 0, cache: new Map(), bitmaps: new Map(), bytes: 0,
+    seq: 0,
   };
 
   function mark(key, format) {
@@ -37,10 +38,13 @@ export function createPlayer(el, { width, height, window: win = 3 }) {
   // paint a blob unless a later paint was asked for while it decoded
   async function paintBlob(blob, key, format) {
     const seq = ++state.seq;
+    state.pending = key;                       // what the canvas will show once this decodes
     const bitmap = await createImageBitmap(blob, DECODE);
-    if (seq === state.seq) draw(bitmap, key, format);
+    if (seq === state.seq) { draw(bitmap, key, format); state.pending = null; }
     bitmap.close();
   }
+
+  const isCurrent = (key, gen) => !!key && key[0] === gen && key[1] === state.current;
 
   function reset(gen) {
     state.gen = gen;
@@ -71,6 +75,7 @@ export function createPlayer(el, { width, height, window: win = 3 }) {
   // the main control moved to grid position `index`: paint its cached frame, if any; true when painted or painting
   function show(index) {
     state.current = index;
+    state.pending = null;
     const bitmap = state.bitmaps.get(index);
     let hit = false;
     if (bitmap) {
@@ -90,7 +95,8 @@ export function createPlayer(el, { width, height, window: win = 3 }) {
     if (gen < state.gen) return;
     if (gen > state.gen) reset(gen);
     indexes.forEach((i, k) => { state.cache.set(i, blobs[k]); state.bytes += blobs[k].size; });
-    const shownHere = state.shown && state.shown[0] === gen && state.shown[1] === state.current;
+    // the canvas already shows (or is decoding) a frame of this position: the kernel's exact one is not replaced
+    const shownHere = isCurrent(state.pending, gen) || (!state.pending && isCurrent(state.shown, gen));
     if (!shownHere && state.cache.has(state.current)) show(state.current);
     else refreshWindow();
   }
