@@ -290,6 +290,21 @@ def figure_object(figure, controls=None, *, camera=None, title=None, main=None):
     return figure
 
 
+def disabled_controls(source, specs, values) -> frozenset:
+    """The controls that these values make irrelevant: the figure object's optional disabled(**values), checked."""
+    fn = getattr(source, "disabled", None)
+    if not callable(fn):
+        return frozenset()
+    names = fn(**values)
+    if names is None or isinstance(names, str) or not all(isinstance(n, str) for n in names):
+        raise ValueError(f"disabled(**values) must return a set of control names, got {names!r}")
+    unknown = sorted(set(names) - set(specs))
+    if unknown:
+        raise ValueError(f"disabled(**values) named {', '.join(map(repr, unknown))}, which are not controls; "
+                         f"controls: {', '.join(specs)}")
+    return frozenset(names)
+
+
 def _specs(controls) -> dict:
     specs = {}
     for spec in controls:
@@ -381,7 +396,9 @@ class Figure:
 
     ``Figure(obj)`` takes a chapter's figure object: ``obj.controls()`` gives the control specs, ``obj.render(**values)``
     the frame (with ``camera=`` where ``obj.camera`` is set), and ``obj.title`` / ``obj.main`` the title and the main
-    control; an optional ``obj.caption()`` returns HTML shown under the controls after every frame (passes, counts).
+    control; an optional ``obj.caption()`` returns HTML shown under the controls after every frame (passes, counts);
+    an optional ``obj.disabled(**values)`` returns the names of the controls those values make irrelevant (fog start
+    and end under GL_EXP): they are greyed out after every change, and ``fig.disabled`` holds their names.
     ``Figure(render, controls, camera=..., title=..., main=...)`` wraps a render function (exercises).
 
     A figure owns its widgets and, unless told otherwise, its figure object: ``close()`` (or ``with``) releases both.
@@ -417,6 +434,7 @@ class Figure:
         self.camera = camera if camera is not None else getattr(self.source, "camera", None)
         self._orbit = self._orbit_from(self.camera) if self.camera is not None else None
         self.frames_rendered = 0
+        self.disabled: frozenset = frozenset()   # controls the current values make irrelevant (greyed out)
         self.error: str | None = None
         self.closed = False
         self._reverting = False
@@ -475,7 +493,11 @@ class Figure:
 
     # -- public API -----------------------------------------------------------------
     def set(self, **values) -> np.ndarray:
-        """Set several controls at once (one render); ValueError on an unknown name or a bad value."""
+        """Set several controls at once (one render); ValueError on an unknown name or a bad value.
+
+        A disabled control (one the other values make irrelevant, see ``disabled``) may still be set: its value is
+        kept, as OpenGL keeps GL_FOG_START under GL_EXP, and matters again once the control is enabled.
+        """
         self._check_open()
         checked = {}
         for name, v in values.items():
@@ -604,6 +626,14 @@ class Figure:
             self._holding = False
         self._render_and_show(False)
 
+    def _sync_disabled(self):
+        """Grey out the controls the current values make irrelevant (the figure object's optional disabled())."""
+        names = disabled_controls(self.source, self.specs, self._kwargs(self.values, camera=False))
+        self.disabled = names
+        for name, w in self.controls.items():
+            if w.disabled != (name in names):
+                w.disabled = name in names
+
     def _turn_camera(self, d_azimuth, d_elevation):
         o = self._orbit
         o.azimuth = (o.azimuth + d_azimuth) % 360
@@ -615,17 +645,18 @@ class Figure:
         self._turn_camera(d_azimuth, d_elevation)
         self._render_and_show(lossy)
 
-    def _kwargs(self, values):
+    def _kwargs(self, values, camera=True):
         kw = {}
         for name, v in values.items():
             kw[name] = hex_to_rgb(v) if self.specs[name]["type"] == "color" else v
-        if self.camera is not None:
+        if camera and self.camera is not None:
             kw["camera"] = self.camera
         return kw
 
     def _render_now(self):
         try:
             frame = _check_frame(self.render_fn(**self._kwargs(self.values)))
+            self._sync_disabled()
         except Exception as exc:  # a bad value must not kill the kernel nor blank the figure
             message = str(exc) if isinstance(exc, ValueError) else f"{type(exc).__name__}: {exc}"
             self._roll_back()
@@ -697,6 +728,10 @@ class Figure:
             return
         if lossy and self._cached_in_browser():
             # the browser paints this step of the main control from its cache: the exact frame follows at rest
+            try:
+                self._sync_disabled()
+            except ValueError:
+                pass                 # the render at rest reports it, and rolls back
             self._stale = True
             self._arm_settle()
             return

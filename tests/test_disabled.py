@@ -1,0 +1,113 @@
+"""Controls that the current values make irrelevant are greyed out (issue 14, point 4): the viewer asks the figure
+object's optional disabled(**values) on creation and after every change, and sets the widgets' ``disabled``."""
+import numpy as np
+import pytest
+
+from glfx import viewer
+
+
+class Fogish:
+    """A figure object shaped like the fog figure: start/end matter under linear only, density under exp only."""
+
+    title, main, camera = "fogish", "density", None
+
+    def __init__(self):
+        self.calls = []
+
+    def controls(self):
+        return [viewer.slider("density", 0.0, 1.0, 0.5), viewer.slider("start", 0.0, 10.0, 1.0),
+                viewer.slider("end", 0.0, 10.0, 9.0), viewer.choice("mode", ["linear", "exp"], "exp"),
+                viewer.color("tint", "#ff0000")]
+
+    def disabled(self, *, mode, **_):
+        return {"start", "end"} if mode == "exp" else {"density"}
+
+    def render(self, density, start, end, mode, tint):
+        self.calls.append(dict(density=density, start=start, end=end, mode=mode))
+        v = density if mode == "exp" else (end - start) / 10
+        return np.full((4, 4, 4), (int(255 * v), 0, 0, 255), np.uint8)
+
+
+def greyed(fig):
+    return {name for name, w in fig.controls.items() if w.disabled}
+
+
+def test_disabled_controls_are_greyed_on_creation_and_follow_every_change():
+    with viewer.Figure(Fogish()) as fig:
+        assert greyed(fig) == {"start", "end"} == fig.disabled
+        fig.set(mode="linear")
+        assert greyed(fig) == {"density"} == fig.disabled
+        fig.controls["mode"].value = "exp"            # a widget change, as the browser makes it
+        assert greyed(fig) == {"start", "end"}
+
+
+def test_a_disabled_control_can_still_be_set_and_is_kept_for_later():
+    with viewer.Figure(Fogish()) as fig:
+        before = fig.frame.copy()
+        fig.set(start=4.0)                           # ignored by the picture under exp, but kept
+        assert fig.values["start"] == 4.0 and fig.controls["start"].value == 4.0
+        assert np.array_equal(fig.frame, before)
+        fig.set(mode="linear")
+        assert fig.frame[0, 0, 0] == int(255 * (9.0 - 4.0) / 10), "the value set while disabled was lost"
+
+
+def test_a_figure_without_disabled_greys_nothing():
+    fig = viewer.Figure(lambda level: np.full((4, 4, 4), level, np.uint8), [viewer.int_slider("level", 0, 255)])
+    with fig:
+        assert fig.disabled == frozenset() and greyed(fig) == set()
+
+
+class Wrong(Fogish):
+    def __init__(self, answer):
+        super().__init__()
+        self.answer = answer
+
+    def disabled(self, **values):
+        return self.answer(values)
+
+
+@pytest.mark.parametrize("answer, message", [
+    (lambda v: {"strat"}, r"'strat', which are not controls; controls: density, start, end, mode, tint"),
+    (lambda v: "start", "must return a set of control names"),
+    (lambda v: None, "must return a set of control names")])
+def test_a_wrong_disabled_answer_is_refused_clearly(answer, message):
+    with pytest.raises(ValueError, match=message):
+        viewer.Figure(Wrong(answer))
+
+
+def test_a_wrong_answer_after_a_change_rolls_back_like_a_refused_render():
+    obj = Wrong(lambda v: {"nope"} if v["mode"] == "linear" else set())
+    with viewer.Figure(obj) as fig:
+        with pytest.raises(ValueError, match="'nope', which are not controls"):
+            fig.set(mode="linear")
+        assert fig.values["mode"] == "exp" and fig.controls["mode"].value == "exp"
+        assert greyed(fig) == set()
+
+
+def test_disabled_receives_the_values_render_receives_without_the_camera():
+    seen = []
+
+    class Spy(Fogish):
+        def disabled(self, **values):
+            seen.append(values)
+            return set()
+
+    with viewer.Figure(Spy()):
+        pass
+    assert seen and set(seen[0]) == {"density", "start", "end", "mode", "tint"}
+    assert seen[0]["tint"] == (1.0, 0.0, 0.0), "colours reach disabled() as render gets them"
+
+
+def test_decks_sweep_only_the_main_control_and_keep_disabled_values():
+    """The flipbook renders the main control's sweep with the other values as they are, disabled or not."""
+    from glfx import flipbook
+
+    obj = Fogish()
+    with viewer.Figure(obj) as fig:
+        fig.set(start=3.0)
+        obj.calls.clear()
+        values = flipbook.sweep_values(fig, 5)
+        html = flipbook.html(fig, 5)
+    assert 'class="glfx-flipbook"' in html and len(values) >= 5
+    assert all(c["start"] == 3.0 and c["mode"] == "exp" for c in obj.calls)
+    assert len({c["density"] for c in obj.calls}) == len(values)
