@@ -16,17 +16,17 @@ def main() -> None:
 
     fig = figure(fog.FogFigure(size=(512, 512)))   # the notebook's figure, as built there
     demo = fig.source
-    densities = np.linspace(0.02, 0.3, FRAMES)
-    turns = np.linspace(-40, 40, FRAMES)
+    ranges = {"density": np.linspace(0.02, 0.2, FRAMES), "mist_density": np.linspace(0.2, 4.0, FRAMES),
+              "turn": np.linspace(-40, 40, FRAMES)}       # within the figure's slider ranges
 
     def sweep(name, **values):
-        """A slider (density) or the camera (turn) moving every frame, through the figure's render function."""
+        """A slider (density, mist_density) or the camera (turn) moving every frame, through the figure's render."""
         i = [0]
 
         def frame():
             k = i[0] % FRAMES
             i[0] += 1
-            moving = {"turn": turns[k]} if name == "turn" else {"density": float(densities[k])}
+            moving = {name: float(ranges[name][k])}
             viewer.encode_jpeg(fig.render_direct(**values, **moving))
 
         return frame
@@ -37,7 +37,7 @@ def main() -> None:
         ("fog figure: culling on, pixel count", "density", {"cull": True}),
         ("fog figure: per vertex, 80 x 80 floor", "turn", {"per_vertex": True, "fine_floor": True}),
         ("fog figure: radial distance", "turn", {"distance": "radial"}),
-        ("fog figure: height fog", "density", {"distance": "height", "mode": "GL_EXP"}),
+        ("fog figure: height fog", "mist_density", {"distance": "height", "mode": "GL_EXP"}),
     ]
     rows = []
     for label, moving, values in cases:

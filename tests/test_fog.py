@@ -402,7 +402,7 @@ def test_fog_demo_figure_renders_and_reacts_to_its_controls():
     assert red[2, 2, :3].tolist() == [255, 0, 0]
     off = fig.set(fog=False, clear_is_fog=False)
     assert off[2, 2, :3].tolist() == [round(c * 255) for c in fog.DARK]   # sky is the clear colour
-    fig.set(fog=True, clear_is_fog=True, cull=True, mode="GL_EXP", density=0.4)
+    fig.set(fog=True, clear_is_fog=True, cull=True, mode="GL_EXP2", density=0.2)   # the top of the range
     assert demo.last_report.draws_skipped >= 1 and demo.last_report.pixels_saved is not None
     with pytest.raises(ValueError):
         fig.set(mode="GL_LINEAR", start=5.0, end=5.0)   # the render refuses end == start: the error is shown
@@ -444,3 +444,86 @@ def test_heat_image_maps_values_to_the_colour_map_with_a_kept_legend():
     full[0, 0] = 0                                                 # the returned image is the caller's to change
     with pytest.raises(ValueError, match="vmax"):
         fog.heat_image(v, float("nan"))
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# The chapter's figure: controls that matter, controls greyed when ignored, legible panel (issue 14, points 4 and 6)
+# ---------------------------------------------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def small_figure():
+    fig = fog.FogFigure(size=(96, 96), panel=0)
+    yield fig
+    fig.close()
+
+
+def test_start_and_end_are_greyed_under_exp_and_density_under_linear():
+    for mode in ("GL_EXP", "GL_EXP2"):
+        assert {"start", "end"} <= fog.FogFigure.disabled(mode=mode) and "density" not in fog.FogFigure.disabled(mode=mode)
+    linear = fog.FogFigure.disabled(mode="GL_LINEAR")
+    assert {"density", "mist_density"} <= linear and not {"start", "end"} & linear
+    assert "density" in fog.FogFigure.disabled(mode="GL_EXP", distance="height")
+    assert {"fog_height", "mist_density"} <= fog.FogFigure.disabled(mode="GL_EXP", distance="eye")
+    assert fog.HeatFigure.disabled(mode="GL_LINEAR") == {"density"} and not fog.HeatFigure.disabled(mode="GL_EXP2")
+
+
+@pytest.mark.parametrize("values", [dict(mode="GL_EXP2"), dict(mode="GL_EXP", distance="radial"),
+                                    dict(mode="GL_LINEAR"), dict(mode="GL_EXP", distance="height"),
+                                    dict(fog=False)])
+def test_a_greyed_control_does_not_change_the_picture(small_figure, values):
+    """Whatever disabled() names, moved from end to end, leaves the frame as it was (to the bit)."""
+    specs = {s["name"]: s for s in small_figure.controls()}
+    base = small_figure.render(panel=False, **values)
+    greyed = small_figure.disabled(**values) - {"mode", "distance"}      # choices: their other options are checked
+    assert greyed, f"nothing greyed for {values}"
+    for name in sorted(greyed):
+        s = specs[name]
+        moved = (not s["value"]) if s["type"] == "toggle" else (s["max"] if s["value"] != s["max"] else s["min"])
+        frame = small_figure.render(panel=False, **{**values, name: moved})
+        assert np.array_equal(frame, base), f"{name} is greyed for {values} but {name}={moved} changes the frame"
+
+
+def test_the_density_slider_spans_clear_air_to_thick_fog(small_figure):
+    """At the slider's far end the fog has swallowed most of the row; one step below, the frame still changes."""
+    spec = next(s for s in small_figure.controls() if s["name"] == "density")
+    assert fog.cutoff_distance("exp2", density=spec["max"]) < 15, "the top of the range leaves the row visible"
+    assert fog.cutoff_distance("exp2", density=spec["max"] * 0.98) < fog.cutoff_distance("exp2", density=0.08)
+    top = small_figure.render(panel=False, density=spec["max"])
+    below = small_figure.render(panel=False, density=spec["max"] * 0.98)
+    assert (np.abs(top.astype(int) - below.astype(int)).max(-1) > 2).mean() > 0.001, \
+        "the last 2 % of the density range changes nothing: the range is too wide"
+
+
+def test_height_fog_is_mist_low_surfaces_drowned_high_ones_clear(small_figure):
+    """With the figure's own height-fog defaults the floor sinks in the mist and the tops of the objects stay clear."""
+    small_figure.render(panel=False, distance="height")
+    fg = small_figure.fog_of(distance="height")
+    f = fog.fog_image(small_figure.renderer.target.read_depth(), fog.turned_camera(0.0), fg)
+    drawn = np.isfinite(f)
+    assert (f[drawn] < 0.1).mean() > 0.3, f"only {(f[drawn] < 0.1).mean():.0%} of the picture is under thick mist"
+    assert (f[drawn] > 0.9).mean() > 0.02, f"only {(f[drawn] > 0.9).mean():.1%} of the picture is clear of the mist"
+
+
+@pytest.mark.parametrize("coordinate", ["eye", "radial", "height"])
+@pytest.mark.parametrize("width", [300, 384])
+def test_the_curve_panel_cuts_no_label(coordinate, width):
+    """Axis labels, tick labels and legend of the f(z) panel lie inside the panel, for every fog coordinate."""
+    plot = fog.CurvePlot((width, 512))
+    plot.image(scene.Fog("exp", coordinate=coordinate), mode="exp", density=0.1)
+    r = plot.canvas.get_renderer()
+    box = plot.fig.bbox
+    texts = [plot.ax.xaxis.label, plot.ax.yaxis.label, plot.ax.get_legend()]
+    (x0, x1), (y0, y1) = plot.ax.get_xlim(), plot.ax.get_ylim()          # ticks past the limits are not drawn
+    texts += [t for t in plot.ax.get_xticklabels() if t.get_text() and x0 <= t.get_position()[0] <= x1]
+    texts += [t for t in plot.ax.get_yticklabels() if t.get_text() and y0 <= t.get_position()[1] <= y1]
+    for t in texts:
+        e = t.get_window_extent(r)
+        assert e.x0 >= box.x0 and e.x1 <= box.x1 and e.y0 >= box.y0 and e.y1 <= box.y1, \
+            f"{coordinate}: {getattr(t, 'get_text', lambda: 'legend')()!r} at {e.bounds} leaves the panel {box.bounds}"
+
+
+def test_the_heat_map_legend_is_not_cut():
+    """The colour bar's label ends before the picture's right edge: the last columns are the strip's white."""
+    values = np.linspace(0, 0.05, 128 * 128).reshape(128, 128)
+    img = fog.heat_image(values, 0.05)
+    edge = img[:, -4:, :3]
+    assert (edge == 255).all(), f"{int((edge < 255).any(-1).sum())} pixels of text touch the legend's right edge"

@@ -300,6 +300,20 @@ def render_culled(renderer: scene.Renderer, objects, camera: scene.Camera, light
 # The chapter's figure: a row of objects at growing depth, the f(z) curves beside it
 # ---------------------------------------------------------------------------------------------------------------
 DARK = (0.08, 0.08, 0.1)
+# GL_FOG_DENSITY's slider range: the row of objects stands 3 to 35 units away, and at 0.2 GL_EXP2 has already
+# hidden everything past 12 units; height fog measures z in the few units below its top, so it has its own slider.
+DENSITY_MAX = 0.2
+MIST_MAX = 4.0
+FOG_ONLY = ("mode", "density", "mist_density", "start", "end", "distance", "fog_height", "per_vertex", "cull")
+
+
+def ignored_fog_controls(*, fog=True, mode="GL_EXP2", distance="eye", **_) -> set:
+    """The fog figure's controls that these values make irrelevant (fog off; start/end under EXP; density...)."""
+    if not fog:
+        return set(FOG_ONLY)
+    ignored = {"start", "end"} if mode_name(mode) != "linear" else {"density", "mist_density"}
+    ignored |= {"density"} if distance == "height" else {"fog_height", "mist_density"}
+    return ignored
 
 
 def fog_row(count=9, spacing=4.0, first=3.0, detail=12) -> list:
@@ -326,9 +340,10 @@ def turned_camera(turn=0.0, eye=(0.0, 1.6, 4.0), pitch=-8.0, fovy=55.0, far=120.
     return scene.Camera(eye=tuple(e), target=tuple(e + d), fovy=fovy, near=0.1, far=far)
 
 
-AXES = {"eye": ("fog coordinate z: eye-plane depth |z_eye|", 40.0),
-        "radial": ("fog coordinate z: radial distance |p_eye|", 40.0),
-        "height": ("fog coordinate z: depth below the top, h - y", 3.0)}
+AXES = {"eye": ("z = |z_eye|, the eye-plane depth", 40.0),
+        "radial": ("z = |p_eye|, the radial distance", 40.0),
+        "height": ("z = h - y, the depth below the top h", 3.0)}
+AXIS_FONT = 9
 
 
 class CurvePlot:
@@ -343,11 +358,12 @@ class CurvePlot:
         self.size, self.zmax = (int(w), int(h)), float(zmax)
         self.fig = MplFigure(figsize=(w / dpi, h / dpi), dpi=dpi)
         self.canvas = FigureCanvasAgg(self.fig)
-        ax = self.ax = self.fig.add_axes((0.16, 0.1, 0.8, 0.72))
+        ax = self.ax = self.fig.add_axes((0.17, 0.11, 0.79, 0.71))
         ax.set_xlim(0, self.zmax)
         ax.set_ylim(-0.02, 1.05)
-        ax.set_xlabel(AXES["eye"][0])
-        ax.set_ylabel("f (1 = no fog)")
+        ax.set_xlabel(AXES["eye"][0], fontsize=AXIS_FONT)
+        ax.set_ylabel("f (1 = no fog)", fontsize=AXIS_FONT)
+        ax.tick_params(labelsize=8)
         ax.grid(alpha=0.3)
         self.z = np.linspace(0, self.zmax, 241)
         self.axis = AXES["eye"] if self.zmax == AXES["eye"][1] else (AXES["eye"][0], self.zmax)
@@ -379,7 +395,7 @@ class CurvePlot:
             for line in self.lines.values():
                 line.set_xdata(self.z)
             self.ax.set_xlim(0, self.zmax)
-            self.ax.set_xlabel(axis[0])
+            self.ax.set_xlabel(axis[0], fontsize=AXIS_FONT)
             self.canvas.draw()
             self.background = self.canvas.copy_from_bbox(self.fig.bbox)
         self.canvas.restore_region(self.background)
@@ -451,32 +467,39 @@ class FogFigure(RendererFigure):
         """The figure's controls: glFog parameters, then one switch per variant and pitfall."""
         return [V.toggle("fog", True, "glEnable(GL_FOG)"),
                 V.choice("mode", ["GL_LINEAR", "GL_EXP", "GL_EXP2"], "GL_EXP2", "GL_FOG_MODE"),
-                V.slider("density", 0.0, 1.5, 0.08, 0.005, "GL_FOG_DENSITY"),
+                V.slider("density", 0.0, DENSITY_MAX, 0.08, 0.002, "GL_FOG_DENSITY"),
                 V.slider("start", 0.0, 40.0, 2.0, 0.5, "GL_FOG_START"),
                 V.slider("end", 0.0, 60.0, 30.0, 0.5, "GL_FOG_END"),
                 V.color("fog_color", "#b8c4d0", "GL_FOG_COLOR"),
                 V.choice("distance", ["eye", "radial", "height"], "eye", "fog coordinate"),
-                V.slider("fog_height", 0.0, 3.0, 1.0, 0.05, "height fog: top"),
+                V.slider("fog_height", 0.0, 3.0, 1.0, 0.05, "height fog: top h"),
+                V.slider("mist_density", 0.0, MIST_MAX, 2.0, 0.05, "GL_FOG_DENSITY of height fog"),
                 V.toggle("per_vertex", False, "per vertex (GL_FOG_HINT GL_FASTEST)"),
                 V.toggle("fine_floor", False, "floor in 80 x 80 cells"),
                 V.toggle("clear_is_fog", True, "clear colour = fog colour"),
                 V.toggle("cull", False, "skip objects past f < 1/255"),
                 V.slider("turn", -40.0, 40.0, 0.0, 1.0, "turn the camera (deg)")]
 
+    @staticmethod
+    def disabled(**values) -> set:
+        """The controls these values make irrelevant: greyed out by the viewer (see ignored_fog_controls)."""
+        return ignored_fog_controls(**values)
+
     def fog_of(self, *, fog=True, mode="GL_EXP2", density=0.08, start=2.0, end=30.0, fog_color=(0.72, 0.77, 0.82),
-               distance="eye", fog_height=1.0, per_vertex=False, **_) -> scene.Fog | None:
-        """The scene.Fog the controls describe (None when fog is off)."""
+               distance="eye", fog_height=1.0, mist_density=2.0, per_vertex=False, **_) -> scene.Fog | None:
+        """The scene.Fog the controls describe (None when fog is off); height fog takes mist_density."""
         if not fog:
             return None
-        return scene.Fog(mode, color=(*fog_color[:3], 1.0), density=density, start=start, end=end,
-                         coordinate=distance, per_vertex=per_vertex, height=fog_height)
+        return scene.Fog(mode, color=(*fog_color[:3], 1.0), density=mist_density if distance == "height" else density,
+                         start=start, end=end, coordinate=distance, per_vertex=per_vertex, height=fog_height)
 
     def render(self, *, fog=True, mode="GL_EXP2", density=0.08, start=2.0, end=30.0, fog_color=(0.72, 0.77, 0.82),
-               distance="eye", fog_height=1.0, per_vertex=False, fine_floor=False, clear_is_fog=True, cull=False,
-               turn=0.0, camera=None, panel=True) -> np.ndarray:
+               distance="eye", fog_height=1.0, mist_density=2.0, per_vertex=False, fine_floor=False, clear_is_fog=True,
+               cull=False, turn=0.0, camera=None, panel=True) -> np.ndarray:
         """One frame: the fogged row of objects (the scene's shader), beside the f(z) curves of the same values."""
         fg = self.fog_of(fog=fog, mode=mode, density=density, start=start, end=end, fog_color=fog_color,
-                         distance=distance, fog_height=fog_height, per_vertex=per_vertex)
+                         distance=distance, fog_height=fog_height, mist_density=mist_density, per_vertex=per_vertex)
+        density = fg.density if fg is not None else density      # the curves show the density the fog uses
         cam = turned_camera(turn) if camera is None else camera
         bg = (*fog_color[:3], 1.0) if clear_is_fog else (*DARK, 1.0)
         frame, rep = render_culled(self.renderer, self.row, cam, self.lights, state=scene.RenderState(fog=fg),
@@ -525,6 +548,11 @@ class HeatFigure:
                 V.choice("distance", ["eye", "radial"], "eye", "fog coordinate (left)"),
                 V.slider("scale", 0.01, 0.3, 0.05, 0.01, "heat-map range")]
 
+    @staticmethod
+    def disabled(*, mode="GL_EXP", **_) -> set:
+        """GL_FOG_DENSITY does not enter GL_LINEAR fog."""
+        return {"density"} if mode_name(mode) == "linear" else set()
+
     def render(self, turn=20.0, mode="GL_EXP", density=0.08, distance="eye", scale=0.05) -> np.ndarray:
         """The frame, then the heat-map computed in float64 from its depth buffer (NaN where nothing is drawn)."""
         cam = turned_camera(turn)
@@ -559,6 +587,6 @@ def gpu_fog_factor(renderer: scene.Renderer, objects, camera: scene.Camera, fg: 
     return f
 
 
-def heat_image(values, vmax, *, cmap="magma", legend=True, label="f(eye) - f(radial)") -> np.ndarray:
+def heat_image(values, vmax, *, cmap="magma", legend=True, label="f(eye)\n-f(radial)") -> np.ndarray:
     """The chapter's heat map of eye-plane minus radial fog: values in [0, vmax] (NaN grey), with its colour bar."""
     return images.heat(values, vmax, cmap=cmap, legend=legend, label=label)
