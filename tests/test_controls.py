@@ -165,6 +165,34 @@ def test_every_name_disabled_returns_is_a_control(figure):
         assert names <= set(specs), f"disabled({change}) named {sorted(names - set(specs))}, not controls"
 
 
+def other_values(spec) -> list:
+    """Values of a control away from its default: both ends of a slider, the other options, the other state."""
+    if spec["type"] in ("float", "int"):
+        return [v for v in (spec["min"], spec["max"]) if v != spec["value"]]
+    if spec["type"] == "choice":
+        return [o for o in spec["options"] if o != spec["value"]]
+    if spec["type"] == "toggle":
+        return [not spec["value"]]
+    return [viewer.hex_to_rgb(c) for c in ("#000000", "#ffffff")]
+
+
+def test_a_greyed_control_leaves_the_frame_as_it_is(figure):
+    """Whatever disabled() names for the defaults and each choice or toggle flipped does not change the frame."""
+    if not callable(getattr(figure, "disabled", None)):
+        pytest.skip(f"{type(figure).__name__} greys no control")
+    specs = {s["name"]: viewer.check_spec(s) for s in figure.controls()}
+    base = defaults(figure, specs)
+    for change in variants(specs):
+        values = {**base, **change}
+        greyed = figure.disabled(**{k: v for k, v in values.items() if k != "camera"}) - set(change)
+        frame = np.asarray(figure.render(**values))
+        for name in sorted(greyed):
+            for v in other_values(specs[name]):
+                moved = np.asarray(figure.render(**{**values, name: v}))
+                assert np.array_equal(frame, moved), f"{name} is greyed under {change or 'the defaults'}, " \
+                                                     f"but {name}={v!r} changes the frame"
+
+
 if __name__ == "__main__":
     for arg in sys.argv[1:] or [n for n, _ in FIGURES]:
         kw = dict(FIGURES)[arg]

@@ -457,6 +457,7 @@ def small_figure():
 
 
 def test_start_and_end_are_greyed_under_exp_and_density_under_linear():
+    """The names; that greyed controls leave the frame as it is, tests/test_controls.py checks for every figure."""
     for mode in ("GL_EXP", "GL_EXP2"):
         assert {"start", "end"} <= fog.FogFigure.disabled(mode=mode) and "density" not in fog.FogFigure.disabled(mode=mode)
     linear = fog.FogFigure.disabled(mode="GL_LINEAR")
@@ -464,22 +465,6 @@ def test_start_and_end_are_greyed_under_exp_and_density_under_linear():
     assert "density" in fog.FogFigure.disabled(mode="GL_EXP", distance="height")
     assert {"fog_height", "mist_density"} <= fog.FogFigure.disabled(mode="GL_EXP", distance="eye")
     assert fog.HeatFigure.disabled(mode="GL_LINEAR") == {"density"} and not fog.HeatFigure.disabled(mode="GL_EXP2")
-
-
-@pytest.mark.parametrize("values", [dict(mode="GL_EXP2"), dict(mode="GL_EXP", distance="radial"),
-                                    dict(mode="GL_LINEAR"), dict(mode="GL_EXP", distance="height"),
-                                    dict(fog=False)])
-def test_a_greyed_control_does_not_change_the_picture(small_figure, values):
-    """Whatever disabled() names, moved from end to end, leaves the frame as it was (to the bit)."""
-    specs = {s["name"]: s for s in small_figure.controls()}
-    base = small_figure.render(panel=False, **values)
-    greyed = small_figure.disabled(**values) - {"mode", "distance"}      # choices: their other options are checked
-    assert greyed, f"nothing greyed for {values}"
-    for name in sorted(greyed):
-        s = specs[name]
-        moved = (not s["value"]) if s["type"] == "toggle" else (s["max"] if s["value"] != s["max"] else s["min"])
-        frame = small_figure.render(panel=False, **{**values, name: moved})
-        assert np.array_equal(frame, base), f"{name} is greyed for {values} but {name}={moved} changes the frame"
 
 
 def test_the_density_slider_spans_clear_air_to_thick_fog(small_figure):
