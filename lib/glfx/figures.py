@@ -2,7 +2,8 @@
 
 A chapter figure is an object with ``controls()`` (the control specs), ``render(**values)`` (the frame, a top-down
 (H, W, 4) uint8 image; ``camera=`` too when ``camera`` is set, and the viewer orbits it), ``title``, ``main`` (the
-control a deck's flipbook sweeps) and ``close()``. ``glfx.viewer.Figure(obj)`` shows it.
+control a deck's flipbook sweeps) and ``close()``; optionally ``caption()`` and ``disabled(**values)``, the names of
+the controls those values make irrelevant (greyed out by the viewer). ``glfx.viewer.Figure(obj)`` shows it.
 """
 from __future__ import annotations
 
