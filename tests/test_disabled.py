@@ -69,7 +69,9 @@ class Wrong(Fogish):
 @pytest.mark.parametrize("answer, message", [
     (lambda v: {"strat"}, r"'strat', which are not controls; controls: density, start, end, mode, tint"),
     (lambda v: "start", "must return a set of control names"),
-    (lambda v: None, "must return a set of control names")])
+    (lambda v: None, "must return a set of control names"),
+    (lambda v: 3, "must return a set of control names"),
+    (lambda v: {1}, "must return a set of control names")])
 def test_a_wrong_disabled_answer_is_refused_clearly(answer, message):
     with pytest.raises(ValueError, match=message):
         viewer.Figure(Wrong(answer))

@@ -296,7 +296,7 @@ def disabled_controls(source, specs, values) -> frozenset:
     if not callable(fn):
         return frozenset()
     names = fn(**values)
-    if names is None or isinstance(names, str) or not all(isinstance(n, str) for n in names):
+    if not isinstance(names, (set, frozenset, list, tuple)) or not all(isinstance(n, str) for n in names):
         raise ValueError(f"disabled(**values) must return a set of control names, got {names!r}")
     unknown = sorted(set(names) - set(specs))
     if unknown:
