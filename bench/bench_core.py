@@ -26,7 +26,7 @@ def _world():
 
     def render(light_azimuth=30.0, camera=None):
         a = np.radians(light_azimuth)
-        light = scene.Light.directional((-np.sin(a), -1.5, -np.cos(a)))
+        light = scene.Light.directional((np.sin(a), 1.5, np.cos(a)))   # towards the light
         return renderer.render(demo.everything, camera or demo.camera, [light])
 
     return demo, renderer, render
@@ -36,7 +36,7 @@ def frame_split():
     from glfx import gpu, scene, viewer
 
     demo, renderer, _ = _world()
-    light = [scene.Light.directional((-0.5, -1.5, -0.8))]
+    light = [scene.Light.directional((0.5, 1.5, 0.8))]
     ctx = gpu.context()
     state = {"frame": None}
 

@@ -56,8 +56,8 @@ def test_mirror_and_planar_projection_are_the_pinned_matrices():
         assert np.array_equal(raw, shadows.raw_shadow_matrix(plane, light))
         assert np.array_equal(np.abs(shadows.shadow_matrix(plane, light)), np.abs(raw))
     assert np.array_equal(stencil.mirror_y(), T.scale(1, -1, 1))
-    d = np.array([-0.6, -1.0, -0.4])
-    assert np.allclose(stencil.planar_shadow_y(d), shadows.shadow_matrix((0, 1, 0, 0), (*d, 0)) / -d[1])
+    d = np.array([0.6, 1.0, 0.4])                          # towards the sun
+    assert np.allclose(stencil.planar_shadow_y(d), shadows.shadow_matrix((0, 1, 0, 0), (*d, 0)) / d[1])
 
 
 def test_to_screen_puts_the_look_at_point_in_the_middle():

@@ -314,7 +314,7 @@ def row():
 def test_culling_really_skips_draws_and_changes_no_pixel(renderer, row):
     cam = fog.turned_camera(0)
     floor = scene.Object(meshes.floor(80.0, 4), T.translate(0, 0, -30), name="floor")
-    lights = [scene.Light.directional((-0.5, -1.0, -0.6))]
+    lights = [scene.Light.directional((0.5, 1.0, 0.6))]
     state = scene.RenderState(fog=scene.Fog("exp2", color=(0.7, 0.75, 0.8, 1), density=0.09))
     full, rep_full = fog.render_culled(renderer, row, cam, lights, state=state, always=[floor], cull_enabled=False,
                                        count_pixels=False)

@@ -149,7 +149,7 @@ def test_polygon_offset_or_raising_prevents_z_fighting(renderer, final):
 
 
 def test_a_light_below_the_floor_casts_no_shadow_on_it(renderer, final):
-    f = result.final_frame(renderer, final, light=(0.2, 1.0, 0.1))
+    f = result.final_frame(renderer, final, light=(-0.2, -1.0, -0.1))   # towards the light: down
     assert f.counts["shadow"] == 0 and "skipped" in f.passes[3]
     assert [p.split()[0] for p in f.passes] == ["1", "2", "3", "4", "5"]
     assert result.final_frame(renderer, final, light=(0.5, 3.0, 0.2, 1.0)).counts["shadow"] > 50
@@ -184,7 +184,7 @@ def test_light_angles_are_checked():
     with pytest.raises(ValueError, match="finite"):
         result.light_from_angles(math.nan, 30)
     light = result.light_from_angles(0, 90)
-    assert np.allclose(light.vector, (0, -1, 0, 0), atol=1e-12)
+    assert np.allclose(light.vector, (0, 1, 0, 0), atol=1e-12), "GL_POSITION w = 0: the direction towards the sun"
 
 
 def test_rgb_target_is_refused(final):

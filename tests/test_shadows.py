@@ -7,7 +7,7 @@ from glfx import meshes, scene, shadows as S, transforms as T
 
 SIZE = (128, 128)
 FLOOR_PLANE = np.array([0.0, 1.0, 0.0, 0.0])
-SUN = scene.Light.directional((-0.5, -1.0, -0.3))
+SUN = scene.Light.directional((0.5, 1.0, 0.3))      # GL_POSITION w = 0: towards the sun, up
 LAMP = scene.Light.point((1.0, 3.0, 0.8))
 
 
@@ -33,20 +33,25 @@ def test_directional_light_gives_the_slide_matrix(rng):
                       [-a * dz, -b * dz, a * dx + b * dy, -dd * dz],
                       [0, 0, 0, a * dx + b * dy + c * dz]])
         np.testing.assert_allclose(S.slide_matrix(plane, d), P, atol=1e-12)
-        M = S.shadow_matrix(plane, (*d, 0.0))
+        L = np.r_[-d, 0.0]                          # the slide's rays travel along D = -L
+        M = S.shadow_matrix(plane, L)
         nd = plane[:3] @ d
-        # the slide's P exactly when its own w (n.D) is positive, otherwise -P: the same projection, w flipped to > 0
-        np.testing.assert_allclose(M, np.sign(nd) * P, atol=1e-12)
+        dinoshade = (plane @ L) * np.eye(4) - np.outer(L, plane)
+        np.testing.assert_allclose(S.raw_shadow_matrix(plane, L), dinoshade, atol=1e-12)
+        np.testing.assert_array_equal(S.raw_shadow_matrix(plane, L), -P)    # P(D) = -dinoshade(L), bit for bit
+        # dinoshade's matrix when the sun is in front (n.L > 0, the slide's own w = n.D < 0), else negated
+        np.testing.assert_allclose(M, np.sign(plane @ L) * dinoshade, atol=1e-12)
         if nd > 0:
             np.testing.assert_array_equal(M, S.slide_matrix(plane, d))
 
 
 def test_floor_and_falling_sunlight():
-    """y = 0 lit by rays going down: the slide's P has w = n.D = -1 < 0, shadow_matrix has w = +1."""
+    """y = 0 lit by rays going down: the slide's P has w = n.D = -1 < 0; dinoshade's matrix, w = n.L = +1."""
     P = S.slide_matrix(FLOOR_PLANE, (0.3, -1.0, 0.2))
     assert P[3, 3] == -1.0
-    M = S.shadow_matrix(FLOOR_PLANE, (0.3, -1.0, 0.2, 0.0))
+    M = S.shadow_matrix(FLOOR_PLANE, (-0.3, 1.0, -0.2, 0.0))       # the sun up there: L = -D
     np.testing.assert_array_equal(M, -P)
+    np.testing.assert_array_equal(M, S.raw_shadow_matrix(FLOOR_PLANE, (-0.3, 1.0, -0.2, 0.0)))
     p, w = S.transform_with_w([[1.0, 2.0, 3.0]], M)
     np.testing.assert_allclose(p, [[1.6, 0.0, 3.4]])
     assert w[0] == 1.0
@@ -69,14 +74,14 @@ def test_projected_points_land_on_the_plane_along_the_ray(rng, kind):
         else:
             d = rng.normal(size=3)
             d = d - (d @ nn) * nn - side * rng.uniform(0.3, 2.0) * nn         # rays reaching the plane from `side`
-            light = np.r_[d, 0.0]
+            light = np.r_[-d, 0.0]                                            # towards the sun
             pts = foot + rnd
             pts += (side * (np.abs(pts - foot) @ np.abs(nn) + 0.1) - (pts - foot) @ nn)[:, None] * nn
         M = S.shadow_matrix(plane, light)
         proj, w = S.transform_with_w(pts, M)
         assert np.all(w > 0), "w must stay positive for points on the lit side"
         np.testing.assert_allclose(h(plane, proj), 0, atol=1e-9)                  # on the plane
-        ray = light[:3] - pts if kind == "point" else np.broadcast_to(light[:3], pts.shape)
+        ray = light[:3] - pts if kind == "point" else np.broadcast_to(-light[:3], pts.shape)
         along = proj - pts
         np.testing.assert_allclose(np.cross(along, ray), 0, atol=1e-8)            # along the light's ray
         np.testing.assert_allclose(proj, S.ray_hits(pts, plane, light), atol=1e-9)  # S + alpha D, solved directly
@@ -85,8 +90,14 @@ def test_projected_points_land_on_the_plane_along_the_ray(rng, kind):
 
 
 def test_w_of_the_raw_formula_and_points_beyond_the_light():
-    raw = S.raw_shadow_matrix(FLOOR_PLANE, (0.0, -1.0, 0.0, 0.0))
-    assert S.transform_with_w([[0, 1, 0]], raw)[1][0] < 0, "raw (n.L) I - L n^T has w = n.D < 0 for sunlight"
+    raw = S.raw_shadow_matrix(FLOOR_PLANE, (0.0, 1.0, 0.0, 0.0))
+    assert S.transform_with_w([[0, 1, 0]], raw)[1][0] > 0, "dinoshade's (n.L) I - L n^T has w = n.L > 0 under the sun"
+    assert S.transform_with_w([[0, 1, 0]], S.slide_matrix(FLOOR_PLANE, (0, -1, 0)))[1][0] < 0, "the slide's w = n.D < 0"
+    # fix_w off: the slide's P for a sun (w = n.D < 0 on the lit side), dinoshade's unscaled one for a lamp
+    np.testing.assert_array_equal(S.unscaled_matrix(FLOOR_PLANE, SUN), S.slide_matrix(FLOOR_PLANE, -np.array(SUN.vector[:3])))
+    np.testing.assert_array_equal(S.unscaled_matrix(FLOOR_PLANE, LAMP), S.raw_shadow_matrix(FLOOR_PLANE, LAMP))
+    under = S.raw_shadow_matrix(FLOOR_PLANE, (0.0, -1.0, 0.0, 0.0))
+    assert S.transform_with_w([[0, 1, 0]], under)[1][0] < 0, "a sun below the floor: raw w < 0 above the floor"
     M = S.shadow_matrix(FLOOR_PLANE, LAMP)
     _, w = S.transform_with_w([[0, 1, 0], [0, 2.9, 0], [0, 4, 0]], M)
     assert w[0] > 0 and w[1] > 0 and w[2] < 0, "points above a point light are not on its lit side"
@@ -181,7 +192,7 @@ def test_gpu_shadow_matches_the_cpu_silhouette(setup, light):
 
 def test_stencil_keeps_shadows_on_the_floor_and_darkens_once(setup):
     r, floor, objs, cam = setup
-    grazing = scene.Light.directional((1.0, -0.6, -0.3))   # long, overlapping shadows that run past the floor
+    grazing = scene.Light.directional((-1.0, 0.6, 0.3))   # long, overlapping shadows that run past the floor
     on_floor = S.predict_coverage([floor], cam, SIZE)
     once = S.Switches(darkness=0.5)
     # without the stencil: spill past the floor, and pixels darkened twice where projected triangles overlap
@@ -253,7 +264,7 @@ def test_draw_frame_logs_its_passes(setup):
 def test_double_blending_where_the_cpu_counts_overlaps(setup):
     """Without the 'once' stencil, the pixels darkened twice are those the CPU sees covered by 2+ projected triangles."""
     r, floor, objs, cam = setup
-    grazing = scene.Light.directional((1.0, -0.6, -0.3))
+    grazing = scene.Light.directional((-1.0, 0.6, 0.3))
     on_floor = S.predict_coverage([floor], cam, SIZE)
     for cull in (True, False):
         st = S.Switches(stencil_once=False, cull_back=cull)

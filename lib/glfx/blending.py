@@ -381,7 +381,7 @@ def glass_scene(alpha=0.5, *, intersecting=False) -> GlassScene:
     panes = [scene.Object(pane, m, scene.Material((*c, alpha), ambient=0.6, specular=0.0), n)
              for m, c, n in zip(placements, colors, names)]
     cam = scene.Camera.orbit(20, 18, 5.0, target=(0.0, 0.5, 0.0))
-    return GlassScene([floor, cube], panes, cam, [scene.Light.directional((-0.3, -1.0, -0.6))])
+    return GlassScene([floor, cube], panes, cam, [scene.Light.directional((0.3, 1.0, 0.6))])
 
 
 def draw_glass(renderer: scene.Renderer, gs: GlassScene, camera=None, *, order="back to front",

@@ -442,7 +442,7 @@ class FogFigure(RendererFigure):
         self.floors = {fine: scene.Object(meshes.floor(80.0, 80 if fine else 1), T.translate(0, 0, -30), mat,
                                           name="floor", texture=tex)
                        for fine in (False, True)}
-        self.lights = [scene.Light.directional((-0.5, -1.0, -0.6))]
+        self.lights = [scene.Light.directional((0.5, 1.0, 0.6))]
         self.plot = CurvePlot((self.panel, self.size[1])) if self.panel else None
         self.last_report: CullReport | None = None
 

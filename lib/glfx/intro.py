@@ -19,12 +19,12 @@ class IntroFigure(RendererFigure):
         super().__init__(size)
 
     def controls(self) -> list:
-        """The light's azimuth (degrees) and height (how steeply its rays come down)."""
+        """The light's azimuth (degrees) and height (how steeply its rays come down: the y of the direction towards it)."""
         return [viewer.slider("light_azimuth", 0.0, 360.0, 30.0, step=1.0),
                 viewer.slider("light_height", 0.2, 3.0, 1.5)]
 
     def render(self, light_azimuth=30.0, light_height=1.5, camera=None) -> np.ndarray:
         """One frame: the whole scene under a directional light coming from that azimuth and height."""
         a = np.radians(light_azimuth)
-        light = scene.Light.directional((-np.sin(a), -light_height, -np.cos(a)))
+        light = scene.Light.directional((np.sin(a), light_height, np.cos(a)))   # towards the light
         return self.renderer.render(self.scene.everything, camera or self.camera, [light])

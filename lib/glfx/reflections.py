@@ -136,7 +136,7 @@ def reflection_scene(floor_size: float = 3.0, sink: float = 0.0) -> ReflectionSc
                      scene.Material((0.95, 0.75, 0.2, 1.0)), name="torus"),
     ]
     return ReflectionScene(objs, floor, scene.Camera.orbit(-25, 24, 5.0, (0, 0.25, 0)),
-                           [scene.Light.directional((-0.5, -1.0, -0.6))])
+                           [scene.Light.directional((0.5, 1.0, 0.6))])
 
 
 @lru_cache(maxsize=16)

@@ -85,8 +85,7 @@ def light_from_angles(azimuth: float, elevation: float) -> Light:
         T.number(v, f"light {name} (degrees)")
     if not 0.0 < float(elevation) <= 90.0:
         raise ValueError(f"light elevation must be in (0, 90] degrees (above the floor), got {elevation}")
-    towards_light = T.orbit_eye(azimuth, elevation, 1.0)
-    return Light.directional(-towards_light)
+    return Light.directional(T.orbit_eye(azimuth, elevation, 1.0))   # GL_POSITION w = 0: towards the light
 
 
 def _as_light(light) -> Light:
@@ -94,7 +93,7 @@ def _as_light(light) -> Light:
         return light
     v = T.vector(light, "the light")
     if v.shape not in ((3,), (4,)):
-        raise ValueError(f"a light is a glfx.scene.Light, a direction (x, y, z) or a vector (x, y, z, w); "
+        raise ValueError(f"a light is a glfx.scene.Light, the direction (x, y, z) towards it or a vector (x, y, z, w); "
                          f"got shape {v.shape}")
     return Light.directional(v) if v.shape == (3,) else Light(tuple(v))
 
@@ -102,8 +101,7 @@ def _as_light(light) -> Light:
 def light_above(plane, light: Light) -> bool:
     """Does the light shine on the plane's front (its normal's side)? Otherwise the floor casts no shadow on top."""
     p, v = np.asarray(plane, np.float64), np.asarray(light.vector, np.float64)
-    k = float(p @ v)
-    return k < 0 if light.is_directional else k > 0
+    return float(p @ v) > 0     # GL_POSITION: w = 0 towards the light, w = 1 its position; both give n.L > 0 above
 
 
 def _cull_for(matrix, flip: bool) -> str:

@@ -58,9 +58,14 @@ class Camera:
 
 @dataclass
 class Light:
-    """A light as OpenGL's GL_POSITION: (x, y, z, 1) a point light; (x, y, z, 0) rays travelling along (x, y, z)."""
+    """A light as OpenGL's GL_POSITION: (x, y, z, 1) a point light at (x, y, z); (x, y, z, 0) a directional light.
 
-    vector: tuple = (-1.0, -2.0, -1.0, 0.0)
+    For w = 0, (x, y, z) points from the scene towards the light (the sun's direction in the sky), as in the Red
+    Book and Kilgard's dinoshade.c: the rays travel along -(x, y, z). (0, 1, 0, 0) is the sun straight overhead.
+    Any other w != 0 is divided out (a homogeneous point); w = 0 with (x, y, z) = 0 is refused.
+    """
+
+    vector: tuple = (1.0, 2.0, 1.0, 0.0)
     color: tuple = (1.0, 1.0, 1.0)
 
     def __post_init__(self):
@@ -71,9 +76,9 @@ class Light:
         self.color = tuple(T.vector(self.color, "light colour", 3))
 
     @classmethod
-    def directional(cls, direction, color=(1.0, 1.0, 1.0)) -> "Light":
-        """Parallel rays travelling along direction (the sun)."""
-        return cls((*T.vector(direction, "direction", 3), 0.0), color)
+    def directional(cls, towards, color=(1.0, 1.0, 1.0)) -> "Light":
+        """The sun: parallel rays coming from the direction towards (scene -> light); they travel along -towards."""
+        return cls((*T.vector(towards, "direction towards the light", 3), 0.0), color)
 
     @classmethod
     def point(cls, position, color=(1.0, 1.0, 1.0)) -> "Light":
@@ -101,6 +106,32 @@ class Material:
 
     def __post_init__(self):
         self.color = tuple(_rgba(self.color, "material colour"))
+
+
+def phong(base, world, normal, eye, lights, material: Material | None = None) -> np.ndarray:
+    """The numpy reference of shaders/phong.glsl: RGB (N, 3) of points world (N, 3) with normals (N, 3).
+
+    ambient * base + sum over lights of colour * (max(N.L, 0) * base + specular * max(R.V, 0)^shininess), with L
+    the unit vector from the point towards the light (its w = 0 vector itself, or its position minus the point).
+    """
+    m = material or Material()
+    base = np.broadcast_to(np.asarray(base, np.float64).reshape(-1, 3), np.shape(world))
+    p = np.asarray(world, np.float64).reshape(-1, 3)
+    n = np.asarray(normal, np.float64).reshape(-1, 3)
+    n = n / np.linalg.norm(n, axis=1, keepdims=True)
+    v = np.asarray(eye, np.float64) - p
+    v /= np.linalg.norm(v, axis=1, keepdims=True)
+    acc = m.ambient * base
+    for light in lights:
+        L = np.asarray(light.vector, np.float64)
+        to = np.broadcast_to(L[:3], p.shape) if L[3] == 0 else L[:3] / L[3] - p
+        to = to / np.linalg.norm(to, axis=1, keepdims=True)
+        nl = np.sum(n * to, axis=1)
+        diff = np.maximum(nl, 0.0)
+        r = 2 * nl[:, None] * n - to                          # reflect(-l, n)
+        spec = np.where(diff > 0, np.maximum(np.sum(r * v, axis=1), 0.0) ** m.shininess, 0.0)
+        acc = acc + np.asarray(light.color) * (diff[:, None] * base + m.specular * spec[:, None])
+    return acc
 
 
 @dataclass(eq=False)
@@ -571,4 +602,4 @@ def demo_scene(floor_size: float = 4.0, detail: int = 1) -> DemoScene:
         Object(meshes.torus(0.45, 0.16, 48 * d, 24 * d), T.translate(1.1, 0.8, 0.6) @ T.rotate(60, (1, 0, 0)),
                Material((0.95, 0.75, 0.2, 1.0)), name="torus"),
     ]
-    return DemoScene(floor, objs, Camera.orbit(25, 25, 6.5), [Light.directional((-0.6, -1.0, -0.4))])
+    return DemoScene(floor, objs, Camera.orbit(25, 25, 6.5), [Light.directional((0.6, 1.0, 0.4))])

@@ -7,8 +7,10 @@ its tricks as a switch (``switches.Switches``, ``draw_shadows``, ``draw_frame``)
 which pixels the shadow covers (``predict_footprint``, ``rasterize``) so the GPU can be checked against them.
 
 Conventions: a plane is ``(a, b, c, d)`` for ``ax + by + cz + d = 0``; its normal (a, b, c) points to the
-front, the side where the objects and the camera are. A light is ``(x, y, z, w)`` as OpenGL's GL_POSITION:
-``w = 1`` a point light at (x, y, z), ``w = 0`` parallel rays travelling along (x, y, z).
+front, the side where the objects and the camera are. A light is ``L = (x, y, z, w)`` as OpenGL's GL_POSITION
+(the Red Book, Kilgard's dinoshade.c): ``w = 1`` a point light at (x, y, z); ``w = 0`` a directional light lying in
+direction (x, y, z) from the scene, its rays travelling along ``D = -(x, y, z)``. The slide writes the ray through a
+point S as S + alpha*D: D = -L for a directional light, D = S - L for a point light.
 """
 from __future__ import annotations
 
@@ -41,7 +43,11 @@ def _dot(plane, light):
 # The matrix
 # ---------------------------------------------------------------------------------------------------------------
 def slide_matrix(plane, direction) -> np.ndarray:
-    """The slide's matrix P, as printed: projection onto ax + by + cz + d = 0 along (dx, dy, dz), w = n.D."""
+    """The slide's matrix P, as printed: projection onto ax + by + cz + d = 0 along the rays' direction D, w = n.D.
+
+    With D = -L (L the GL_POSITION w = 0 vector towards the sun), P = -shadow_matrix(plane, L) when the sun is
+    in front of the plane: the same projection, but w = n.D < 0 on the lit side.
+    """
     a, b, c, d = T.check_plane(plane)
     v = np.asarray(direction, np.float64).reshape(-1)
     if v.shape == (4,) and v[3] == 0:
@@ -58,14 +64,26 @@ def slide_matrix(plane, direction) -> np.ndarray:
 
 
 def raw_shadow_matrix(plane, light) -> np.ndarray:
-    """(n.L) I - L n^T: the projection from any light, unscaled; its w can be negative (the slide's warning)."""
+    """dinoshade's (n.L) I - L n^T: the projection from any light L, unscaled; w < 0 for the lit side when n.L < 0."""
     n, L = T.check_plane(plane), T.check_light(light)
     _dot(n, L)
     return T.planar_projection(n, L)
 
 
+def unscaled_matrix(plane, light) -> np.ndarray:
+    """The matrix with fix_w off, as the slide writes it: its P with D = -L for a sun (w = n.D, < 0 on the lit side);
+    dinoshade's unscaled (n.L) I - L n^T for a point light (w = h(L) - h(S), < 0 when the lamp is behind the plane)."""
+    m = raw_shadow_matrix(plane, light)
+    return -m if T.check_light(light)[3] == 0 else m
+
+
 def shadow_matrix(plane, light) -> np.ndarray:
-    """The 4x4 shadow projection onto the plane (a, b, c, d) from the light (x, y, z, w), scaled so w > 0 on the lit side."""
+    """The 4x4 shadow projection onto the plane (a, b, c, d) from the light (x, y, z, w), scaled so w > 0 on the lit side.
+
+    dinoshade's (n.L) I - L n^T, negated when n.L < 0 (the light behind the plane). The w of a point S through
+    it is n.L for a sun (one sign for every point) and h(L) - h(S) for a point light (h: the plane's equation),
+    so w > 0 exactly for points below the lamp's level, and w < 0 for points beyond it (above its level).
+    """
     n, L = T.check_plane(plane), T.check_light(light)
     nl = _dot(n, L)
     m = T.planar_projection(n, L)
@@ -85,7 +103,7 @@ def ray_hits(points, plane, light) -> np.ndarray:
     n, L = T.check_plane(plane), T.check_light(light)
     _dot(n, L)
     S = np.asarray(points, np.float64).reshape(-1, 3)
-    D = np.broadcast_to(L[:3], S.shape) if L[3] == 0 else S - L[:3] / L[3]  # along the rays, away from the light
+    D = np.broadcast_to(-L[:3], S.shape) if L[3] == 0 else S - L[:3] / L[3]  # along the rays, away from the light
     h = S @ n[:3] + n[3]
     nd = D @ n[:3]
     if np.any(np.abs(nd) <= _EPS * np.linalg.norm(n[:3]) * np.linalg.norm(D, axis=1)):
@@ -98,9 +116,7 @@ def light_side(plane, light) -> int:
     """+1 if the light shines on the plane's front (the side its normal points to), -1 if from behind."""
     n, L = T.check_plane(plane), T.check_light(light)
     nl = _dot(n, L)
-    if L[3] == 0:
-        return 1 if nl < 0 else -1        # rays travelling against the normal come from the front
-    return 1 if nl * L[3] > 0 else -1     # h(light) = n.L / w
+    return 1 if nl * (L[3] or 1.0) > 0 else -1     # a sun: n.L; a point light: h(light) = n.L / w
 
 
 def lit(points, plane, light) -> np.ndarray:
@@ -128,7 +144,7 @@ def shadow_extra(plane, light, switches: Switches | None = None) -> np.ndarray:
     """The extra matrix of the shadow pass: the projection, raised along the normal when zfight = "raise"."""
     s = switches or Switches()
     n = T.check_plane(plane)
-    m = shadow_matrix(n, light) if s.fix_w else raw_shadow_matrix(n, light)
+    m = shadow_matrix(n, light) if s.fix_w else unscaled_matrix(n, light)
     if s.zfight == "raise" and s.lift:
         m = T.translate(s.lift * n[:3] / np.linalg.norm(n[:3])) @ m
     return m
@@ -243,7 +259,7 @@ def lighting_darkness(plane, light, ambient: float = 0.2) -> float:
     if L[3] != 0:
         raise ValueError("lighting_darkness needs a directional light (w = 0): a point light's angle varies")
     nn = n[:3] / np.linalg.norm(n[:3])
-    cos = max(0.0, float(-nn @ (L[:3] / np.linalg.norm(L[:3]))))
+    cos = max(0.0, float(nn @ (L[:3] / np.linalg.norm(L[:3]))))     # N.L, L towards the sun
     return cos / (ambient + cos) if ambient + cos > 0 else 0.0
 
 
@@ -393,7 +409,7 @@ def steered_light(kind: str = "directional", azimuth: float = -30.0, elevation: 
         raise ValueError(f"unknown light kind {kind!r}; valid: {', '.join(LIGHT_KINDS)}")
     pos = T.orbit_eye(azimuth, elevation, distance, target)
     if kind == "directional":
-        return scene.Light.directional(np.asarray(target, np.float64) - pos)
+        return scene.Light.directional(pos - np.asarray(target, np.float64))    # towards the light
     return scene.Light.point(pos)
 
 

@@ -74,11 +74,12 @@ def mirror_y():
     return T.mirror((0.0, 1.0, 0.0, 0.0))
 
 
-def planar_shadow_y(direction, y: float = 0.0):
-    """Squash points onto the plane y = const along parallel light rays travelling along direction."""
-    d = T.vector(direction, "light direction", 3)
-    if d[1] >= 0:
-        raise ValueError(f"the light's rays must travel downwards (negative y) to cast onto the floor, got {direction}")
+def planar_shadow_y(towards, y: float = 0.0):
+    """Squash points onto the plane y = const along parallel rays from a sun in direction towards (GL_POSITION w = 0)."""
+    d = T.vector(towards, "direction towards the light", 3)
+    if d[1] <= 0:
+        raise ValueError(f"the light must be above the floor (direction towards it with positive y) to cast onto it, "
+                         f"got {towards}")
     return T.planar_projection((0.0, 1.0, 0.0, -float(y)), (*d, 0.0)) / d[1]  # scaled so that w = 1
 
 

@@ -47,7 +47,7 @@ class Switches:
     # the shadow matrix and pass (03; 06 reads fix_w, zfight, lift and offset too)
     style: str = "opaque"           # "opaque": ZERO, SRC_ALPHA; "translucent": a darkened, tinted blend
     darkness: float = 0.5           # the share of the floor's light the shadow takes away, in [0, 1]
-    fix_w: bool = True              # scale the matrix so w > 0 (off: the raw formula, w < 0 for sunlight)
+    fix_w: bool = True              # scale the matrix so w > 0 (off: the slide's P, w = n.D < 0 for sunlight)
     zfight: str = "offset"          # against z-fighting: "none", "raise" the shadow, or polygon "offset" (03, 06)
     lift: float = 0.01              # "raise": the height of the shadow above the plane, world units
     offset: tuple = (-1.0, -2.0)    # "offset": glPolygonOffset(factor, units); negative pulls it forward

@@ -50,7 +50,7 @@ def check_plane(p, name: str = "plane") -> np.ndarray:
 
 
 def check_light(light) -> np.ndarray:
-    """A light as OpenGL's GL_POSITION (x, y, z, w) in float64: w = 1 a point, w = 0 a direction (not zero).
+    """A light as OpenGL's GL_POSITION (x, y, z, w) in float64: w = 1 a point, w = 0 the direction towards it (not 0).
 
     Anything with a ``vector`` attribute (a ``glfx.scene.Light``) is read through it.
     """
@@ -58,7 +58,7 @@ def check_light(light) -> np.ndarray:
     try:
         v = np.asarray(light, dtype=np.float64).reshape(-1)
     except (TypeError, ValueError):
-        raise ValueError(f"a light is 4 numbers (x, y, z, w), w = 1 a point, w = 0 a direction; "
+        raise ValueError(f"a light is 4 numbers (x, y, z, w), w = 1 a point, w = 0 the direction towards the light; "
                          f"got {light!r}") from None
     if v.shape != (4,):
         raise ValueError(f"a light is 4 numbers (x, y, z, w) (w = 1 a point light, w = 0 a directional light), "
@@ -66,7 +66,7 @@ def check_light(light) -> np.ndarray:
     if not np.all(np.isfinite(v)):
         raise ValueError(f"the light (x, y, z, w) must be finite numbers (no NaN or inf), got {v.tolist()}")
     if v[3] == 0 and np.linalg.norm(v[:3]) == 0:
-        raise ValueError("a directional light (w = 0) needs a non-zero direction (x, y, z)")
+        raise ValueError("a directional light (w = 0) needs a non-zero direction (x, y, z) towards the light")
     return v
 
 
