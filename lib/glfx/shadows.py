@@ -26,11 +26,16 @@ _EPS = 1e-9
 # ---------------------------------------------------------------------------------------------------------------
 # Checking input
 # ---------------------------------------------------------------------------------------------------------------
+def level(plane, light) -> bool:
+    """Is n . L zero (relative test): a sun's rays parallel to the plane, or a point light lying on it? No shadow then."""
+    n, L = T.check_plane(plane), T.check_light(light)
+    return abs(float(n @ L)) <= _EPS * np.linalg.norm(n) * np.linalg.norm(L)
+
+
 def _dot(plane, light):
-    """n . L with a relative test for zero: the light parallel to the plane (w = 0) or lying on it (w != 0)."""
+    """n . L, refused when it is zero: the light parallel to the plane (w = 0) or lying on it (w != 0)."""
     nl = float(plane @ light)
-    scale = np.linalg.norm(plane) * np.linalg.norm(light)
-    if abs(nl) <= _EPS * scale:
+    if level(plane, light):
         if light[3] == 0:
             raise ValueError(f"the light's rays {light[:3].tolist()} are parallel to the plane {plane.tolist()}: "
                              "they never reach it, so there is no shadow to project")
@@ -220,9 +225,16 @@ def draw_shadows(renderer: scene.Renderer, objects, camera: scene.Camera, plane,
 
 def draw_floor(renderer: scene.Renderer, floor: scene.Object, camera: scene.Camera, lights=(), *,
                base: scene.RenderState | None = None, ref: int = 1) -> None:
-    """The floor, writing ref into the stencil where it is seen (glStencilFunc(GL_ALWAYS, 1), GL_REPLACE)."""
+    """The floor, writing ref into the stencil where it is seen (glStencilFunc(GL_ALWAYS, 1), GL_REPLACE).
+
+    Seen from below (the eye behind its plane) it is drawn through the mirror across its own plane: the same
+    points, the normal turned down, so its underside is lit by what lies below it (a sun above leaves it ambient).
+    """
+    plane = floor_plane(floor)
+    under = T.side_of(plane, camera.eye) < 0
     with stencil_state.state("ALWAYS", ref, zpass="REPLACE"):
-        renderer.draw([floor], camera, lights, state=base, label="floor -> stencil 1")
+        renderer.draw([floor], camera, lights, state=base, extra=T.mirror(plane) if under else None,
+                      label="floor underside -> stencil 1" if under else "floor -> stencil 1")
 
 
 def _as_light(light) -> scene.Light:
@@ -233,7 +245,11 @@ def draw_frame(renderer: scene.Renderer, floor: scene.Object, objects, camera: s
                switches: Switches | None = None, *, lights=None, plane=None,
                background=(0.78, 0.82, 0.88, 1.0), draw_objects: bool = True, draw_floor_pass: bool = True,
                base: scene.RenderState | None = None) -> dict:
-    """A whole shadowed frame: clear, floor into colour and stencil, shadows, objects; returns what was drawn."""
+    """A whole shadowed frame: clear, floor into colour and stencil, shadows, objects; returns what was drawn.
+
+    No shadow pass when the eye is below the floor (the shadow lies on the top face, hidden by the floor) or when
+    the light is level with it (no projection exists): "why" in the result says which.
+    """
     s = switches or Switches()
     light = _as_light(light)
     lights = [light] if lights is None else list(lights)
@@ -241,10 +257,12 @@ def draw_frame(renderer: scene.Renderer, floor: scene.Object, objects, camera: s
     renderer.clear(background, stencil=0)
     if draw_floor_pass:
         draw_floor(renderer, floor, camera, lights, base=base)
-    drawn = draw_shadows(renderer, objects, camera, plane, light, s, base=base)
+    why = ("the eye is below the floor" if T.side_of(plane, camera.eye) < 0 else
+           "the light is level with the floor" if level(plane, light) else None)
+    drawn = why is None and draw_shadows(renderer, objects, camera, plane, light, s, base=base)
     if draw_objects:
         renderer.draw(objects, camera, lights, state=base, label="objects")
-    return {"shadows": drawn, "plane": plane, "passes": list(renderer.log)}
+    return {"shadows": drawn, "plane": plane, "passes": list(renderer.log), "why": why}
 
 
 def render_frame(renderer, floor, objects, camera, light, switches=None, **kw) -> np.ndarray:
@@ -253,13 +271,18 @@ def render_frame(renderer, floor, objects, camera, light, switches=None, **kw) -
     return renderer.read()
 
 
-def lighting_darkness(plane, light, ambient: float = 0.2) -> float:
-    """The darkness that matches the lighting: the diffuse share ambient + cos lost where the light is blocked."""
+def lighting_darkness(plane, light, ambient: float = 0.2, at=None) -> float:
+    """The darkness that matches the lighting: the share cos / (ambient + cos) of the lit floor that is lost.
+
+    The lit floor is (ambient + cos) * base with cos = N.L (L towards the light); the shadowed floor keeps only
+    ambient * base. A point light's cos is taken at the floor point ``at`` (required: it varies over the floor).
+    """
     n, L = T.check_plane(plane), T.check_light(light)
-    if L[3] != 0:
-        raise ValueError("lighting_darkness needs a directional light (w = 0): a point light's angle varies")
+    if L[3] != 0 and at is None:
+        raise ValueError("a point light's angle varies over the floor: give at=, the floor point to take it at")
+    to = L[:3] if L[3] == 0 else L[:3] / L[3] - T.vector(at, "at (a floor point)", 3)
     nn = n[:3] / np.linalg.norm(n[:3])
-    cos = max(0.0, float(nn @ (L[:3] / np.linalg.norm(L[:3]))))     # N.L, L towards the sun
+    cos = max(0.0, float(nn @ to) / max(float(np.linalg.norm(to)), _EPS))   # N.L, L towards the light
     return cos / (ambient + cos) if ambient + cos > 0 else 0.0
 
 
@@ -420,6 +443,7 @@ def _figure_controls() -> list:
         V.slider("azimuth", -180.0, 180.0, -30.0, 1.0, label="light azimuth"),
         V.slider("elevation", -60.0, 89.0, 55.0, 1.0, label="light elevation (below 0: under the floor)"),
         V.slider("distance", 1.5, 8.0, 4.0, 0.1, label="point light distance"),
+        V.toggle("free_darkness", False, label="set the darkness by hand (off: from the lighting)"),
         V.slider("darkness", 0.0, 1.0, 0.5, 0.01),
         V.choice("style", list(STYLES), "opaque"),
         V.toggle("fix_w", True, label="fix w < 0 (scale the matrix)"),
@@ -442,6 +466,30 @@ def switches_from(values: dict) -> Switches:
     if "factor" in values or "units" in values:
         sw["offset"] = (values.get("factor", -1.0), values.get("units", -2.0))
     return Switches(**sw)
+
+
+def figure_darkness(demo: scene.DemoScene, light, values: dict) -> float:
+    """The shadow's darkness in a figure: the free slider's value, or by default the one the lighting gives
+    (lighting_darkness for the floor's ambient, a point light's angle taken on the floor under the objects)."""
+    if values.get("free_darkness", False):
+        return float(values["darkness"])
+    plane = floor_plane(demo.floor)
+    centre = np.mean([np.asarray(o.model, np.float64)[:3, 3] for o in demo.objects], axis=0)
+    under = centre - T.side_of(plane, centre) * plane[:3]
+    return lighting_darkness(plane, light, demo.floor.material.ambient, at=under)
+
+
+def ignored_controls(values: dict) -> set:
+    """The controls the values make irrelevant: the darkness slider under the lighting's darkness, the point
+    light's distance for a sun, the offset's factor and units unless offset is chosen, the lift unless raise is."""
+    off = set() if values.get("free_darkness", False) else {"darkness"}
+    off |= {"distance"} if values.get("light") == "directional" else set()
+    off |= set() if values.get("zfight") == "offset" else {"factor", "units"}
+    return off | (set() if values.get("zfight") == "raise" else {"lift"})
+
+
+def _why_caption(why) -> str:
+    return f"<b>No shadow pass</b>: {why}." if why else ""
 
 
 class ShadowFigure(RendererFigure):
@@ -490,9 +538,19 @@ class ShadowFigure(RendererFigure):
         """A whole shadowed frame from the control values (the others from the defaults)."""
         v = {**self._base, **values}
         light = steered_light(v["light"], v["azimuth"], v["elevation"], v["distance"])
-        draw_frame(self.renderer, self.scene.floor, self.scene.objects, camera or self.camera, light,
-                   switches_from(v), draw_objects=v["objects"])
+        v["darkness"] = figure_darkness(self.scene, light, v)
+        self.last = draw_frame(self.renderer, self.scene.floor, self.scene.objects, camera or self.camera, light,
+                               switches_from(v), draw_objects=v["objects"])
+        self.last["darkness"] = v["darkness"]
         return self.renderer.read()
+
+    def disabled(self, **values) -> set:
+        """The shown controls that the current values make irrelevant (greyed out by the viewer)."""
+        return ignored_controls({**self._base, **values}) & {sp["name"] for sp in self._specs}
+
+    def caption(self) -> str:
+        """Why the last frame has no shadow pass, if it has none (eye below the floor, light level with it)."""
+        return _why_caption(getattr(self, "last", {}).get("why"))
 
 
 class LightDragFigure(RendererFigure):
@@ -510,10 +568,21 @@ class LightDragFigure(RendererFigure):
 
     @staticmethod
     def controls() -> list:
-        """The kind of light and the shadow's darkness."""
-        return [V.choice("kind", ["point", "directional"]), V.slider("darkness", 0, 1, 0.5, 0.01)]
+        """The kind of light and the shadow's darkness (from the lighting unless set by hand)."""
+        return [V.choice("kind", ["point", "directional"]),
+                V.toggle("free_darkness", False, label="set the darkness by hand (off: from the lighting)"),
+                V.slider("darkness", 0, 1, 0.5, 0.01)]
 
-    def render(self, kind="point", darkness=0.5, camera=None) -> np.ndarray:
+    @staticmethod
+    def disabled(**values) -> set:
+        """The darkness slider is ignored while the darkness comes from the lighting."""
+        return set() if values.get("free_darkness", False) else {"darkness"}
+
+    def caption(self) -> str:
+        """Why the last frame has no shadow pass, if it has none."""
+        return _why_caption(getattr(self, "last", {}).get("why"))
+
+    def render(self, kind="point", darkness=0.5, free_darkness=False, camera=None) -> np.ndarray:
         """The shadowed frame, seen from the scene's camera, with the light where the dragged handle is."""
         handle = camera or self.camera
         eye = np.asarray(handle.eye) - np.asarray(handle.target)
@@ -521,7 +590,8 @@ class LightDragFigure(RendererFigure):
         az, el = np.degrees(np.arctan2(eye[0], eye[2])), np.degrees(np.arcsin(eye[1] / dist))
         light = steered_light(kind, az, el, dist)
         sc, r = self.scene, self.renderer
-        draw_frame(r, sc.floor, sc.objects, sc.camera, light, Switches(darkness=darkness))
+        k = figure_darkness(sc, light, {"free_darkness": free_darkness, "darkness": darkness})
+        self.last = draw_frame(r, sc.floor, sc.objects, sc.camera, light, Switches(darkness=k))
         if kind == "point":
             bulb = scene.Object(self._bulb, T.translate(*light.vector[:3]), scene.Material((1, 0.95, 0.6, 1)))
             r.draw([bulb], sc.camera, (), state=scene.RenderState(lighting=False))
