@@ -432,7 +432,7 @@ def steered_light(kind: str = "directional", azimuth: float = -30.0, elevation: 
         raise ValueError(f"unknown light kind {kind!r}; valid: {', '.join(LIGHT_KINDS)}")
     pos = T.orbit_eye(azimuth, elevation, distance, target)
     if kind == "directional":
-        return scene.Light.directional(pos - np.asarray(target, np.float64))    # towards the light
+        return scene.Light.directional((pos - np.asarray(target, np.float64)) / distance)   # unit, towards the light
     return scene.Light.point(pos)
 
 
