@@ -89,3 +89,14 @@ def test_lighting_darkness_of_a_point_light_and_of_a_light_below():
     assert S.lighting_darkness(plane, scene.Light.point((0, 2, 0)), 0.2, at=(0, 0, 0)) == pytest.approx(1 / 1.2)
     assert S.lighting_darkness(plane, scene.Light.directional((0, 1, 0)), 0.25) == pytest.approx(0.8)
     assert S.lighting_darkness(plane, scene.Light.directional((0, -1, 0))) == 0.0, "a sun below lights nothing on top"
+
+
+def test_the_main_control_changes_the_frame_over_its_whole_range(ctx):
+    """The shared criterion: 50 evenly spaced positions of main, at least 44 of the 49 steps change the frame
+    (more than 0.1 % of the pixels by more than 2/255 in some channel)."""
+    f = S.ShadowFigure((128, 128))
+    spec = next(s for s in f.controls() if s["name"] == f.main)
+    frames = [f.render(**{f.main: float(v)}).astype(int) for v in np.linspace(spec["min"], spec["max"], 50)]
+    f.close()
+    changed = sum(np.mean(np.any(np.abs(a - b) > 2, axis=-1)) > 0.001 for a, b in zip(frames, frames[1:]))
+    assert changed >= 44, f"only {changed} of 49 steps of {f.main} change the frame"
