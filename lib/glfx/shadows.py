@@ -7,8 +7,10 @@ its tricks as a switch (``switches.Switches``, ``draw_shadows``, ``draw_frame``)
 which pixels the shadow covers (``predict_footprint``, ``rasterize``) so the GPU can be checked against them.
 
 Conventions: a plane is ``(a, b, c, d)`` for ``ax + by + cz + d = 0``; its normal (a, b, c) points to the
-front, the side where the objects and the camera are. A light is ``(x, y, z, w)`` as OpenGL's GL_POSITION:
-``w = 1`` a point light at (x, y, z), ``w = 0`` parallel rays travelling along (x, y, z).
+front, the side where the objects and the camera are. A light is ``L = (x, y, z, w)`` as OpenGL's GL_POSITION
+(the Red Book, Kilgard's dinoshade.c): ``w = 1`` a point light at (x, y, z); ``w = 0`` a directional light lying in
+direction (x, y, z) from the scene, its rays travelling along ``D = -(x, y, z)``. The slide writes the ray through a
+point S as S + alpha*D: D = -L for a directional light, D = S - L for a point light.
 """
 from __future__ import annotations
 
@@ -24,11 +26,16 @@ _EPS = 1e-9
 # ---------------------------------------------------------------------------------------------------------------
 # Checking input
 # ---------------------------------------------------------------------------------------------------------------
+def level(plane, light) -> bool:
+    """Is n . L zero (relative test): a sun's rays parallel to the plane, or a point light lying on it? No shadow then."""
+    n, L = T.check_plane(plane), T.check_light(light)
+    return abs(float(n @ L)) <= _EPS * np.linalg.norm(n) * np.linalg.norm(L)
+
+
 def _dot(plane, light):
-    """n . L with a relative test for zero: the light parallel to the plane (w = 0) or lying on it (w != 0)."""
+    """n . L, refused when it is zero: the light parallel to the plane (w = 0) or lying on it (w != 0)."""
     nl = float(plane @ light)
-    scale = np.linalg.norm(plane) * np.linalg.norm(light)
-    if abs(nl) <= _EPS * scale:
+    if level(plane, light):
         if light[3] == 0:
             raise ValueError(f"the light's rays {light[:3].tolist()} are parallel to the plane {plane.tolist()}: "
                              "they never reach it, so there is no shadow to project")
@@ -41,7 +48,11 @@ def _dot(plane, light):
 # The matrix
 # ---------------------------------------------------------------------------------------------------------------
 def slide_matrix(plane, direction) -> np.ndarray:
-    """The slide's matrix P, as printed: projection onto ax + by + cz + d = 0 along (dx, dy, dz), w = n.D."""
+    """The slide's matrix P, as printed: projection onto ax + by + cz + d = 0 along the rays' direction D, w = n.D.
+
+    With D = -L (L the GL_POSITION w = 0 vector towards the sun), P = -shadow_matrix(plane, L) when the sun is
+    in front of the plane: the same projection, but w = n.D < 0 on the lit side.
+    """
     a, b, c, d = T.check_plane(plane)
     v = np.asarray(direction, np.float64).reshape(-1)
     if v.shape == (4,) and v[3] == 0:
@@ -58,14 +69,26 @@ def slide_matrix(plane, direction) -> np.ndarray:
 
 
 def raw_shadow_matrix(plane, light) -> np.ndarray:
-    """(n.L) I - L n^T: the projection from any light, unscaled; its w can be negative (the slide's warning)."""
+    """dinoshade's (n.L) I - L n^T: the projection from any light L, unscaled; w < 0 for the lit side when n.L < 0."""
     n, L = T.check_plane(plane), T.check_light(light)
     _dot(n, L)
     return T.planar_projection(n, L)
 
 
+def unscaled_matrix(plane, light) -> np.ndarray:
+    """The matrix with fix_w off, as the slide writes it: its P with D = -L for a sun (w = n.D, < 0 on the lit side);
+    dinoshade's unscaled (n.L) I - L n^T for a point light (w = h(L) - h(S), < 0 when the lamp is behind the plane)."""
+    m = raw_shadow_matrix(plane, light)
+    return -m if T.check_light(light)[3] == 0 else m
+
+
 def shadow_matrix(plane, light) -> np.ndarray:
-    """The 4x4 shadow projection onto the plane (a, b, c, d) from the light (x, y, z, w), scaled so w > 0 on the lit side."""
+    """The 4x4 shadow projection onto the plane (a, b, c, d) from the light (x, y, z, w), scaled so w > 0 on the lit side.
+
+    dinoshade's (n.L) I - L n^T, negated when n.L < 0 (the light behind the plane). The w of a point S through
+    it is n.L for a sun (one sign for every point) and h(L) - h(S) for a point light (h: the plane's equation),
+    so w > 0 exactly for points below the lamp's level, and w < 0 for points beyond it (above its level).
+    """
     n, L = T.check_plane(plane), T.check_light(light)
     nl = _dot(n, L)
     m = T.planar_projection(n, L)
@@ -85,7 +108,7 @@ def ray_hits(points, plane, light) -> np.ndarray:
     n, L = T.check_plane(plane), T.check_light(light)
     _dot(n, L)
     S = np.asarray(points, np.float64).reshape(-1, 3)
-    D = np.broadcast_to(L[:3], S.shape) if L[3] == 0 else S - L[:3] / L[3]  # along the rays, away from the light
+    D = np.broadcast_to(-L[:3], S.shape) if L[3] == 0 else S - L[:3] / L[3]  # along the rays, away from the light
     h = S @ n[:3] + n[3]
     nd = D @ n[:3]
     if np.any(np.abs(nd) <= _EPS * np.linalg.norm(n[:3]) * np.linalg.norm(D, axis=1)):
@@ -98,9 +121,7 @@ def light_side(plane, light) -> int:
     """+1 if the light shines on the plane's front (the side its normal points to), -1 if from behind."""
     n, L = T.check_plane(plane), T.check_light(light)
     nl = _dot(n, L)
-    if L[3] == 0:
-        return 1 if nl < 0 else -1        # rays travelling against the normal come from the front
-    return 1 if nl * L[3] > 0 else -1     # h(light) = n.L / w
+    return 1 if nl * (L[3] or 1.0) > 0 else -1     # a sun: n.L; a point light: h(light) = n.L / w
 
 
 def lit(points, plane, light) -> np.ndarray:
@@ -128,7 +149,7 @@ def shadow_extra(plane, light, switches: Switches | None = None) -> np.ndarray:
     """The extra matrix of the shadow pass: the projection, raised along the normal when zfight = "raise"."""
     s = switches or Switches()
     n = T.check_plane(plane)
-    m = shadow_matrix(n, light) if s.fix_w else raw_shadow_matrix(n, light)
+    m = shadow_matrix(n, light) if s.fix_w else unscaled_matrix(n, light)
     if s.zfight == "raise" and s.lift:
         m = T.translate(s.lift * n[:3] / np.linalg.norm(n[:3])) @ m
     return m
@@ -204,9 +225,16 @@ def draw_shadows(renderer: scene.Renderer, objects, camera: scene.Camera, plane,
 
 def draw_floor(renderer: scene.Renderer, floor: scene.Object, camera: scene.Camera, lights=(), *,
                base: scene.RenderState | None = None, ref: int = 1) -> None:
-    """The floor, writing ref into the stencil where it is seen (glStencilFunc(GL_ALWAYS, 1), GL_REPLACE)."""
+    """The floor, writing ref into the stencil where it is seen (glStencilFunc(GL_ALWAYS, 1), GL_REPLACE).
+
+    Seen from below (the eye behind its plane) it is drawn through the mirror across its own plane: the same
+    points, the normal turned down, so its underside is lit by what lies below it (a sun above leaves it ambient).
+    """
+    plane = floor_plane(floor)
+    under = T.side_of(plane, camera.eye) < 0
     with stencil_state.state("ALWAYS", ref, zpass="REPLACE"):
-        renderer.draw([floor], camera, lights, state=base, label="floor -> stencil 1")
+        renderer.draw([floor], camera, lights, state=base, extra=T.mirror(plane) if under else None,
+                      label="floor underside -> stencil 1" if under else "floor -> stencil 1")
 
 
 def _as_light(light) -> scene.Light:
@@ -217,7 +245,11 @@ def draw_frame(renderer: scene.Renderer, floor: scene.Object, objects, camera: s
                switches: Switches | None = None, *, lights=None, plane=None,
                background=(0.78, 0.82, 0.88, 1.0), draw_objects: bool = True, draw_floor_pass: bool = True,
                base: scene.RenderState | None = None) -> dict:
-    """A whole shadowed frame: clear, floor into colour and stencil, shadows, objects; returns what was drawn."""
+    """A whole shadowed frame: clear, floor into colour and stencil, shadows, objects; returns what was drawn.
+
+    No shadow pass when the eye is below the floor (the shadow lies on the top face, hidden by the floor) or when
+    the light is level with it (no projection exists): "why" in the result says which.
+    """
     s = switches or Switches()
     light = _as_light(light)
     lights = [light] if lights is None else list(lights)
@@ -225,10 +257,12 @@ def draw_frame(renderer: scene.Renderer, floor: scene.Object, objects, camera: s
     renderer.clear(background, stencil=0)
     if draw_floor_pass:
         draw_floor(renderer, floor, camera, lights, base=base)
-    drawn = draw_shadows(renderer, objects, camera, plane, light, s, base=base)
+    why = ("the eye is below the floor" if T.side_of(plane, camera.eye) < 0 else
+           "the light is level with the floor" if level(plane, light) else None)
+    drawn = why is None and draw_shadows(renderer, objects, camera, plane, light, s, base=base)
     if draw_objects:
         renderer.draw(objects, camera, lights, state=base, label="objects")
-    return {"shadows": drawn, "plane": plane, "passes": list(renderer.log)}
+    return {"shadows": drawn, "plane": plane, "passes": list(renderer.log), "why": why}
 
 
 def render_frame(renderer, floor, objects, camera, light, switches=None, **kw) -> np.ndarray:
@@ -237,13 +271,18 @@ def render_frame(renderer, floor, objects, camera, light, switches=None, **kw) -
     return renderer.read()
 
 
-def lighting_darkness(plane, light, ambient: float = 0.2) -> float:
-    """The darkness that matches the lighting: the diffuse share ambient + cos lost where the light is blocked."""
+def lighting_darkness(plane, light, ambient: float = 0.2, at=None) -> float:
+    """The darkness that matches the lighting: the share cos / (ambient + cos) of the lit floor that is lost.
+
+    The lit floor is (ambient + cos) * base with cos = N.L (L towards the light); the shadowed floor keeps only
+    ambient * base. A point light's cos is taken at the floor point ``at`` (required: it varies over the floor).
+    """
     n, L = T.check_plane(plane), T.check_light(light)
-    if L[3] != 0:
-        raise ValueError("lighting_darkness needs a directional light (w = 0): a point light's angle varies")
+    if L[3] != 0 and at is None:
+        raise ValueError("a point light's angle varies over the floor: give at=, the floor point to take it at")
+    to = L[:3] if L[3] == 0 else L[:3] / L[3] - T.vector(at, "at (a floor point)", 3)
     nn = n[:3] / np.linalg.norm(n[:3])
-    cos = max(0.0, float(-nn @ (L[:3] / np.linalg.norm(L[:3]))))
+    cos = max(0.0, float(nn @ to) / max(float(np.linalg.norm(to)), _EPS))   # N.L, L towards the light
     return cos / (ambient + cos) if ambient + cos > 0 else 0.0
 
 
@@ -393,7 +432,7 @@ def steered_light(kind: str = "directional", azimuth: float = -30.0, elevation: 
         raise ValueError(f"unknown light kind {kind!r}; valid: {', '.join(LIGHT_KINDS)}")
     pos = T.orbit_eye(azimuth, elevation, distance, target)
     if kind == "directional":
-        return scene.Light.directional(np.asarray(target, np.float64) - pos)
+        return scene.Light.directional((pos - np.asarray(target, np.float64)) / distance)   # unit, towards the light
     return scene.Light.point(pos)
 
 
@@ -404,6 +443,7 @@ def _figure_controls() -> list:
         V.slider("azimuth", -180.0, 180.0, -30.0, 1.0, label="light azimuth"),
         V.slider("elevation", -60.0, 89.0, 55.0, 1.0, label="light elevation (below 0: under the floor)"),
         V.slider("distance", 1.5, 8.0, 4.0, 0.1, label="point light distance"),
+        V.toggle("free_darkness", False, label="set the darkness by hand (off: from the lighting)"),
         V.slider("darkness", 0.0, 1.0, 0.5, 0.01),
         V.choice("style", list(STYLES), "opaque"),
         V.toggle("fix_w", True, label="fix w < 0 (scale the matrix)"),
@@ -426,6 +466,30 @@ def switches_from(values: dict) -> Switches:
     if "factor" in values or "units" in values:
         sw["offset"] = (values.get("factor", -1.0), values.get("units", -2.0))
     return Switches(**sw)
+
+
+def figure_darkness(demo: scene.DemoScene, light, values: dict) -> float:
+    """The shadow's darkness in a figure: the free slider's value, or by default the one the lighting gives
+    (lighting_darkness for the floor's ambient, a point light's angle taken on the floor under the objects)."""
+    if values.get("free_darkness", False):
+        return float(values["darkness"])
+    plane = floor_plane(demo.floor)
+    centre = np.mean([np.asarray(o.model, np.float64)[:3, 3] for o in demo.objects], axis=0)
+    under = centre - T.side_of(plane, centre) * plane[:3]
+    return lighting_darkness(plane, light, demo.floor.material.ambient, at=under)
+
+
+def ignored_controls(values: dict) -> set:
+    """The controls the values make irrelevant: the darkness slider under the lighting's darkness, the point
+    light's distance for a sun, the offset's factor and units unless offset is chosen, the lift unless raise is."""
+    off = set() if values.get("free_darkness", False) else {"darkness"}
+    off |= {"distance"} if values.get("light") == "directional" else set()
+    off |= set() if values.get("zfight") == "offset" else {"factor", "units"}
+    return off | (set() if values.get("zfight") == "raise" else {"lift"})
+
+
+def _why_caption(why) -> str:
+    return f"<b>No shadow pass</b>: {why}." if why else ""
 
 
 class ShadowFigure(RendererFigure):
@@ -474,9 +538,19 @@ class ShadowFigure(RendererFigure):
         """A whole shadowed frame from the control values (the others from the defaults)."""
         v = {**self._base, **values}
         light = steered_light(v["light"], v["azimuth"], v["elevation"], v["distance"])
-        draw_frame(self.renderer, self.scene.floor, self.scene.objects, camera or self.camera, light,
-                   switches_from(v), draw_objects=v["objects"])
+        v["darkness"] = figure_darkness(self.scene, light, v)
+        self.last = draw_frame(self.renderer, self.scene.floor, self.scene.objects, camera or self.camera, light,
+                               switches_from(v), draw_objects=v["objects"])
+        self.last["darkness"] = v["darkness"]
         return self.renderer.read()
+
+    def disabled(self, **values) -> set:
+        """The shown controls that the current values make irrelevant (greyed out by the viewer)."""
+        return ignored_controls({**self._base, **values}) & {sp["name"] for sp in self._specs}
+
+    def caption(self) -> str:
+        """Why the last frame has no shadow pass, if it has none (eye below the floor, light level with it)."""
+        return _why_caption(getattr(self, "last", {}).get("why"))
 
 
 class LightDragFigure(RendererFigure):
@@ -494,10 +568,21 @@ class LightDragFigure(RendererFigure):
 
     @staticmethod
     def controls() -> list:
-        """The kind of light and the shadow's darkness."""
-        return [V.choice("kind", ["point", "directional"]), V.slider("darkness", 0, 1, 0.5, 0.01)]
+        """The kind of light and the shadow's darkness (from the lighting unless set by hand)."""
+        return [V.choice("kind", ["point", "directional"]),
+                V.toggle("free_darkness", False, label="set the darkness by hand (off: from the lighting)"),
+                V.slider("darkness", 0, 1, 0.5, 0.01)]
 
-    def render(self, kind="point", darkness=0.5, camera=None) -> np.ndarray:
+    @staticmethod
+    def disabled(**values) -> set:
+        """The darkness slider is ignored while the darkness comes from the lighting."""
+        return set() if values.get("free_darkness", False) else {"darkness"}
+
+    def caption(self) -> str:
+        """Why the last frame has no shadow pass, if it has none."""
+        return _why_caption(getattr(self, "last", {}).get("why"))
+
+    def render(self, kind="point", darkness=0.5, free_darkness=False, camera=None) -> np.ndarray:
         """The shadowed frame, seen from the scene's camera, with the light where the dragged handle is."""
         handle = camera or self.camera
         eye = np.asarray(handle.eye) - np.asarray(handle.target)
@@ -505,7 +590,8 @@ class LightDragFigure(RendererFigure):
         az, el = np.degrees(np.arctan2(eye[0], eye[2])), np.degrees(np.arcsin(eye[1] / dist))
         light = steered_light(kind, az, el, dist)
         sc, r = self.scene, self.renderer
-        draw_frame(r, sc.floor, sc.objects, sc.camera, light, Switches(darkness=darkness))
+        k = figure_darkness(sc, light, {"free_darkness": free_darkness, "darkness": darkness})
+        self.last = draw_frame(r, sc.floor, sc.objects, sc.camera, light, Switches(darkness=k))
         if kind == "point":
             bulb = scene.Object(self._bulb, T.translate(*light.vector[:3]), scene.Material((1, 0.95, 0.6, 1)))
             r.draw([bulb], sc.camera, (), state=scene.RenderState(lighting=False))
