@@ -64,7 +64,24 @@ def test_to_gl_is_column_major():
     lambda: T.plane((0, 0, 0)),
     lambda: T.check_plane((0, 0, 0, 1)),
     lambda: T.translate(np.nan, 0, 0),
+    lambda: T.side_of((0, 1, 0), (0, 0, 0)),
+    lambda: T.side_of((0, 1, 0, 0), (0, 0)),
+    lambda: T.side_of((0, 1, 0, 0), (0, np.inf, 0)),
 ])
 def test_bad_input_raises(call):
     with pytest.raises(ValueError):
         call()
+
+
+def test_side_of_signs_and_scale():
+    floor = (0, 1, 0, 0)
+    assert T.side_of(floor, (3, 2, -1)) == 2.0              # above the floor: the normal's side
+    assert T.side_of(floor, (3, -0.5, -1)) == -0.5          # below it
+    assert T.side_of(floor, (7, 0, 7)) == 0.0               # on it
+    wall = (0, 0, 2, 2.8)                                   # 2z + 2.8 = 0: the wall z = -1.4, not normalised
+    assert T.side_of(wall, (0, 0, 0)) == 2.8
+    assert np.isclose(T.side_of(wall, (0, 5, -2)), -1.2)
+    for _ in range(20):                                     # against the formula, written out
+        rng = np.random.default_rng(_)
+        p, x = rng.normal(size=4), rng.normal(size=3)
+        assert np.isclose(T.side_of(p, x), p[0] * x[0] + p[1] * x[1] + p[2] * x[2] + p[3])
