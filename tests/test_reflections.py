@@ -372,3 +372,47 @@ def test_real_objects_first_gives_the_same_pixels(tricks):
     assert np.abs(a.astype(int) - b).max() <= 1
     with pytest.raises(ValueError, match="order"):
         R.draw_reflected_frame(r, sc.everything, mirror, sc.camera, sc.lights, order="backwards")
+
+
+# Camera under the floor / behind the mirror
+# ------------------------------------------------------------------------------------------------------------
+UNDER = np.round(np.array(scene.UNDERSIDE[:3]) * 255)
+
+
+@pytest.mark.parametrize("tricks", [{}, {"stencil": False}, {"order": "objects first"}])
+def test_from_under_the_floor_its_underside_hides_everything_above_it(tricks):
+    """Eye at elevation -20: every floor pixel (1 px in from its numpy outline) is the flat underside colour.
+
+    Today's bug would show the mirrored objects there (they lie under the floor, in front of the eye) or, with the
+    floor culled, the background through it. The objects all stand above the floor, so none is in front of it."""
+    size = (128, 128)
+    r = scene.Renderer(size)
+    sc = R.reflection_scene()
+    below = scene.Camera.orbit(-25, -20, 5.0, (0, 0.25, 0))
+    assert T.side_of((0, 1, 0, 0), below.eye) < 0
+    img = R.draw_reflected_frame(r, sc.everything, R.Mirror.of(sc.floor), below, sc.lights, **tricks)
+    inner = _footprint(below, size, sc.floor, grow=-1.0)
+    assert inner.sum() > 2000, "the floor must fill a good part of the frame (else no test)"
+    off = np.abs(img[inner][:, :3] - UNDER).max(-1) > 1
+    assert off.sum() == 0, f"{off.sum()} floor pixels seen from below are not the underside colour {UNDER}"
+    assert "2 reflection through the mirror matrix (stencil EQUAL 1)" not in r.log, "no mirror pass from behind"
+    # the same camera above the floor does show the reflection there: the test can tell the two apart
+    above = scene.Camera.orbit(-25, 20, 5.0, (0, 0.25, 0))
+    img = R.draw_reflected_frame(r, sc.everything, R.Mirror.of(sc.floor), above, sc.lights, **tricks)
+    inner = _footprint(above, size, sc.floor, grow=-1.0)
+    assert (np.abs(img[inner][:, :3] - UNDER).max(-1) <= 1).sum() == 0
+
+
+def test_behind_a_standing_mirror_its_back_is_opaque_and_nothing_is_reflected():
+    size = (128, 128)
+    r = scene.Renderer(size)
+    sc = R.reflection_scene()
+    mirror = R.standing_mirror(tilt=10)
+    back = scene.Camera.orbit(180, 12, 5.2, (0, 0.6, -0.4))   # behind the mirror, which faces +z
+    assert T.side_of(mirror.plane, back.eye) < 0
+    img = R.draw_reflected_frame(r, [*sc.everything, *mirror.surface], mirror, back, sc.lights)
+    inner = _footprint(back, size, mirror.surface[0], grow=-1.0)
+    assert inner.sum() > 1500
+    off = np.abs(img[inner][:, :3] - UNDER).max(-1) > 1
+    assert off.sum() == 0, f"{off.sum()} pixels of the mirror's back are not the flat back colour"
+    assert not any(label.startswith("2 reflection") for label in r.log)

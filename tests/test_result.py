@@ -199,3 +199,36 @@ def test_chapter_06_exports_under_the_repository_build_folder():
     assert result.export_dir() == root / "build" / "06_result"
     assert result.export_dir().is_dir()
     assert "notebooks/build" in (root / "Makefile").read_text().split("clean:")[1].split("\n\n")[0]
+
+
+# -- the camera under the floor ----------------------------------------------------------------------------------
+def _inner(mask):
+    """The mask without its 1-px rim (pixels whose 4 neighbours are inside too)."""
+    m = mask.copy()
+    m[1:-1, 1:-1] &= mask[:-2, 1:-1] & mask[2:, 1:-1] & mask[1:-1, :-2] & mask[1:-1, 2:]
+    m[[0, -1], :] = False
+    m[:, [0, -1]] = False
+    return m
+
+
+@pytest.mark.parametrize("tricks", [{}, {"stencil": False}, {"fog": True}])
+def test_from_under_the_floor_no_reflection_no_shadow_and_the_underside_is_drawn(tricks):
+    """Orbit elevation -20: the floor's pixels (numpy footprint, rim left out) show its flat underside colour,
+    no pixel was drawn by a reflection or darkened by a shadow, and the pass list says why they were skipped."""
+    size = (128, 128)
+    r = scene.Renderer(size)
+    sc = result.final_scene(sinking=False)            # every object above the floor: none in front of it
+    below = scene.Camera.orbit(30, -20, 5.6, target=(0.0, 0.3, 0.0))
+    f = result.final_frame(r, sc, camera=below, **tricks)
+    inner = _inner(result.floor_footprint(sc, below, size))
+    assert inner.sum() > 2000
+    want = np.round(np.array(scene.UNDERSIDE[:3]) * 255)
+    if tricks.get("fog"):   # the underside is fogged like every surface: C = f C_s + (1 - f) C_fog
+        assert np.ptp(f.image[inner][:, :3].astype(int), axis=0).max() < 60
+    else:
+        off = np.abs(f.image[inner][:, :3] - want).max(-1) > 1
+        assert off.sum() == 0, f"{off.sum()} floor pixels seen from below are not the underside colour {want}"
+    assert f.counts["reflection"] == 0 and f.counts["shadow"] == 0, f.counts
+    assert any("2 reflections skipped" in p for p in f.passes) and any("4 shadows skipped" in p for p in f.passes)
+    over = result.final_frame(r, sc, camera=scene.Camera.orbit(30, 20, 5.6, target=(0.0, 0.3, 0.0)), **tricks)
+    assert over.counts["reflection"] > 50 and over.counts["shadow"] > 50, "from above both are seen (a real test)"

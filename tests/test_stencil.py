@@ -352,3 +352,22 @@ def test_explorer_frames_and_binoculars_mask():
     d = np.minimum(np.hypot(x - 0.34, y - 0.5), np.hypot(x - 0.66, y - 0.5)) - 0.27
     sure = np.abs(d) > 2.0 / 96
     assert np.array_equal((s == 1)[sure], (d < 0)[sure])
+
+
+def test_scenario_from_under_the_floor_draws_its_underside_and_skips_steps_2_and_4(scenario):
+    """Orbit elevation -20: steps 2 and 4 are not drawn (stencil stays 1 on the floor, no INCR), and the floor's
+    pixels (a numpy footprint, 1 px in from its edges) show the flat underside colour."""
+    from glfx import result   # the numpy footprint of a DemoScene's floor (a test may use any module)
+
+    below = S.Camera.orbit(20, -20, 5.6, target=(0.0, 0.3, 0.0))
+    scenario.draw(5, camera=below)
+    img, s = scenario.renderer.read(), scenario.renderer.target.read_stencil()
+    fp = result.floor_footprint(scenario.scene, below, scenario.renderer.size)
+    inner = fp.copy()
+    inner[1:-1, 1:-1] &= fp[:-2, 1:-1] & fp[2:, 1:-1] & fp[1:-1, :-2] & fp[1:-1, 2:]
+    assert inner.sum() > 1000
+    assert set(np.unique(s[inner])) == {1}, "no shadow pass (its INCR would leave 2s)"
+    want = np.round(np.array(S.UNDERSIDE[:3]) * 255)
+    off = np.abs(img[inner][:, :3] - want).max(-1) > 1
+    assert off.sum() == 0, f"{off.sum()} floor pixels seen from below are not the underside colour {want}"
+    assert not any(label.startswith(("2 ", "4 ")) for label in scenario.renderer.log)

@@ -232,6 +232,20 @@ def draw_reflection(renderer: scene.Renderer, objects, mirror: Mirror, camera, l
     return m
 
 
+def _draw_mirror(renderer, mirror: Mirror, camera, lights, t: Switches, base, front: bool) -> None:
+    """Step 3: the mirror blended over its reflection; seen from behind, its opaque back (it reflects nothing)."""
+    if not t.show_mirror:
+        return
+    with stencil_state.disabled():
+        if front:
+            renderer.draw(_surface_with_alpha(mirror.surface, 1.0 - t.reflectivity), camera, lights,
+                          state=base.but(blend=scene.Blend("SRC_ALPHA", "ONE_MINUS_SRC_ALPHA")),
+                          label=f"3 mirror blended (reflectivity {t.reflectivity:.2f})")
+        else:
+            renderer.draw(mirror.surface, camera, (), state=scene.underside_state(base),
+                          label="3 mirror seen from behind: its back, opaque (steps 1 and 2 skipped)")
+
+
 def draw_reflected_frame(renderer: scene.Renderer, objects, mirror: Mirror, camera, lights,
                          switches: Switches | None = None, *, reflected=None, fog: scene.Fog | None = None,
                          mirror_fog: scene.Fog | None = None, background=(0.08, 0.09, 0.11, 1.0), cull="BACK",
@@ -244,6 +258,9 @@ def draw_reflected_frame(renderer: scene.Renderer, objects, mirror: Mirror, came
 
     order="objects first" draws the real objects (cut at the mirror plane) before step 1: the same pixels, since
     nothing behind a mirror can hide what stands in front of it (a GPU with early depth tests then shades less).
+
+    With the eye behind the mirror plane (a camera under a reflecting floor), steps 1 and 2 are skipped (no
+    reflection can be seen from there) and the mirror is drawn as its opaque back, scene.UNDERSIDE.
     """
     if order not in ORDERS:
         raise ValueError(f"unknown order {order!r}; valid: {', '.join(ORDERS)}")
@@ -254,19 +271,17 @@ def draw_reflected_frame(renderer: scene.Renderer, objects, mirror: Mirror, came
         reflected = [o for o in objects if id(o) not in surface_ids]
     rest = [o for o in objects if id(o) not in surface_ids]
     renderer.clear(background)
-    if t.real and order == "objects first":
+    front = scene.facing(mirror.plane, camera)   # behind the mirror (under the floor) no reflection can be seen
+    if t.real and order == "objects first" and front:
         with stencil_state.disabled():
             renderer.draw(rest, camera, lights, state=base.but(clip_plane=mirror.plane), label="0 real objects first")
-    draw_reflection(renderer, reflected, mirror, camera, lights, t,
-                    state=base.but(fog=mirror_fog if mirror_fog is not None else fog))
-    if t.show_mirror:
-        blend = scene.Blend("SRC_ALPHA", "ONE_MINUS_SRC_ALPHA")
-        with stencil_state.disabled():
-            renderer.draw(_surface_with_alpha(mirror.surface, 1.0 - t.reflectivity), camera, lights,
-                          state=base.but(blend=blend), label=f"3 mirror blended (reflectivity {t.reflectivity:.2f})")
+    if front:
+        draw_reflection(renderer, reflected, mirror, camera, lights, t,
+                        state=base.but(fog=mirror_fog if mirror_fog is not None else fog))
+    _draw_mirror(renderer, mirror, camera, lights, t, base, front)
     if between is not None:
         between(renderer)
-    if t.real and order == "scenario":
+    if t.real and (order == "scenario" or not front):
         with stencil_state.disabled():
             renderer.draw(rest, camera, lights, state=base, label="5 real objects")
     return renderer.read() if read else None

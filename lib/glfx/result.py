@@ -33,7 +33,7 @@ from . import images, transforms as T, viewer
 from . import stencil_state as stencil  # the state primitive
 from .figures import RendererFigure
 from .switches import REFLECTION_FOG, ZFIGHT_FIXES, Switches
-from .scene import Blend, Camera, DemoScene, Fog, Light, RenderState, demo_scene
+from .scene import Blend, Camera, DemoScene, Fog, Light, RenderState, demo_scene, facing, underside_state
 from .reflections import reflection_matrix   # pinned chapter APIs: result.py composes them through the scene
 from .shadows import shadow_extra
 
@@ -127,9 +127,11 @@ class _Job:
     floor: object
     objects: list
     solid: RenderState = field(init=False)
+    above: bool = field(init=False)
 
     def __post_init__(self):
         self.solid = RenderState(cull="BACK", fog=self.fog, color_mask=(True, True, True, False))
+        self.above = facing(self.plane, self.camera)    # under the floor: no reflection, no shadow can be seen
 
     @property
     def background(self) -> tuple:
@@ -181,6 +183,8 @@ def _step_reflections(renderer, job: _Job) -> str | None:
     sw = job.sw
     if not sw.reflections:
         return None
+    if not job.above:
+        return "2 reflections skipped: the eye is under the floor, behind the mirror"   # listed, not drawn
     mirror = reflection_matrix(job.plane)
     front = _cull_for(mirror, sw.flip_culling)
     mlights = [l.transformed(mirror) for l in job.lights] if sw.mirror_lights else job.lights
@@ -206,8 +210,11 @@ def _step_reflections(renderer, job: _Job) -> str | None:
 
 
 def _step_floor(renderer, job: _Job) -> str:
-    """3. the floor itself, blended over the reflections (opaque when there are none)."""
-    if job.sw.reflections:
+    """3. the floor itself, blended over the reflections (opaque when there are none; its back seen from below)."""
+    if not job.above:
+        floor, state3 = job.floor, underside_state(job.solid)
+        label = "3 floor seen from below: its underside, opaque, not culled"
+    elif job.sw.reflections:
         a = 1.0 - job.sw.reflectivity
         m = job.floor.material
         floor = replace(job.floor, material=replace(m, color=(*m.color[:3], a)))
@@ -228,6 +235,8 @@ def _step_shadows(renderer, job: _Job) -> str | None:
         return None
     if not light_above(job.plane, job.lights[0]):
         return "4 shadows skipped: the light is below the floor, its top is not lit"   # listed, not drawn
+    if not job.above:
+        return "4 shadows skipped: the eye is under the floor, the shadows lie on its top"
     fogged = job.fog is not None and sw.fog_shadows
     src = "ONE_MINUS_SRC_ALPHA" if fogged else "ZERO"
     # RGB: the slide's ZERO, SRC_ALPHA (with fog: add back the fog the shadow must not darken);

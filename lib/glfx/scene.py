@@ -212,6 +212,21 @@ class RenderState:
         return replace(self, **changes)
 
 
+#: The colour of a floor's or a mirror's back, seen from below or from behind: flat, unlit (it reflects nothing).
+UNDERSIDE = (0.30, 0.26, 0.22, 1.0)
+
+
+def facing(plane, camera) -> bool:
+    """Is the eye on the plane's front (its normal's side)? Under a floor or behind a mirror it is not, and
+    nothing drawn on the front (a reflection, a shadow) can be seen."""
+    return T.side_of(plane, camera.eye) > 0
+
+
+def underside_state(base: RenderState | None = None) -> RenderState:
+    """A pass that draws a surface's back: no culling, the flat UNDERSIDE colour, opaque (base's fog kept)."""
+    return (base or RenderState()).but(cull=None, blend=None, lighting=False, color_override=UNDERSIDE)
+
+
 _DEPTH_FUNCS = {"NEVER": "0", "LESS": "<", "EQUAL": "==", "LEQUAL": "<=", "GREATER": ">",
                 "NOTEQUAL": "!=", "GEQUAL": ">=", "ALWAYS": "1"}
 _FOG_MODE = {"linear": 1, "exp": 2, "exp2": 3}

@@ -92,6 +92,7 @@ def chapter_scene(floor_size: float = 3.0):
     return sc
 
 
+FLOOR_PLANE = (0.0, 1.0, 0.0, 0.0)
 STEPS = (
     "1. the floor into the stencil: ALWAYS, ref 1, REPLACE (colour masked off, no depth, no lighting)",
     "2. the reflections, where the stencil is EQUAL to 1, KEEP",
@@ -148,13 +149,12 @@ class ScenarioFigure(_StencilFigure):
         cam = camera or self.camera
         shots = []
         r.clear(self.BACKGROUND, stencil=0)
+        above = S.facing(FLOOR_PLANE, cam)   # under the floor: no reflection or shadow on its top can be seen
         steps = [None,
                  lambda: self._step1(cam, sw.color_mask, sw.plain_stencil_pass),
-                 lambda: self._step2(cam, sw.stencil),
-                 lambda: r.draw([self._floor(1 - sw.reflectivity)], cam, sc.lights, label="3 floor",
-                                state=S.RenderState(cull="BACK", blend=S.Blend("SRC_ALPHA", "ONE_MINUS_SRC_ALPHA",
-                                                                                     src_alpha="ONE"))),
-                 lambda: self._step4(cam, sw.stencil, sw.stencil_once, sw.shadow_alpha),
+                 lambda: above and self._step2(cam, sw.stencil),
+                 lambda: self._step3(cam, sw.reflectivity, above),
+                 lambda: above and self._step4(cam, sw.stencil, sw.stencil_once, sw.shadow_alpha),
                  lambda: r.draw(sc.objects, cam, sc.lights, state=S.RenderState(cull="BACK"), label="5 objects")]
         for i in range(1, upto + 1):
             steps[i]()
@@ -177,6 +177,15 @@ class ScenarioFigure(_StencilFigure):
         with state("EQUAL", 1, 0xFF, "KEEP", "KEEP", "KEEP", enabled=stencil_on):
             self.renderer.draw(self.scene.objects, cam, self._mirror_lights, extra=mirror_y(), state=st,
                                label="2 reflections")
+
+    def _step3(self, cam, reflectivity, above):
+        S, r = self.S, self.renderer
+        if not above:   # seen from below: the floor's back, opaque (steps 2 and 4 were skipped)
+            r.draw([self.scene.floor], cam, (), state=S.underside_state(), label="3 floor seen from below")
+            return
+        blend = S.Blend("SRC_ALPHA", "ONE_MINUS_SRC_ALPHA", src_alpha="ONE")
+        r.draw([self._floor(1 - reflectivity)], cam, self.scene.lights, label="3 floor",
+               state=S.RenderState(cull="BACK", blend=blend))
 
     def _step4(self, cam, stencil_on, once, alpha):
         S = self.S
