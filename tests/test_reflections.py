@@ -416,3 +416,40 @@ def test_behind_a_standing_mirror_its_back_is_opaque_and_nothing_is_reflected():
     off = np.abs(img[inner][:, :3] - UNDER).max(-1) > 1
     assert off.sum() == 0, f"{off.sum()} pixels of the mirror's back are not the flat back colour"
     assert not any(label.startswith("2 reflection") for label in r.log)
+
+
+def _surface_samples(obj, k=24):
+    """Points all over an object's triangles (a k x k barycentric grid each), in world space."""
+    tri = obj.mesh.positions[obj.mesh.indices].astype(np.float64)          # (T, 3, 3)
+    u, v = np.meshgrid(np.linspace(0, 1, k), np.linspace(0, 1, k))
+    keep = u + v <= 1
+    u, v = u[keep], v[keep]
+    pts = tri[:, None, 0] + u[None, :, None] * (tri[:, None, 1] - tri[:, None, 0]) \
+        + v[None, :, None] * (tri[:, None, 2] - tri[:, None, 0])
+    return T.apply(obj.model, pts.reshape(-1, 3))
+
+
+@pytest.mark.parametrize("tilt", [-20.0, 0.0, 15.0])
+def test_tilted_mirror_clip_toggle_changes_exactly_where_the_mirrored_buried_part_lands(tilt):
+    """The cube goes through the standing mirror. Unclipped, the mirror image of its part behind the mirror comes
+    out in front of the glass: the pixels the toggle changes (> 8/255) must lie where numpy projects that mirrored
+    part (2 px of tolerance), and there must be enough of them to see."""
+    size = (160, 160)
+    fig = R.TiltedFigure(size)
+    a, b = fig.render(tilt=tilt), fig.render(tilt=tilt, clip=False)
+    changed = np.abs(a[..., :3].astype(int) - b[..., :3]).max(-1) > 8
+    mirror = R.standing_mirror(tilt)
+    pts = _surface_samples(fig.scene.objects[1])
+    behind = np.array([T.side_of(mirror.plane, p) < 0 for p in pts])
+    assert 0.05 < behind.mean() < 0.95, "the cube must cross the mirror plane"
+    px = np.floor(_pixels(R.TILTED_CAMERA, size, R.mirror_points(mirror.plane, pts[behind]))).astype(int)
+    where = np.zeros(size[::-1], bool)
+    ok = (px[:, 0] >= 0) & (px[:, 0] < size[0]) & (px[:, 1] >= 0) & (px[:, 1] < size[1])
+    where[px[ok, 1], px[ok, 0]] = True
+    for _ in range(2):                                                    # grow by 2 px
+        grown = where.copy()
+        grown[1:] |= where[:-1]; grown[:-1] |= where[1:]; grown[:, 1:] |= where[:, :-1]; grown[:, :-1] |= where[:, 1:]
+        where = grown
+    assert changed.sum() > 40, f"the clip toggle must change the picture at tilt {tilt} (only {changed.sum()} px)"
+    assert (changed & ~where).sum() == 0, f"{(changed & ~where).sum()} changed pixels outside the mirrored part"
+    fig.close()

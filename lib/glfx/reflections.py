@@ -404,13 +404,21 @@ class FloorFigure(RendererFigure):
 TILTED_CAMERA = scene.Camera.orbit(-28, 16, 5.2, (0, 0.6, -0.4))
 
 
+def tilted_scene() -> ReflectionScene:
+    """The reflection scene with the cube pushed halfway through the standing mirror (z = -1.4): whatever the
+    tilt, part of it lies behind the mirror plane, so the clip toggle has something to cut."""
+    sc = reflection_scene()
+    sc.objects[1].model = T.translate(0.35, 0.45, -1.6) @ T.rotate(30, (0, 1, 0)) @ T.rotate(20, (1, 0, 0))
+    return sc
+
+
 class TiltedFigure(RendererFigure):
     """A mirror standing behind the objects, tilted by a slider: the mirror matrix of any plane."""
 
     title = "A tilted mirror (any plane)"
     main = "tilt"
     camera = TILTED_CAMERA
-    make_scene = staticmethod(reflection_scene)
+    make_scene = staticmethod(tilted_scene)
 
     @staticmethod
     def controls() -> list:
