@@ -232,3 +232,44 @@ def test_from_under_the_floor_no_reflection_no_shadow_and_the_underside_is_drawn
     assert any("2 reflections skipped" in p for p in f.passes) and any("4 shadows skipped" in p for p in f.passes)
     over = result.final_frame(r, sc, camera=scene.Camera.orbit(30, 20, 5.6, target=(0.0, 0.3, 0.0)), **tricks)
     assert over.counts["reflection"] > 50 and over.counts["shadow"] > 50, "from above both are seen (a real test)"
+
+
+# -- the pass log says what each pass really does ------------------------------------------------------------------
+@pytest.mark.parametrize("tricks", [{}, {"stencil": False}, {"stencil_once": False}, {"flip_culling": False},
+                                    {"clip": False, "mirror_lights": False}, {"fog": True, "zfight": "none"}])
+def test_each_log_line_agrees_with_the_state_the_pass_was_drawn_with(tricks, monkeypatch):
+    """Every draw is caught with its RenderState, extra matrix, lights and the stencil state OpenGL holds then;
+    its log line must state exactly those (a fixed string that forgets a switch fails here)."""
+    from glfx import stencil_state
+    r = scene.Renderer((64, 64))
+    seen = []
+    real_draw = r.draw
+
+    def spy(objects, camera, lights=(), *, state=None, label="", extra=None, **kw):
+        seen.append((label, state, stencil_state.current(), extra, list(lights)))
+        return real_draw(objects, camera, lights, state=state, label=label, extra=extra, **kw)
+
+    monkeypatch.setattr(r, "draw", spy)
+    sc = result.final_scene()
+    f = result.final_frame(r, sc, **tricks)
+    assert [s[0] for s in seen] == f.passes and len(seen) == 5
+    for label, st, sten, extra, lights in seen:
+        front = sten["front"]
+        assert ("stencil test off" in label) == (not sten["enabled"]), label
+        if sten["enabled"]:
+            assert f"stencil {front.func}" in label and (f"zpass {front.zpass}" in label) == (front.zpass != "KEEP")
+        assert ("no depth test" in label) == (not st.depth_test), label
+        assert ("no culling" in label) == (st.cull is None), label
+        if st.cull is not None:
+            assert f"front face {st.front_face}" in label, label
+        assert ("blend " in label) == (st.blend is not None), label
+        if st.blend is not None:
+            assert f"blend {st.blend.src}, {st.blend.dst}" in label
+        assert ("clipped at the floor" in label) == (st.clip_plane is not None), label
+        assert ("polygon offset" in label) == (st.polygon_offset != (0.0, 0.0)), label
+        assert ("fog EXP" in label or "fog LINEAR" in label) == (st.fog is not None), label
+        assert ("mirror matrix" in label) == (extra is not None and np.linalg.det(extra) < -0.5), label
+        if extra is not None and np.linalg.det(extra) < -0.5 and lights:
+            mirrored = [L.transformed(extra).vector for L in sc.lights]
+            same = np.allclose([L.vector for L in lights], mirrored)
+            assert ("lights mirrored" in label) == same and ("lights NOT mirrored" in label) == (not same), label

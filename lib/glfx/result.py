@@ -170,12 +170,8 @@ def _job(renderer, scene, sw, camera, light, fog_params, plane, upto) -> _Job:
 def _step_floor_into_stencil(renderer, job: _Job) -> str:
     """1. the floor into the stencil: ref 1, ALWAYS, REPLACE; no colour, no depth test, no lighting."""
     state1 = RenderState(depth_test=False, depth_write=False, color_mask=(False,) * 4, lighting=False)
-    label = "1 floor -> stencil: ALWAYS ref 1, REPLACE; colour mask off, no depth test, no lighting"
-    if not job.sw.stencil:
-        label += " (stencil test off in steps 2 and 4)"
     with stencil.state("ALWAYS", FLOOR_BIT, 0xFF, "KEEP", "KEEP", "REPLACE", writemask=LOW_BITS):
-        renderer.draw([job.floor], job.camera, (), state=state1, label=label)
-    return label
+        return _draw(renderer, job, "1 floor -> stencil", [job.floor], (), state1)
 
 
 def _step_reflections(renderer, job: _Job) -> str | None:
@@ -186,46 +182,35 @@ def _step_reflections(renderer, job: _Job) -> str | None:
     if not job.above:
         return "2 reflections skipped: the eye is under the floor, behind the mirror"   # listed, not drawn
     mirror = reflection_matrix(job.plane)
-    front = _cull_for(mirror, sw.flip_culling)
-    mlights = [l.transformed(mirror) for l in job.lights] if sw.mirror_lights else job.lights
+    mlights = [light.transformed(mirror) for light in job.lights] if sw.mirror_lights else job.lights
     if sw.reflection_fog == "none" or job.fog is None:
         rfog = None
     else:
         rfog = replace(job.fog, coordinate="radial" if sw.reflection_fog == "radial" else "eye")
-    state2 = job.solid.but(front_face=front, clip_plane=tuple(-job.plane) if sw.clip else None, fog=rfog)
-    parts = [f"front face {front}", "lights mirrored" if sw.mirror_lights else "lights NOT mirrored",
-             "clipped at the floor" if sw.clip else "NOT clipped"]
-    if job.fog is not None:
-        parts.append(f"fog {sw.reflection_fog}")
+    state2 = job.solid.but(front_face=_cull_for(mirror, sw.flip_culling),
+                           clip_plane=tuple(-job.plane) if sw.clip else None, fog=rfog)
     if sw.stencil:
         st = stencil.state("EQUAL", REFLECTION_BIT | FLOOR_BIT, FLOOR_BIT, "KEEP", "KEEP", "REPLACE",
                            writemask=REFLECTION_BIT)
-        label = "2 reflections where stencil EQUAL 1 (KEEP): mirrored, " + ", ".join(parts)
-    else:
+    else:   # the test always passes; the top bit still records the pass's pixels, for the counts
         st = stencil.state("ALWAYS", REFLECTION_BIT, 0, "KEEP", "KEEP", "REPLACE", writemask=REFLECTION_BIT)
-        label = "2 reflections, NO stencil test: mirrored, " + ", ".join(parts)
     with st:
-        renderer.draw(job.objects, job.camera, mlights, extra=mirror, state=state2, label=label)
-    return label
+        return _draw(renderer, job, "2 reflections", job.objects, mlights, state2, extra=mirror)
 
 
 def _step_floor(renderer, job: _Job) -> str:
     """3. the floor itself, blended over the reflections (opaque when there are none; its back seen from below)."""
+    floor, lights = job.floor, job.lights
     if not job.above:
-        floor, state3 = job.floor, underside_state(job.solid)
-        label = "3 floor seen from below: its underside, opaque, not culled"
+        title, state3, lights = "3 floor seen from below (its underside)", underside_state(job.solid), ()
     elif job.sw.reflections:
-        a = 1.0 - job.sw.reflectivity
         m = job.floor.material
-        floor = replace(job.floor, material=replace(m, color=(*m.color[:3], a)))
-        state3 = job.solid.but(blend=Blend("SRC_ALPHA", "ONE_MINUS_SRC_ALPHA"))
-        label = f"3 floor blended over the reflections: SRC_ALPHA, ONE_MINUS_SRC_ALPHA, alpha {a:.2f}"
+        floor = replace(job.floor, material=replace(m, color=(*m.color[:3], 1.0 - job.sw.reflectivity)))
+        title, state3 = "3 floor over the reflections", job.solid.but(blend=Blend("SRC_ALPHA", "ONE_MINUS_SRC_ALPHA"))
     else:
-        floor, state3 = job.floor, job.solid
-        label = "3 floor (opaque: no reflections to blend over)"
+        title, state3 = "3 floor (opaque: no reflections to blend over)", job.solid
     with stencil.disabled():
-        renderer.draw([floor], job.camera, job.lights, state=state3, label=label)
-    return label
+        return _draw(renderer, job, title, [floor], lights, state3)
 
 
 def _step_shadows(renderer, job: _Job) -> str | None:
@@ -238,39 +223,114 @@ def _step_shadows(renderer, job: _Job) -> str | None:
     if not job.above:
         return "4 shadows skipped: the eye is under the floor, the shadows lie on its top"
     fogged = job.fog is not None and sw.fog_shadows
-    src = "ONE_MINUS_SRC_ALPHA" if fogged else "ZERO"
     # RGB: the slide's ZERO, SRC_ALPHA (with fog: add back the fog the shadow must not darken);
     # alpha: ONE, ONE, so the alpha channel counts how many times a pixel was darkened.
-    blend = Blend(src, "SRC_ALPHA", src_alpha="ONE", dst_alpha="ONE")
+    blend = Blend("ONE_MINUS_SRC_ALPHA" if fogged else "ZERO", "SRC_ALPHA", src_alpha="ONE", dst_alpha="ONE")
     state4 = RenderState(cull=None, depth_write=False, blend=blend, lighting=False,
                          color_override=(0.0, 0.0, 0.0, sw.shadow_alpha),
                          polygon_offset=sw.offset if sw.zfight == "offset" else (0.0, 0.0),
                          fog=job.fog if fogged else None)
-    zfight = {"offset": f"polygon offset ({sw.offset[0]:g}, {sw.offset[1]:g})", "raise": f"raised by {sw.lift:g}",
-              "none": "NO polygon offset"}[sw.zfight]
-    parts = [f"blend {src}, SRC_ALPHA (alpha {sw.shadow_alpha:.2f})", zfight]
-    if job.fog is not None:
-        parts.append("fog kept" if fogged else "fog darkened too")
     if sw.stencil and sw.stencil_once:
         st = stencil.state("EQUAL", FLOOR_BIT, LOW_BITS, "KEEP", "KEEP", "INCR", writemask=LOW_BITS)
-        label = "4 shadows where stencil EQUAL 1, zpass INCR (once per pixel): " + ", ".join(parts)
     elif sw.stencil:
         st = stencil.state("EQUAL", FLOOR_BIT, LOW_BITS, "KEEP", "KEEP", "KEEP", writemask=0)
-        label = "4 shadows where stencil EQUAL 1, KEEP (NO double-blend guard): " + ", ".join(parts)
     else:
         st = stencil.disabled()
-        label = "4 shadows, NO stencil test: " + ", ".join(parts)
     with st:
-        renderer.draw(job.objects, job.camera, (), extra=shadow_extra(job.plane, job.lights[0].vector, sw),
-                      state=state4, label=label)
-    return label
+        return _draw(renderer, job, "4 shadows", job.objects, (), state4,
+                     extra=shadow_extra(job.plane, job.lights[0].vector, sw))
 
 
 def _step_objects(renderer, job: _Job) -> str:
     """5. the real objects."""
     with stencil.disabled():
-        renderer.draw(job.objects, job.camera, job.lights, state=job.solid, label="5 objects")
-    return "5 objects"
+        return _draw(renderer, job, "5 objects", job.objects, job.lights, job.solid)
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# The pass log: what each pass really does, read from the state it is drawn with (and the stencil from OpenGL)
+# ---------------------------------------------------------------------------------------------------------------
+def _draw(renderer, job: _Job, title: str, objects, lights, state: RenderState, extra=None) -> str:
+    """Draw one pass and return its log line, made from the pass's own state, matrix and lights."""
+    label = describe_pass(title, state, stencil.current(), extra=extra, plane=job.plane, lights=lights,
+                          scene_lights=job.lights, scene_fog=job.fog)
+    renderer.draw(objects, job.camera, lights, extra=extra, state=state, label=label)
+    return label
+
+
+def describe_pass(title: str, state: RenderState, stencil_now: dict, *, extra=None, plane=FLOOR_PLANE,
+                  lights=(), scene_lights=(), scene_fog: Fog | None = None) -> str:
+    """One line of the pass log: the title, then the stencil, the matrix, the lights and the render state."""
+    parts = [_stencil_words(stencil_now), *_matrix_words(extra, plane), *_light_words(state, lights, scene_lights,
+                                                                                       extra), *_state_words(state)]
+    if state.fog is not None:
+        parts.append(f"fog {state.fog.mode.upper()} by {state.fog.coordinate} distance")
+    elif scene_fog is not None:
+        parts.append("NO fog")
+    return f"{title}: " + "; ".join(p for p in parts if p)
+
+
+def _stencil_words(now: dict) -> str:
+    if not now["enabled"]:
+        return "stencil test off"
+    f = now["front"]
+    mask, wm = f.mask & 0xFF, f.writemask & 0xFF
+    words = f"stencil {f.func}"
+    if f.func not in ("ALWAYS", "NEVER"):           # the test compares ref & mask with stencil & mask
+        words += f" {f.ref & mask}" + (f" under mask {mask:#04x}" if mask != 0xFF else "")
+    ops = [f"{name} {op}" + (f" with {f.ref & wm:#04x}" if op == "REPLACE" else "")
+           for name, op in (("fail", f.fail), ("zfail", f.zfail), ("zpass", f.zpass)) if op != "KEEP"]
+    words += ", " + (", ".join(ops) if ops else "KEEP")
+    if wm != 0xFF:
+        words += f" (writemask {wm:#04x})"
+    return words
+
+
+def _matrix_words(extra, plane) -> list:
+    """Which matrix the pass goes through, read from the matrix: a mirror (det < 0) or a flattening onto the plane."""
+    if extra is None:
+        return []
+    m = np.asarray(extra, np.float64)
+    det = np.linalg.det(m[:3, :3])
+    if abs(np.linalg.det(m)) < 1e-9:       # flattening: every point lands at one height above the plane
+        h = T.side_of(plane, T.apply(m, np.array([[0.3, 1.0, -0.2]]))[0])
+        return ["flattened onto the floor" + (f", raised by {h:.3g}" if abs(h) > 1e-9 else "")]
+    return ["through the mirror matrix (det -1)" if det < 0 else "through a matrix (det +1)"]
+
+
+def _light_words(state: RenderState, lights, scene_lights, extra) -> list:
+    if not state.lighting or state.color_override is not None:
+        flat = state.color_override
+        rgba = ", ".join(f"{float(c):.2f}" for c in flat) if flat is not None else ""
+        return ["no lighting" + (f", flat colour ({rgba})" if rgba else "")]
+    vectors = [tuple(np.round(light.vector, 9)) for light in lights]
+    if extra is not None and vectors == [tuple(np.round(light.transformed(extra).vector, 9)) for light in
+                                         scene_lights]:
+        return ["lights mirrored"]
+    return ["lights NOT mirrored" if extra is not None else "the scene's lights"]
+
+
+def _state_words(s: RenderState) -> list:
+    words = []
+    if s.cull is None:
+        words.append("no culling")
+    else:
+        words.append(f"cull {s.cull}, front face {s.front_face}")
+    if not any(s.color_mask):
+        words.append("colour mask off")
+    if not s.depth_test:
+        words.append("no depth test")
+    elif not s.depth_write:
+        words.append("depth writes off")
+    if s.blend is not None:
+        b = s.blend
+        words.append(f"blend {b.src}, {b.dst}" + (f" (alpha {b.src_alpha}, {b.dst_alpha})"
+                                                  if (b.src_alpha, b.dst_alpha) != (b.src, b.dst) else ""))
+    if s.polygon_offset != (0.0, 0.0):
+        words.append(f"polygon offset ({s.polygon_offset[0]:g}, {s.polygon_offset[1]:g})")
+    if s.clip_plane is not None:
+        words.append("clipped at the floor (gl_ClipDistance)")
+    return words
 
 
 def _finish(renderer, passes, sw: Switches, count: bool) -> Frame:
