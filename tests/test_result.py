@@ -273,3 +273,33 @@ def test_each_log_line_agrees_with_the_state_the_pass_was_drawn_with(tricks, mon
             mirrored = [L.transformed(extra).vector for L in sc.lights]
             same = np.allclose([L.vector for L in lights], mirrored)
             assert ("lights mirrored" in label) == same and ("lights NOT mirrored" in label) == (not same), label
+
+
+# -- one scenario, three chapters ----------------------------------------------------------------------------------
+@pytest.mark.parametrize("tricks", [{}, {"reflectivity": 0.8, "shadow_alpha": 0.3}, {"stencil": False},
+                                    {"stencil_once": False}, {"camera": "below"}])
+def test_chapters_04_05_and_06_draw_the_scenario_to_the_same_pixels(tricks):
+    """05's Scenario (shadows with no depth test), 06's final_frame (depth test and polygon offset, alpha and a
+    stencil bit spent on counting) and 04's reflected frame (no shadow step) keep different books but must give
+    the same colours: in the slides' order nothing stands in front of the floor when the shadows are drawn."""
+    from glfx import reflections, stencil
+
+    size = (128, 128)
+    sc = stencil.chapter_scene()
+    fig = stencil.ScenarioFigure(size, scene=sc)
+    fig.BACKGROUND = result.BACKGROUND            # the floor is blended over whatever is behind it
+    tricks = dict(tricks)
+    cam = scene.Camera.orbit(20, -20, 5.6, target=(0.0, 0.3, 0.0)) if tricks.pop("camera", None) else fig.camera
+    sw = result.Switches().but(**tricks)
+    r = scene.Renderer(size)
+    six = result.final_frame(r, sc, switches=sw, camera=cam).image
+    fig.draw(5, switches=sw, camera=cam)
+    five = fig.renderer.read()
+    d = np.abs(five[..., :3].astype(int) - six[..., :3]).max(-1)
+    assert d.max() <= 1, f"05 and 06 differ by up to {d.max()}/255 on {(d > 1).sum()} pixels with {tricks}"
+    six_no_shadow = result.final_frame(r, sc, switches=sw.but(shadows=False), camera=cam).image
+    four = reflections.draw_reflected_frame(fig.renderer, sc.everything, reflections.Mirror.of(sc.floor), cam,
+                                            sc.lights, sw, background=result.BACKGROUND)
+    d = np.abs(four[..., :3].astype(int) - six_no_shadow[..., :3]).max(-1)
+    assert d.max() <= 1, f"04 and 06 differ by up to {d.max()}/255 on {(d > 1).sum()} pixels with {tricks}"
+    fig.close()
