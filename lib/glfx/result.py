@@ -12,6 +12,10 @@ The scenario (slide "Application (ombres et réflexions)"):
    dst SRC_ALPHA, pulled off the floor by a polygon offset;
 5. the real objects.
 
+With the eye under the floor (``transforms.side_of(plane, eye) < 0``) steps 2 and 4 are skipped, since
+reflections and shadows lie on the floor's top, and step 3 draws the floor's underside. Each line of the pass log
+is made from the pass as drawn: its RenderState, matrix, lights and the stencil state OpenGL holds.
+
 How the artefacts are counted from the frame itself (no second render):
 
 - the stencil's low 7 bits hold the floor (1) and the shadow guard (2); the top bit (0x80) records every pixel

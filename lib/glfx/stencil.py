@@ -141,6 +141,10 @@ class ScenarioFigure(_StencilFigure):
         plain_stencil_pass=False draws step 1 with depth test, depth writes and lighting, as a normal pass;
         stencil_once=False keeps the stencil in step 4, so overlapping shadow triangles darken twice;
         reflectivity and shadow_alpha are step 3's and step 4's blends.
+
+        Step 4 runs without the depth test: in this order nothing stands in front of the floor yet, so the stencil
+        alone places the shadows (chapter 06 keeps the test and a polygon offset instead; the colours are the same,
+        tests/test_result.py checks it). From under the floor steps 2 and 4 are skipped and step 3 draws its back.
         """
         if isinstance(upto, bool) or upto not in (0, 1, 2, 3, 4, 5):
             raise ValueError(f"upto must be a step number from 0 to 5, got {upto!r}")
