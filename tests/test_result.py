@@ -303,3 +303,42 @@ def test_chapters_04_05_and_06_draw_the_scenario_to_the_same_pixels(tricks):
     d = np.abs(four[..., :3].astype(int) - six_no_shadow[..., :3]).max(-1)
     assert d.max() <= 1, f"04 and 06 differ by up to {d.max()}/255 on {(d > 1).sum()} pixels with {tricks}"
     fig.close()
+
+
+# -- ignored controls are disabled, and only those -------------------------------------------------------------------
+def _flip(spec):
+    if spec["type"] == "toggle":
+        return not spec["value"]
+    if spec["type"] == "choice":
+        return next(o for o in spec["options"] if o != spec["value"])
+    return spec["max"] if spec["value"] != spec["max"] else spec["min"]
+
+
+@pytest.mark.parametrize("make, cases", [
+    ("result.ResultFigure", [{"fog": False}, {"fog": True, "stencil": False}, {"fog": True}]),
+    ("reflections.FloorFigure", [{"fog": "off"}, {"fog": "eye-plane"}]),
+    ("reflections.FacingFigure", [{"depth": 0}, {"depth": 2, "fog": "radial (path length)"}]),
+    ("stencil.ScenarioFigure", [{"step": 1}, {"step": 3}, {"step": 5, "stencil": False}, {"step": 5}]),
+])
+def test_disabled_controls_change_nothing_and_the_others_change_something(make, cases):
+    """Under each value set, a control disabled() names leaves the frame unchanged whatever its value; each such
+    control changes the frame under some other case (so disabled() is not just naming everything)."""
+    from glfx import reflections, stencil
+    module, name = make.split(".")
+    fig = getattr({"result": result, "reflections": reflections, "stencil": stencil}[module], name)((64, 64))
+    specs = {c["name"]: c for c in fig.controls()}
+    ever_disabled, moved = set(), set()
+    for case in cases:
+        values = {**{n: c["value"] for n, c in specs.items()}, **case}
+        off = fig.disabled(**values)
+        assert off <= set(specs), f"disabled() names unknown controls {off - set(specs)}"
+        base = fig.render(**values)
+        for name in off:
+            other = fig.render(**{**values, name: _flip({**specs[name], "value": values[name]})})
+            assert np.array_equal(base, other), f"{name} is disabled under {case} but changes the frame"
+        ever_disabled |= off
+        for name in ever_disabled - off:
+            other = fig.render(**{**values, name: _flip({**specs[name], "value": values[name]})})
+            moved |= {name} if not np.array_equal(base, other) else set()
+    assert ever_disabled and moved == ever_disabled, f"enabled somewhere but never mattered: {ever_disabled - moved}"
+    fig.close()

@@ -383,6 +383,11 @@ class FloorFigure(RendererFigure):
                 V.slider("fog_density", 0.0, 0.5, 0.12, 0.01, "fog density (GL_EXP)"),
                 V.choice("order", ORDERS, "scenario", "drawing order")]
 
+    @staticmethod
+    def disabled(**values) -> set:
+        """The controls these values make irrelevant: the fog density when there is no fog."""
+        return {"fog_density"} if values.get("fog", "off") == "off" else set()
+
     def render(self, flip_culling=True, mirror_lights=True, clip=True, stencil=True, reflectivity=0.5, sink=0.0,
                mirror_size=3.0, fog="off", fog_density=0.12, order="scenario", camera=None) -> np.ndarray:
         """One reflected frame (the slides' scenario) with these switches."""
@@ -459,6 +464,12 @@ class FacingFigure(RendererFigure):
                 V.slider("reflectivity", 0.0, 1.0, 0.85, 0.01),
                 V.choice("fog", FOG_CHOICES, "off"),
                 V.slider("fog_density", 0.0, 0.4, 0.1, 0.01, "fog density (GL_EXP)")]
+
+    @staticmethod
+    def disabled(**values) -> set:
+        """The controls these values make irrelevant: fog density without fog, reflectivity at depth 0 (no glass)."""
+        off = {"fog_density"} if values.get("fog", "off") == "off" else set()
+        return off | ({"reflectivity"} if values.get("depth", 3) == 0 else set())
 
     def render(self, depth=3, reflectivity=0.85, fog="off", fog_density=0.1, camera=None) -> np.ndarray:
         """One frame with the mirrors reflecting each other depth times."""

@@ -432,6 +432,13 @@ class ResultFigure(RendererFigure):
             viewer.choice("reflection_fog", REFLECTION_FOG, d.reflection_fog),
         ]
 
+    @staticmethod
+    def disabled(**values) -> set:
+        """The controls these values make irrelevant: the fog's two switches without fog, the guard without stencil."""
+        d = Switches()
+        off = set() if values.get("fog", d.fog) else {"fog_shadows", "reflection_fog"}
+        return off | (set() if values.get("stencil", d.stencil) else {"stencil_once"})
+
     def render(self, light_azimuth=LIGHT_AZIMUTH, light_elevation=LIGHT_ELEVATION, camera=None, **switches):
         """The final frame for these switches, lit from these angles (the Frame is kept as ``last``)."""
         light = light_from_angles(light_azimuth, light_elevation)

@@ -220,6 +220,13 @@ class ScenarioFigure(_StencilFigure):
         column = np.vstack([stencil_image(t.read_stencil()[small], vmax=2), depth_image(t.read_depth()[small])])[:h]
         return side_by_side(color, column)
 
+    @staticmethod
+    def disabled(**values) -> set:
+        """The controls these values make irrelevant: the stencil switch before step 2, the guard before step 4
+        or without the stencil test."""
+        step, on = int(values.get("step", 5)), values.get("stencil", True)
+        return ({"stencil"} if step < 2 else set()) | ({"stencil_once"} if step < 4 or not on else set())
+
     def controls(self) -> list:
         """The figure's controls: the step, and one switch per precaution."""
         return [V.int_slider("step", 1, 5, 5, label="step (colour | stencil over depth)"),
