@@ -453,3 +453,24 @@ def test_tilted_mirror_clip_toggle_changes_exactly_where_the_mirrored_buried_par
     assert changed.sum() > 40, f"the clip toggle must change the picture at tilt {tilt} (only {changed.sum()} px)"
     assert (changed & ~where).sum() == 0, f"{(changed & ~where).sum()} changed pixels outside the mirrored part"
     fig.close()
+
+
+def test_facing_mirrors_from_behind_one_and_from_under_the_floor():
+    """Behind mirror B its back is opaque (every pixel of its numpy outline, 1 px in, is the flat back colour) and
+    its chain of reflections is not drawn; under the floor, the floor's underside covers the room above it."""
+    size = (128, 128)
+    fig = R.FacingFigure(size)
+    a, b = fig.mirrors
+    behind_b = scene.Camera.orbit(20, 15, 4.5, (0, 0.6, 0), fovy=60)
+    assert T.side_of(b.plane, behind_b.eye) < 0 < T.side_of(a.plane, behind_b.eye)
+    img = fig.render(camera=behind_b)
+    inner = _footprint(behind_b, size, b.surface[0], grow=-1.0)
+    assert inner.sum() > 1500
+    off = np.abs(img[inner][:, :3] - UNDER).max(-1) > 1
+    assert off.sum() == 0, f"{off.sum()} pixels of mirror B's back show something else (the room behind it)"
+    below = scene.Camera.orbit(20, -25, 3.0, (0, 0.6, 0), fovy=60)
+    img = fig.render(camera=below)
+    inner = _footprint(below, size, fig.scene.floor, grow=-1.0)
+    under = np.abs(img[inner][:, :3] - UNDER).max(-1) <= 1
+    assert inner.sum() > 1500 and under.mean() > 0.99, f"only {under.mean():.1%} of the floor shows its underside"
+    fig.close()

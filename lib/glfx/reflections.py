@@ -289,8 +289,12 @@ def draw_reflected_frame(renderer: scene.Renderer, objects, mirror: Mirror, came
 
 def draw_facing_mirrors(renderer: scene.Renderer, objects, mirrors, camera, lights, depth: int = 3, *,
                         reflectivity=0.8, fog: scene.Fog | None = None, background=(0.08, 0.09, 0.11, 1.0),
-                        end_color=(0.2, 0.22, 0.25, 1.0), read=True):
-    """Mirrors facing each other, reflections of reflections to a chosen depth: stencil value k marks level k."""
+                        end_color=(0.2, 0.22, 0.25, 1.0), floor: scene.Object | None = None, read=True):
+    """Mirrors facing each other, reflections of reflections to a chosen depth: stencil value k marks level k.
+
+    Seen from behind, a mirror reflects nothing: its chain is skipped and its back drawn opaque (scene.UNDERSIDE).
+    floor: the object of ``objects`` that is a floor; from below its plane, its underside is drawn in every pass.
+    """
     mirrors = list(mirrors)
     if len(mirrors) != 2 or not all(isinstance(m, Mirror) for m in mirrors):
         raise ValueError("draw_facing_mirrors needs a list of two glfx.reflections.Mirror")
@@ -299,47 +303,63 @@ def draw_facing_mirrors(renderer: scene.Renderer, objects, mirrors, camera, ligh
     depth = int(depth)
     r = MIRROR.but(reflectivity=reflectivity).reflectivity
     base = scene.RenderState(cull="BACK", fog=fog)
-    blend = scene.Blend("SRC_ALPHA", "ONE_MINUS_SRC_ALPHA")
+    under = floor if floor is not None and not scene.facing(Mirror.of(floor).plane, camera) else None
+    seen = [scene.facing(m.plane, camera) for m in mirrors]
     renderer.clear(background)
     # The chain that starts with the first mirror goes last, so its levels stay in the stencil buffer afterwards.
     for first in (1, 0):
-        if depth == 0:
-            break
-        stencil_state.clear(renderer.target, 0)
-        path = [np.eye(4)]   # P_0 = I, P_k = P_(k-1) @ M(mirror of level k)
-        order = [mirrors[(first + k) % 2] for k in range(depth + 1)]   # alternate: A, B, A, ...
-        for k in range(1, depth + 1):
-            prev, mir = path[-1], order[k - 1]
-            # mark level k: the k-th (virtual) mirror, seen where level k-1 shows and nothing is in front of it
-            mark = STENCIL_PASS.but(depth_test=True, depth_func="LEQUAL", cull="BACK",
-                                    front_face=front_face_for(prev))
-            with stencil_state.state("EQUAL", k - 1, zpass="INCR"):
-                renderer.draw(mir.surface, camera, (), extra=prev, state=mark, label=f"mark level {k}")
-            pk = prev @ mir.matrix
-            path.append(pk)
-            st = base.but(front_face=front_face_for(pk), clip_plane=behind(mir.plane, prev))
-            with stencil_state.state("EQUAL", k):
-                renderer.draw(objects, camera, mirrored_lights(lights, pk), extra=pk, state=st,
-                              label=f"level {k}")
-        # the end of the recursion: the deepest virtual mirror, opaque
-        deepest, nxt = path[-1], order[depth]
-        with stencil_state.state("EQUAL", depth):
-            renderer.draw(nxt.surface, camera, (), extra=deepest,
-                          state=base.but(front_face=front_face_for(deepest), color_override=end_color),
-                          label=f"end of recursion (level {depth + 1} not drawn)")
-        # the glass of every level, deepest first, over what it reflects
-        for k in range(depth, 0, -1):
-            with stencil_state.state("LEQUAL", k):   # where k <= stencil: level k and deeper
-                renderer.draw(_surface_with_alpha(order[k - 1].surface, 1.0 - r), camera,
-                              mirrored_lights(lights, path[k - 1]), extra=path[k - 1],
-                              state=base.but(front_face=front_face_for(path[k - 1]), blend=blend),
-                              label=f"glass of level {k}")
+        if depth > 0 and seen[first]:
+            order = [mirrors[(first + k) % 2] for k in range(depth + 1)]   # alternate: A, B, A, ...
+            _draw_chain(renderer, objects, order, camera, lights, base, r, end_color, under)
     with stencil_state.disabled():
-        renderer.draw(objects, camera, lights, state=base, label="real objects")
+        _draw_objects(renderer, objects, under, camera, lights, None, base, "real objects")
         if depth == 0:
-            renderer.draw([s for m in mirrors for s in m.surface], camera, (),
+            renderer.draw([s for m, f in zip(mirrors, seen) if f for s in m.surface], camera, (),
                           state=base.but(color_override=end_color), label="mirrors (no reflection)")
+        backs = [s for m, f in zip(mirrors, seen) if not f for s in m.surface]
+        if backs:
+            renderer.draw(backs, camera, (), state=scene.underside_state(base), label="mirror backs (eye behind)")
     return renderer.read() if read else None
+
+
+def _draw_objects(renderer, objects, under, camera, lights, extra, state, label) -> None:
+    """One pass of the objects; a floor seen from below (under) is drawn as its flat, unculled underside."""
+    if under is None:
+        renderer.draw(objects, camera, lights, extra=extra, state=state, label=label)
+        return
+    renderer.draw([o for o in objects if o is not under], camera, lights, extra=extra, state=state, label=label)
+    renderer.draw([under], camera, (), extra=extra, state=scene.underside_state(state), label=label + ", floor below")
+
+
+def _draw_chain(renderer, objects, order, camera, lights, base, r, end_color, under) -> None:
+    """The levels seen through order[0], then order[1] in it, ...: mark level k in the stencil, draw it there."""
+    depth = len(order) - 1
+    stencil_state.clear(renderer.target, 0)
+    path = [np.eye(4)]   # P_0 = I, P_k = P_(k-1) @ M(mirror of level k)
+    for k in range(1, depth + 1):
+        prev, mir = path[-1], order[k - 1]
+        # mark level k: the k-th (virtual) mirror, seen where level k-1 shows and nothing is in front of it
+        mark = STENCIL_PASS.but(depth_test=True, depth_func="LEQUAL", cull="BACK", front_face=front_face_for(prev))
+        with stencil_state.state("EQUAL", k - 1, zpass="INCR"):
+            renderer.draw(mir.surface, camera, (), extra=prev, state=mark, label=f"mark level {k}")
+        pk = prev @ mir.matrix
+        path.append(pk)
+        st = base.but(front_face=front_face_for(pk), clip_plane=behind(mir.plane, prev))
+        with stencil_state.state("EQUAL", k):
+            _draw_objects(renderer, objects, under, camera, mirrored_lights(lights, pk), pk, st, f"level {k}")
+    # the end of the recursion: the deepest virtual mirror, opaque
+    with stencil_state.state("EQUAL", depth):
+        renderer.draw(order[depth].surface, camera, (), extra=path[-1],
+                      state=base.but(front_face=front_face_for(path[-1]), color_override=end_color),
+                      label=f"end of recursion (level {depth + 1} not drawn)")
+    # the glass of every level, deepest first, over what it reflects
+    blend = scene.Blend("SRC_ALPHA", "ONE_MINUS_SRC_ALPHA")
+    for k in range(depth, 0, -1):
+        with stencil_state.state("LEQUAL", k):   # where k <= stencil: level k and deeper
+            renderer.draw(_surface_with_alpha(order[k - 1].surface, 1.0 - r), camera,
+                          mirrored_lights(lights, path[k - 1]), extra=path[k - 1],
+                          state=base.but(front_face=front_face_for(path[k - 1]), blend=blend),
+                          label=f"glass of level {k}")
 
 
 # ---------------------------------------------------------------------------------------------------------------
@@ -476,4 +496,5 @@ class FacingFigure(RendererFigure):
         f = _fog(fog, fog_density)
         bg = f.color if f is not None else self.scene.background
         return draw_facing_mirrors(self.renderer, self.scene.everything, self.mirrors, camera or FACING_CAMERA,
-                                   self.scene.lights, depth=depth, reflectivity=reflectivity, fog=f, background=bg)
+                                   self.scene.lights, depth=depth, reflectivity=reflectivity, fog=f, background=bg,
+                                   floor=self.scene.floor)
