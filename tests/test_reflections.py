@@ -372,3 +372,105 @@ def test_real_objects_first_gives_the_same_pixels(tricks):
     assert np.abs(a.astype(int) - b).max() <= 1
     with pytest.raises(ValueError, match="order"):
         R.draw_reflected_frame(r, sc.everything, mirror, sc.camera, sc.lights, order="backwards")
+
+
+# Camera under the floor / behind the mirror
+# ------------------------------------------------------------------------------------------------------------
+UNDER = np.round(np.array(scene.UNDERSIDE[:3]) * 255)
+
+
+@pytest.mark.parametrize("tricks", [{}, {"stencil": False}, {"order": "objects first"}])
+def test_from_under_the_floor_its_underside_hides_everything_above_it(tricks):
+    """Eye at elevation -20: every floor pixel (1 px in from its numpy outline) is the flat underside colour.
+
+    Today's bug would show the mirrored objects there (they lie under the floor, in front of the eye) or, with the
+    floor culled, the background through it. The objects all stand above the floor, so none is in front of it."""
+    size = (128, 128)
+    r = scene.Renderer(size)
+    sc = R.reflection_scene()
+    below = scene.Camera.orbit(-25, -20, 5.0, (0, 0.25, 0))
+    assert T.side_of((0, 1, 0, 0), below.eye) < 0
+    img = R.draw_reflected_frame(r, sc.everything, R.Mirror.of(sc.floor), below, sc.lights, **tricks)
+    inner = _footprint(below, size, sc.floor, grow=-1.0)
+    assert inner.sum() > 2000, "the floor must fill a good part of the frame (else no test)"
+    off = np.abs(img[inner][:, :3] - UNDER).max(-1) > 1
+    assert off.sum() == 0, f"{off.sum()} floor pixels seen from below are not the underside colour {UNDER}"
+    assert "2 reflection through the mirror matrix (stencil EQUAL 1)" not in r.log, "no mirror pass from behind"
+    # the same camera above the floor does show the reflection there: the test can tell the two apart
+    above = scene.Camera.orbit(-25, 20, 5.0, (0, 0.25, 0))
+    img = R.draw_reflected_frame(r, sc.everything, R.Mirror.of(sc.floor), above, sc.lights, **tricks)
+    inner = _footprint(above, size, sc.floor, grow=-1.0)
+    assert (np.abs(img[inner][:, :3] - UNDER).max(-1) <= 1).sum() == 0
+
+
+def test_behind_a_standing_mirror_its_back_is_opaque_and_nothing_is_reflected():
+    size = (128, 128)
+    r = scene.Renderer(size)
+    sc = R.reflection_scene()
+    mirror = R.standing_mirror(tilt=10)
+    back = scene.Camera.orbit(180, 12, 5.2, (0, 0.6, -0.4))   # behind the mirror, which faces +z
+    assert T.side_of(mirror.plane, back.eye) < 0
+    img = R.draw_reflected_frame(r, [*sc.everything, *mirror.surface], mirror, back, sc.lights)
+    inner = _footprint(back, size, mirror.surface[0], grow=-1.0)
+    assert inner.sum() > 1500
+    off = np.abs(img[inner][:, :3] - UNDER).max(-1) > 1
+    assert off.sum() == 0, f"{off.sum()} pixels of the mirror's back are not the flat back colour"
+    assert not any(label.startswith("2 reflection") for label in r.log)
+
+
+def _surface_samples(obj, k=24):
+    """Points all over an object's triangles (a k x k barycentric grid each), in world space."""
+    tri = obj.mesh.positions[obj.mesh.indices].astype(np.float64)          # (T, 3, 3)
+    u, v = np.meshgrid(np.linspace(0, 1, k), np.linspace(0, 1, k))
+    keep = u + v <= 1
+    u, v = u[keep], v[keep]
+    pts = tri[:, None, 0] + u[None, :, None] * (tri[:, None, 1] - tri[:, None, 0]) \
+        + v[None, :, None] * (tri[:, None, 2] - tri[:, None, 0])
+    return T.apply(obj.model, pts.reshape(-1, 3))
+
+
+@pytest.mark.parametrize("tilt", [-20.0, 0.0, 15.0])
+def test_tilted_mirror_clip_toggle_changes_exactly_where_the_mirrored_buried_part_lands(tilt):
+    """The cube goes through the standing mirror. Unclipped, the mirror image of its part behind the mirror comes
+    out in front of the glass: the pixels the toggle changes (> 8/255) must lie where numpy projects that mirrored
+    part (2 px of tolerance), and there must be enough of them to see."""
+    size = (160, 160)
+    fig = R.TiltedFigure(size)
+    a, b = fig.render(tilt=tilt), fig.render(tilt=tilt, clip=False)
+    changed = np.abs(a[..., :3].astype(int) - b[..., :3]).max(-1) > 8
+    mirror = R.standing_mirror(tilt)
+    pts = _surface_samples(fig.scene.objects[1])
+    behind = np.array([T.side_of(mirror.plane, p) < 0 for p in pts])
+    assert 0.05 < behind.mean() < 0.95, "the cube must cross the mirror plane"
+    px = np.floor(_pixels(R.TILTED_CAMERA, size, R.mirror_points(mirror.plane, pts[behind]))).astype(int)
+    where = np.zeros(size[::-1], bool)
+    ok = (px[:, 0] >= 0) & (px[:, 0] < size[0]) & (px[:, 1] >= 0) & (px[:, 1] < size[1])
+    where[px[ok, 1], px[ok, 0]] = True
+    for _ in range(2):                                                    # grow by 2 px
+        grown = where.copy()
+        grown[1:] |= where[:-1]; grown[:-1] |= where[1:]; grown[:, 1:] |= where[:, :-1]; grown[:, :-1] |= where[:, 1:]
+        where = grown
+    assert changed.sum() > 40, f"the clip toggle must change the picture at tilt {tilt} (only {changed.sum()} px)"
+    assert (changed & ~where).sum() == 0, f"{(changed & ~where).sum()} changed pixels outside the mirrored part"
+    fig.close()
+
+
+def test_facing_mirrors_from_behind_one_and_from_under_the_floor():
+    """Behind mirror B its back is opaque (every pixel of its numpy outline, 1 px in, is the flat back colour) and
+    its chain of reflections is not drawn; under the floor, the floor's underside covers the room above it."""
+    size = (128, 128)
+    fig = R.FacingFigure(size)
+    a, b = fig.mirrors
+    behind_b = scene.Camera.orbit(20, 15, 4.5, (0, 0.6, 0), fovy=60)
+    assert T.side_of(b.plane, behind_b.eye) < 0 < T.side_of(a.plane, behind_b.eye)
+    img = fig.render(camera=behind_b)
+    inner = _footprint(behind_b, size, b.surface[0], grow=-1.0)
+    assert inner.sum() > 1500
+    off = np.abs(img[inner][:, :3] - UNDER).max(-1) > 1
+    assert off.sum() == 0, f"{off.sum()} pixels of mirror B's back show something else (the room behind it)"
+    below = scene.Camera.orbit(20, -25, 3.0, (0, 0.6, 0), fovy=60)
+    img = fig.render(camera=below)
+    inner = _footprint(below, size, fig.scene.floor, grow=-1.0)
+    under = np.abs(img[inner][:, :3] - UNDER).max(-1) <= 1
+    assert inner.sum() > 1500 and under.mean() > 0.99, f"only {under.mean():.1%} of the floor shows its underside"
+    fig.close()

@@ -199,3 +199,146 @@ def test_chapter_06_exports_under_the_repository_build_folder():
     assert result.export_dir() == root / "build" / "06_result"
     assert result.export_dir().is_dir()
     assert "notebooks/build" in (root / "Makefile").read_text().split("clean:")[1].split("\n\n")[0]
+
+
+# -- the camera under the floor ----------------------------------------------------------------------------------
+def _inner(mask):
+    """The mask without its 1-px rim (pixels whose 4 neighbours are inside too)."""
+    m = mask.copy()
+    m[1:-1, 1:-1] &= mask[:-2, 1:-1] & mask[2:, 1:-1] & mask[1:-1, :-2] & mask[1:-1, 2:]
+    m[[0, -1], :] = False
+    m[:, [0, -1]] = False
+    return m
+
+
+@pytest.mark.parametrize("tricks", [{}, {"stencil": False}, {"fog": True}])
+def test_from_under_the_floor_no_reflection_no_shadow_and_the_underside_is_drawn(tricks):
+    """Orbit elevation -20: the floor's pixels (numpy footprint, rim left out) show its flat underside colour,
+    no pixel was drawn by a reflection or darkened by a shadow, and the pass list says why they were skipped."""
+    size = (128, 128)
+    r = scene.Renderer(size)
+    sc = result.final_scene(sinking=False)            # every object above the floor: none in front of it
+    below = scene.Camera.orbit(30, -20, 5.6, target=(0.0, 0.3, 0.0))
+    f = result.final_frame(r, sc, camera=below, **tricks)
+    inner = _inner(result.floor_footprint(sc, below, size))
+    assert inner.sum() > 2000
+    want = np.round(np.array(scene.UNDERSIDE[:3]) * 255)
+    if tricks.get("fog"):   # the underside is fogged like every surface: C = f C_s + (1 - f) C_fog
+        assert np.ptp(f.image[inner][:, :3].astype(int), axis=0).max() < 60
+    else:
+        off = np.abs(f.image[inner][:, :3] - want).max(-1) > 1
+        assert off.sum() == 0, f"{off.sum()} floor pixels seen from below are not the underside colour {want}"
+    assert f.counts["reflection"] == 0 and f.counts["shadow"] == 0, f.counts
+    assert any("2 reflections skipped" in p for p in f.passes) and any("4 shadows skipped" in p for p in f.passes)
+    over = result.final_frame(r, sc, camera=scene.Camera.orbit(30, 20, 5.6, target=(0.0, 0.3, 0.0)), **tricks)
+    assert over.counts["reflection"] > 50 and over.counts["shadow"] > 50, "from above both are seen (a real test)"
+
+
+# -- the pass log says what each pass really does ------------------------------------------------------------------
+@pytest.mark.parametrize("tricks", [{}, {"stencil": False}, {"stencil_once": False}, {"flip_culling": False},
+                                    {"clip": False, "mirror_lights": False}, {"fog": True, "zfight": "none"}])
+def test_each_log_line_agrees_with_the_state_the_pass_was_drawn_with(tricks, monkeypatch):
+    """Every draw is caught with its RenderState, extra matrix, lights and the stencil state OpenGL holds then;
+    its log line must state exactly those (a fixed string that forgets a switch fails here)."""
+    from glfx import stencil_state
+    r = scene.Renderer((64, 64))
+    seen = []
+    real_draw = r.draw
+
+    def spy(objects, camera, lights=(), *, state=None, label="", extra=None, **kw):
+        seen.append((label, state, stencil_state.current(), extra, list(lights)))
+        return real_draw(objects, camera, lights, state=state, label=label, extra=extra, **kw)
+
+    monkeypatch.setattr(r, "draw", spy)
+    sc = result.final_scene()
+    f = result.final_frame(r, sc, **tricks)
+    assert [s[0] for s in seen] == f.passes and len(seen) == 5
+    for label, st, sten, extra, lights in seen:
+        front = sten["front"]
+        assert ("stencil test off" in label) == (not sten["enabled"]), label
+        if sten["enabled"]:
+            assert f"stencil {front.func}" in label and (f"zpass {front.zpass}" in label) == (front.zpass != "KEEP")
+        assert ("no depth test" in label) == (not st.depth_test), label
+        assert ("no culling" in label) == (st.cull is None), label
+        if st.cull is not None:
+            assert f"front face {st.front_face}" in label, label
+        assert ("blend " in label) == (st.blend is not None), label
+        if st.blend is not None:
+            assert f"blend {st.blend.src}, {st.blend.dst}" in label
+        assert ("clipped at the floor" in label) == (st.clip_plane is not None), label
+        assert ("polygon offset" in label) == (st.polygon_offset != (0.0, 0.0)), label
+        assert ("fog EXP" in label or "fog LINEAR" in label) == (st.fog is not None), label
+        assert ("mirror matrix" in label) == (extra is not None and np.linalg.det(extra) < -0.5), label
+        if extra is not None and np.linalg.det(extra) < -0.5 and lights:
+            mirrored = [L.transformed(extra).vector for L in sc.lights]
+            same = np.allclose([L.vector for L in lights], mirrored)
+            assert ("lights mirrored" in label) == same and ("lights NOT mirrored" in label) == (not same), label
+
+
+# -- one scenario, three chapters ----------------------------------------------------------------------------------
+@pytest.mark.parametrize("tricks", [{}, {"reflectivity": 0.8, "shadow_alpha": 0.3}, {"stencil": False},
+                                    {"stencil_once": False}, {"camera": "below"}])
+def test_chapters_04_05_and_06_draw_the_scenario_to_the_same_pixels(tricks):
+    """05's Scenario (shadows with no depth test), 06's final_frame (depth test and polygon offset, alpha and a
+    stencil bit spent on counting) and 04's reflected frame (no shadow step) keep different books but must give
+    the same colours: in the slides' order nothing stands in front of the floor when the shadows are drawn."""
+    from glfx import reflections, stencil
+
+    size = (128, 128)
+    sc = stencil.chapter_scene()
+    fig = stencil.ScenarioFigure(size, scene=sc)
+    fig.BACKGROUND = result.BACKGROUND            # the floor is blended over whatever is behind it
+    tricks = dict(tricks)
+    cam = scene.Camera.orbit(20, -20, 5.6, target=(0.0, 0.3, 0.0)) if tricks.pop("camera", None) else fig.camera
+    sw = result.Switches().but(**tricks)
+    r = scene.Renderer(size)
+    six = result.final_frame(r, sc, switches=sw, camera=cam).image
+    fig.draw(5, switches=sw, camera=cam)
+    five = fig.renderer.read()
+    d = np.abs(five[..., :3].astype(int) - six[..., :3]).max(-1)
+    assert d.max() <= 1, f"05 and 06 differ by up to {d.max()}/255 on {(d > 1).sum()} pixels with {tricks}"
+    six_no_shadow = result.final_frame(r, sc, switches=sw.but(shadows=False), camera=cam).image
+    four = reflections.draw_reflected_frame(fig.renderer, sc.everything, reflections.Mirror.of(sc.floor), cam,
+                                            sc.lights, sw, background=result.BACKGROUND)
+    d = np.abs(four[..., :3].astype(int) - six_no_shadow[..., :3]).max(-1)
+    assert d.max() <= 1, f"04 and 06 differ by up to {d.max()}/255 on {(d > 1).sum()} pixels with {tricks}"
+    fig.close()
+
+
+# -- ignored controls are disabled, and only those -------------------------------------------------------------------
+def _flip(spec):
+    if spec["type"] == "toggle":
+        return not spec["value"]
+    if spec["type"] == "choice":
+        return next(o for o in spec["options"] if o != spec["value"])
+    return spec["max"] if spec["value"] != spec["max"] else spec["min"]
+
+
+@pytest.mark.parametrize("make, cases", [
+    ("result.ResultFigure", [{"fog": False}, {"fog": True, "stencil": False}, {"fog": True}]),
+    ("reflections.FloorFigure", [{"fog": "off"}, {"fog": "eye-plane"}]),
+    ("reflections.FacingFigure", [{"depth": 0}, {"depth": 2, "fog": "radial (path length)"}]),
+    ("stencil.ScenarioFigure", [{"step": 1}, {"step": 3}, {"step": 5, "stencil": False}, {"step": 5}]),
+])
+def test_disabled_controls_change_nothing_and_the_others_change_something(make, cases):
+    """Under each value set, a control disabled() names leaves the frame unchanged whatever its value; each such
+    control changes the frame under some other case (so disabled() is not just naming everything)."""
+    from glfx import reflections, stencil
+    module, name = make.split(".")
+    fig = getattr({"result": result, "reflections": reflections, "stencil": stencil}[module], name)((64, 64))
+    specs = {c["name"]: c for c in fig.controls()}
+    ever_disabled, moved = set(), set()
+    for case in cases:
+        values = {**{n: c["value"] for n, c in specs.items()}, **case}
+        off = fig.disabled(**values)
+        assert off <= set(specs), f"disabled() names unknown controls {off - set(specs)}"
+        base = fig.render(**values)
+        for name in off:
+            other = fig.render(**{**values, name: _flip({**specs[name], "value": values[name]})})
+            assert np.array_equal(base, other), f"{name} is disabled under {case} but changes the frame"
+        ever_disabled |= off
+        for name in ever_disabled - off:
+            other = fig.render(**{**values, name: _flip({**specs[name], "value": values[name]})})
+            moved |= {name} if not np.array_equal(base, other) else set()
+    assert ever_disabled and moved == ever_disabled, f"enabled somewhere but never mattered: {ever_disabled - moved}"
+    fig.close()

@@ -232,6 +232,20 @@ def draw_reflection(renderer: scene.Renderer, objects, mirror: Mirror, camera, l
     return m
 
 
+def _draw_mirror(renderer, mirror: Mirror, camera, lights, t: Switches, base, front: bool) -> None:
+    """Step 3: the mirror blended over its reflection; seen from behind, its opaque back (it reflects nothing)."""
+    if not t.show_mirror:
+        return
+    with stencil_state.disabled():
+        if front:
+            renderer.draw(_surface_with_alpha(mirror.surface, 1.0 - t.reflectivity), camera, lights,
+                          state=base.but(blend=scene.Blend("SRC_ALPHA", "ONE_MINUS_SRC_ALPHA")),
+                          label=f"3 mirror blended (reflectivity {t.reflectivity:.2f})")
+        else:
+            renderer.draw(mirror.surface, camera, (), state=scene.underside_state(base),
+                          label="3 mirror seen from behind: its back, opaque (steps 1 and 2 skipped)")
+
+
 def draw_reflected_frame(renderer: scene.Renderer, objects, mirror: Mirror, camera, lights,
                          switches: Switches | None = None, *, reflected=None, fog: scene.Fog | None = None,
                          mirror_fog: scene.Fog | None = None, background=(0.08, 0.09, 0.11, 1.0), cull="BACK",
@@ -244,6 +258,9 @@ def draw_reflected_frame(renderer: scene.Renderer, objects, mirror: Mirror, came
 
     order="objects first" draws the real objects (cut at the mirror plane) before step 1: the same pixels, since
     nothing behind a mirror can hide what stands in front of it (a GPU with early depth tests then shades less).
+
+    With the eye behind the mirror plane (a camera under a reflecting floor), steps 1 and 2 are skipped (no
+    reflection can be seen from there) and the mirror is drawn as its opaque back, scene.UNDERSIDE.
     """
     if order not in ORDERS:
         raise ValueError(f"unknown order {order!r}; valid: {', '.join(ORDERS)}")
@@ -254,19 +271,17 @@ def draw_reflected_frame(renderer: scene.Renderer, objects, mirror: Mirror, came
         reflected = [o for o in objects if id(o) not in surface_ids]
     rest = [o for o in objects if id(o) not in surface_ids]
     renderer.clear(background)
-    if t.real and order == "objects first":
+    front = scene.facing(mirror.plane, camera)   # behind the mirror (under the floor) no reflection can be seen
+    if t.real and order == "objects first" and front:
         with stencil_state.disabled():
             renderer.draw(rest, camera, lights, state=base.but(clip_plane=mirror.plane), label="0 real objects first")
-    draw_reflection(renderer, reflected, mirror, camera, lights, t,
-                    state=base.but(fog=mirror_fog if mirror_fog is not None else fog))
-    if t.show_mirror:
-        blend = scene.Blend("SRC_ALPHA", "ONE_MINUS_SRC_ALPHA")
-        with stencil_state.disabled():
-            renderer.draw(_surface_with_alpha(mirror.surface, 1.0 - t.reflectivity), camera, lights,
-                          state=base.but(blend=blend), label=f"3 mirror blended (reflectivity {t.reflectivity:.2f})")
+    if front:
+        draw_reflection(renderer, reflected, mirror, camera, lights, t,
+                        state=base.but(fog=mirror_fog if mirror_fog is not None else fog))
+    _draw_mirror(renderer, mirror, camera, lights, t, base, front)
     if between is not None:
         between(renderer)
-    if t.real and order == "scenario":
+    if t.real and (order == "scenario" or not front):
         with stencil_state.disabled():
             renderer.draw(rest, camera, lights, state=base, label="5 real objects")
     return renderer.read() if read else None
@@ -274,8 +289,12 @@ def draw_reflected_frame(renderer: scene.Renderer, objects, mirror: Mirror, came
 
 def draw_facing_mirrors(renderer: scene.Renderer, objects, mirrors, camera, lights, depth: int = 3, *,
                         reflectivity=0.8, fog: scene.Fog | None = None, background=(0.08, 0.09, 0.11, 1.0),
-                        end_color=(0.2, 0.22, 0.25, 1.0), read=True):
-    """Mirrors facing each other, reflections of reflections to a chosen depth: stencil value k marks level k."""
+                        end_color=(0.2, 0.22, 0.25, 1.0), floor: scene.Object | None = None, read=True):
+    """Mirrors facing each other, reflections of reflections to a chosen depth: stencil value k marks level k.
+
+    Seen from behind, a mirror reflects nothing: its chain is skipped and its back drawn opaque (scene.UNDERSIDE).
+    floor: the object of ``objects`` that is a floor; from below its plane, its underside is drawn in every pass.
+    """
     mirrors = list(mirrors)
     if len(mirrors) != 2 or not all(isinstance(m, Mirror) for m in mirrors):
         raise ValueError("draw_facing_mirrors needs a list of two glfx.reflections.Mirror")
@@ -284,47 +303,63 @@ def draw_facing_mirrors(renderer: scene.Renderer, objects, mirrors, camera, ligh
     depth = int(depth)
     r = MIRROR.but(reflectivity=reflectivity).reflectivity
     base = scene.RenderState(cull="BACK", fog=fog)
-    blend = scene.Blend("SRC_ALPHA", "ONE_MINUS_SRC_ALPHA")
+    under = floor if floor is not None and not scene.facing(Mirror.of(floor).plane, camera) else None
+    seen = [scene.facing(m.plane, camera) for m in mirrors]
     renderer.clear(background)
     # The chain that starts with the first mirror goes last, so its levels stay in the stencil buffer afterwards.
     for first in (1, 0):
-        if depth == 0:
-            break
-        stencil_state.clear(renderer.target, 0)
-        path = [np.eye(4)]   # P_0 = I, P_k = P_(k-1) @ M(mirror of level k)
-        order = [mirrors[(first + k) % 2] for k in range(depth + 1)]   # alternate: A, B, A, ...
-        for k in range(1, depth + 1):
-            prev, mir = path[-1], order[k - 1]
-            # mark level k: the k-th (virtual) mirror, seen where level k-1 shows and nothing is in front of it
-            mark = STENCIL_PASS.but(depth_test=True, depth_func="LEQUAL", cull="BACK",
-                                    front_face=front_face_for(prev))
-            with stencil_state.state("EQUAL", k - 1, zpass="INCR"):
-                renderer.draw(mir.surface, camera, (), extra=prev, state=mark, label=f"mark level {k}")
-            pk = prev @ mir.matrix
-            path.append(pk)
-            st = base.but(front_face=front_face_for(pk), clip_plane=behind(mir.plane, prev))
-            with stencil_state.state("EQUAL", k):
-                renderer.draw(objects, camera, mirrored_lights(lights, pk), extra=pk, state=st,
-                              label=f"level {k}")
-        # the end of the recursion: the deepest virtual mirror, opaque
-        deepest, nxt = path[-1], order[depth]
-        with stencil_state.state("EQUAL", depth):
-            renderer.draw(nxt.surface, camera, (), extra=deepest,
-                          state=base.but(front_face=front_face_for(deepest), color_override=end_color),
-                          label=f"end of recursion (level {depth + 1} not drawn)")
-        # the glass of every level, deepest first, over what it reflects
-        for k in range(depth, 0, -1):
-            with stencil_state.state("LEQUAL", k):   # where k <= stencil: level k and deeper
-                renderer.draw(_surface_with_alpha(order[k - 1].surface, 1.0 - r), camera,
-                              mirrored_lights(lights, path[k - 1]), extra=path[k - 1],
-                              state=base.but(front_face=front_face_for(path[k - 1]), blend=blend),
-                              label=f"glass of level {k}")
+        if depth > 0 and seen[first]:
+            order = [mirrors[(first + k) % 2] for k in range(depth + 1)]   # alternate: A, B, A, ...
+            _draw_chain(renderer, objects, order, camera, lights, base, r, end_color, under)
     with stencil_state.disabled():
-        renderer.draw(objects, camera, lights, state=base, label="real objects")
+        _draw_objects(renderer, objects, under, camera, lights, None, base, "real objects")
         if depth == 0:
-            renderer.draw([s for m in mirrors for s in m.surface], camera, (),
+            renderer.draw([s for m, f in zip(mirrors, seen) if f for s in m.surface], camera, (),
                           state=base.but(color_override=end_color), label="mirrors (no reflection)")
+        backs = [s for m, f in zip(mirrors, seen) if not f for s in m.surface]
+        if backs:
+            renderer.draw(backs, camera, (), state=scene.underside_state(base), label="mirror backs (eye behind)")
     return renderer.read() if read else None
+
+
+def _draw_objects(renderer, objects, under, camera, lights, extra, state, label) -> None:
+    """One pass of the objects; a floor seen from below (under) is drawn as its flat, unculled underside."""
+    if under is None:
+        renderer.draw(objects, camera, lights, extra=extra, state=state, label=label)
+        return
+    renderer.draw([o for o in objects if o is not under], camera, lights, extra=extra, state=state, label=label)
+    renderer.draw([under], camera, (), extra=extra, state=scene.underside_state(state), label=label + ", floor below")
+
+
+def _draw_chain(renderer, objects, order, camera, lights, base, r, end_color, under) -> None:
+    """The levels seen through order[0], then order[1] in it, ...: mark level k in the stencil, draw it there."""
+    depth = len(order) - 1
+    stencil_state.clear(renderer.target, 0)
+    path = [np.eye(4)]   # P_0 = I, P_k = P_(k-1) @ M(mirror of level k)
+    for k in range(1, depth + 1):
+        prev, mir = path[-1], order[k - 1]
+        # mark level k: the k-th (virtual) mirror, seen where level k-1 shows and nothing is in front of it
+        mark = STENCIL_PASS.but(depth_test=True, depth_func="LEQUAL", cull="BACK", front_face=front_face_for(prev))
+        with stencil_state.state("EQUAL", k - 1, zpass="INCR"):
+            renderer.draw(mir.surface, camera, (), extra=prev, state=mark, label=f"mark level {k}")
+        pk = prev @ mir.matrix
+        path.append(pk)
+        st = base.but(front_face=front_face_for(pk), clip_plane=behind(mir.plane, prev))
+        with stencil_state.state("EQUAL", k):
+            _draw_objects(renderer, objects, under, camera, mirrored_lights(lights, pk), pk, st, f"level {k}")
+    # the end of the recursion: the deepest virtual mirror, opaque
+    with stencil_state.state("EQUAL", depth):
+        renderer.draw(order[depth].surface, camera, (), extra=path[-1],
+                      state=base.but(front_face=front_face_for(path[-1]), color_override=end_color),
+                      label=f"end of recursion (level {depth + 1} not drawn)")
+    # the glass of every level, deepest first, over what it reflects
+    blend = scene.Blend("SRC_ALPHA", "ONE_MINUS_SRC_ALPHA")
+    for k in range(depth, 0, -1):
+        with stencil_state.state("LEQUAL", k):   # where k <= stencil: level k and deeper
+            renderer.draw(_surface_with_alpha(order[k - 1].surface, 1.0 - r), camera,
+                          mirrored_lights(lights, path[k - 1]), extra=path[k - 1],
+                          state=base.but(front_face=front_face_for(path[k - 1]), blend=blend),
+                          label=f"glass of level {k}")
 
 
 # ---------------------------------------------------------------------------------------------------------------
@@ -368,6 +403,11 @@ class FloorFigure(RendererFigure):
                 V.slider("fog_density", 0.0, 0.5, 0.12, 0.01, "fog density (GL_EXP)"),
                 V.choice("order", ORDERS, "scenario", "drawing order")]
 
+    @staticmethod
+    def disabled(**values) -> set:
+        """The controls these values make irrelevant: the fog density when there is no fog."""
+        return {"fog_density"} if values.get("fog", "off") == "off" else set()
+
     def render(self, flip_culling=True, mirror_lights=True, clip=True, stencil=True, reflectivity=0.5, sink=0.0,
                mirror_size=3.0, fog="off", fog_density=0.12, order="scenario", camera=None) -> np.ndarray:
         """One reflected frame (the slides' scenario) with these switches."""
@@ -389,13 +429,21 @@ class FloorFigure(RendererFigure):
 TILTED_CAMERA = scene.Camera.orbit(-28, 16, 5.2, (0, 0.6, -0.4))
 
 
+def tilted_scene() -> ReflectionScene:
+    """The reflection scene with the cube pushed halfway through the standing mirror (z = -1.4): whatever the
+    tilt, part of it lies behind the mirror plane, so the clip toggle has something to cut."""
+    sc = reflection_scene()
+    sc.objects[1].model = T.translate(0.35, 0.45, -1.6) @ T.rotate(30, (0, 1, 0)) @ T.rotate(20, (1, 0, 0))
+    return sc
+
+
 class TiltedFigure(RendererFigure):
     """A mirror standing behind the objects, tilted by a slider: the mirror matrix of any plane."""
 
     title = "A tilted mirror (any plane)"
     main = "tilt"
     camera = TILTED_CAMERA
-    make_scene = staticmethod(reflection_scene)
+    make_scene = staticmethod(tilted_scene)
 
     @staticmethod
     def controls() -> list:
@@ -437,9 +485,16 @@ class FacingFigure(RendererFigure):
                 V.choice("fog", FOG_CHOICES, "off"),
                 V.slider("fog_density", 0.0, 0.4, 0.1, 0.01, "fog density (GL_EXP)")]
 
+    @staticmethod
+    def disabled(**values) -> set:
+        """The controls these values make irrelevant: fog density without fog, reflectivity at depth 0 (no glass)."""
+        off = {"fog_density"} if values.get("fog", "off") == "off" else set()
+        return off | ({"reflectivity"} if values.get("depth", 3) == 0 else set())
+
     def render(self, depth=3, reflectivity=0.85, fog="off", fog_density=0.1, camera=None) -> np.ndarray:
         """One frame with the mirrors reflecting each other depth times."""
         f = _fog(fog, fog_density)
         bg = f.color if f is not None else self.scene.background
         return draw_facing_mirrors(self.renderer, self.scene.everything, self.mirrors, camera or FACING_CAMERA,
-                                   self.scene.lights, depth=depth, reflectivity=reflectivity, fog=f, background=bg)
+                                   self.scene.lights, depth=depth, reflectivity=reflectivity, fog=f, background=bg,
+                                   floor=self.scene.floor)

@@ -93,6 +93,7 @@ def chapter_scene(floor_size: float = 3.0):
     return sc
 
 
+FLOOR_PLANE = (0.0, 1.0, 0.0, 0.0)
 STEPS = (
     "1. the floor into the stencil: ALWAYS, ref 1, REPLACE (colour masked off, no depth, no lighting)",
     "2. the reflections, where the stencil is EQUAL to 1, KEEP",
@@ -141,6 +142,10 @@ class ScenarioFigure(_StencilFigure):
         plain_stencil_pass=False draws step 1 with depth test, depth writes and lighting, as a normal pass;
         stencil_once=False keeps the stencil in step 4, so overlapping shadow triangles darken twice;
         reflectivity and shadow_alpha are step 3's and step 4's blends.
+
+        Step 4 runs without the depth test: in this order nothing stands in front of the floor yet, so the stencil
+        alone places the shadows (chapter 06 keeps the test and a polygon offset instead; the colours are the same,
+        tests/test_result.py checks it). From under the floor steps 2 and 4 are skipped and step 3 draws its back.
         """
         if isinstance(upto, bool) or upto not in (0, 1, 2, 3, 4, 5):
             raise ValueError(f"upto must be a step number from 0 to 5, got {upto!r}")
@@ -149,13 +154,12 @@ class ScenarioFigure(_StencilFigure):
         cam = camera or self.camera
         shots = []
         r.clear(self.BACKGROUND, stencil=0)
+        above = S.facing(FLOOR_PLANE, cam)   # under the floor: no reflection or shadow on its top can be seen
         steps = [None,
                  lambda: self._step1(cam, sw.color_mask, sw.plain_stencil_pass),
-                 lambda: self._step2(cam, sw.stencil),
-                 lambda: r.draw([self._floor(1 - sw.reflectivity)], cam, sc.lights, label="3 floor",
-                                state=S.RenderState(cull="BACK", blend=S.Blend("SRC_ALPHA", "ONE_MINUS_SRC_ALPHA",
-                                                                                     src_alpha="ONE"))),
-                 lambda: self._step4(cam, sw.stencil, sw.stencil_once, sw.shadow_alpha),
+                 lambda: above and self._step2(cam, sw.stencil),
+                 lambda: self._step3(cam, sw.reflectivity, above),
+                 lambda: above and self._step4(cam, sw.stencil, sw.stencil_once, sw.shadow_alpha),
                  lambda: r.draw(sc.objects, cam, sc.lights, state=S.RenderState(cull="BACK"), label="5 objects")]
         for i in range(1, upto + 1):
             steps[i]()
@@ -178,6 +182,15 @@ class ScenarioFigure(_StencilFigure):
         with state("EQUAL", 1, 0xFF, "KEEP", "KEEP", "KEEP", enabled=stencil_on):
             self.renderer.draw(self.scene.objects, cam, self._mirror_lights, extra=mirror_y(), state=st,
                                label="2 reflections")
+
+    def _step3(self, cam, reflectivity, above):
+        S, r = self.S, self.renderer
+        if not above:   # seen from below: the floor's back, opaque (steps 2 and 4 were skipped)
+            r.draw([self.scene.floor], cam, (), state=S.underside_state(), label="3 floor seen from below")
+            return
+        blend = S.Blend("SRC_ALPHA", "ONE_MINUS_SRC_ALPHA", src_alpha="ONE")
+        r.draw([self._floor(1 - reflectivity)], cam, self.scene.lights, label="3 floor",
+               state=S.RenderState(cull="BACK", blend=blend))
 
     def _step4(self, cam, stencil_on, once, alpha):
         S = self.S
@@ -207,6 +220,13 @@ class ScenarioFigure(_StencilFigure):
         small = (slice(None, None, 2), slice(None, None, 2))
         column = np.vstack([stencil_image(t.read_stencil()[small], vmax=2), depth_image(t.read_depth()[small])])[:h]
         return side_by_side(color, column)
+
+    @staticmethod
+    def disabled(**values) -> set:
+        """The controls these values make irrelevant: the stencil switch before step 2, the guard before step 4
+        or without the stencil test."""
+        step, on = int(values.get("step", 5)), values.get("stencil", True)
+        return ({"stencil"} if step < 2 else set()) | ({"stencil_once"} if step < 4 or not on else set())
 
     def controls(self) -> list:
         """The figure's controls: the step, and one switch per precaution."""
