@@ -217,7 +217,3 @@ def to_gl(m) -> bytes:
     """A matrix as float32 column-major bytes, the layout GLSL uniforms expect."""
     return np.ascontiguousarray(np.asarray(m, np.float64).T, dtype=np.float32).tobytes()
 
-
-def side_of(plane, point) -> float:
-    """a*x + b*y + c*z + d: > 0 on the plane's front (its normal's side), < 0 behind it, 0 on it."""
-    return float(check_plane(plane)[:3] @ vector(point, "point", 3) + check_plane(plane)[3])
