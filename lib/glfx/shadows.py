@@ -557,7 +557,7 @@ class LightDragFigure(RendererFigure):
     """Drag the picture to move the light: the mouse orbits the light (point or sun) about the floor's centre."""
 
     title = "Drag to move the light"
-    main = None
+    main = "kind"   # the drag moves the light; of the controls, the kind of light changes the picture most
 
     def __init__(self, size=(512, 512), *, renderer: scene.Renderer | None = None,
                  demo: scene.DemoScene | None = None):
