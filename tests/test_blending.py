@@ -313,3 +313,75 @@ def test_bad_orders_and_modes():
         B.draw_billboards(None, None, [], gs.camera, [], mode="dither")
     with pytest.raises(ValueError, match="alpha"):
         gs.with_alpha(1.2)
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# Issue 14: the factor list of OpenGL 3.3, depth writes on and off told apart, the explorer's labels and read-out
+# ---------------------------------------------------------------------------------------------------------------
+def test_gl33_names_nineteen_factors_and_refuses_the_dual_source_ones_clearly():
+    assert len(B.GL33_FACTORS) == 19 and set(B.DUAL_SOURCE_FACTORS) == {
+        "SRC1_COLOR", "ONE_MINUS_SRC1_COLOR", "SRC1_ALPHA", "ONE_MINUS_SRC1_ALPHA"}
+    for name in B.DUAL_SOURCE_FACTORS:
+        with pytest.raises(ValueError, match="dual-source.*valid names: ZERO, ONE"):
+            B.blend(S, D, "ONE", name)
+        with pytest.raises(ValueError, match="dual-source"):
+            scene.Blend(name, "ZERO")
+    with pytest.raises(ValueError, match="unknown blend factor 'SRC2_COLOR'; valid names: ZERO"):
+        B.blend(S, D, "SRC2_COLOR", "ZERO")
+
+
+def test_src_alpha_saturate_is_a_valid_destination_factor_in_gl33_core(ctx):
+    """GL 3.3 core (ARB_blend_func_extended) allows SRC_ALPHA_SATURATE as the destination factor: the driver
+    takes it without an error, and draws what blend() computes, (f, f, f, 1) with f = min(S_a, 1 - D_a)."""
+    from glfx import rawgl
+    gl = rawgl.GL()
+    assert "SRC_ALPHA_SATURATE" in B.DESTINATION_FACTORS
+    gl.glGetError()
+    gl.glBlendFunc(gl.GL_ONE, gl.GL_SRC_ALPHA_SATURATE)
+    err = gl.glGetError()
+    gl.glBlendFunc(gl.GL_ONE, gl.GL_ZERO)
+    assert err == gl.GL_NO_ERROR
+    s, d = B.quantize((0.9, 0.2, 0.4, 0.3)), B.quantize((0.5, 0.8, 0.6, 0.4))
+    want = B.blend(s, d, "ZERO", "SRC_ALPHA_SATURATE")
+    assert np.allclose(want, (0.5 * 0.3, 0.8 * 0.3, 0.6 * 0.3, 0.4), atol=1e-2)   # f = min(0.3, 0.6)
+    assert np.abs(B.gpu_blend(s, d, "ZERO", "SRC_ALPHA_SATURATE")[0, 0] - want).max() <= TOL / 255
+
+
+def test_depth_writes_on_and_off_are_told_apart_by_the_fragments_they_drop(glass):
+    r, gs, ls = glass
+    order = B.order_indices(gs, gs.camera, "front to back")
+    off = _frame(r, gs, order="front to back").astype(np.uint8)
+    on = _frame(r, gs, order="front to back", depth_write=True).astype(np.uint8)
+    sim_off, lost_off = B.draw_order_reference(ls, order, depth_write=False)
+    sim_on, lost_on = B.draw_order_reference(ls, order, depth_write=True)
+    assert B.error_map(off, sim_off).max() <= 2 and B.error_map(on, sim_on).max() <= 2   # the GPU does that
+    assert lost_off.sum() == 0 and lost_on.sum() > 100
+    assert not (lost_on > 0)[ls.count < 2].any()                              # only where panes overlap
+    assert (B.error_map(on, off) > 8).sum() > 0.9 * (lost_on > 0).sum()       # the pictures differ there
+
+
+def test_blend_explorer_labels_outline_and_read_out_the_picked_cell(ctx):
+    ex = B.ExplorerFigure(cell=16, gap=2)
+    frame = ex.render("ADD", 0.6, pick_src="DST_COLOR", pick_dst="SRC_ALPHA_SATURATE")
+    grid = ex.grid("ADD", 0.6)
+    n = 15 * 18 + 2
+    assert grid.shape[:2] == (n, n) and frame.shape[0] > n and frame.shape[1] > n   # margins for the labels
+    assert np.array_equal(ex.cell_at(frame, "ZERO", "ONE"), ex.cell_at(grid, "ZERO", "ONE"))
+    labels = frame[:frame.shape[0] - n, frame.shape[1] - n:]
+    assert (labels[..., :3] < 100).any()                   # dark text above the columns
+    for ps, pd, eq in (("DST_COLOR", "SRC_ALPHA_SATURATE", "ADD"), ("ZERO", "ZERO", "ADD"),
+                       ("ONE", "ONE", "SUBTRACT"), ("SRC_ALPHA", "CONSTANT_COLOR", "MAX")):
+        ex.render(eq, 0.6, pick_src=ps, pick_dst=pd)
+        r = ex.readout()
+        assert (r["src_factor"], r["dst_factor"]) == (ps, pd)
+        assert np.abs(r["gpu"] / 255 - r["blend"]).max() <= TOL / 255, (ps, pd, eq)
+        assert f"glBlendFunc({ps}, {pd})" in ex.caption()
+    assert ex.disabled(equation="MIN") == {"constant", "constant_alpha"} and ex.disabled(equation="ADD") == set()
+
+
+def test_blend_explorer_main_control_changes_the_frame_over_its_whole_range(ctx):
+    ex = B.ExplorerFigure(cell=32, gap=2)
+    spec = next(sp for sp in ex.controls() if sp["name"] == ex.main)
+    frames = [ex.render(src_alpha=float(a)).astype(int) for a in np.linspace(spec["min"], spec["max"], 50)]
+    changed = [(np.abs(a - b) > 2).any(axis=-1).mean() > 0.001 for a, b in zip(frames, frames[1:])]
+    assert sum(changed) >= 44, sum(changed)

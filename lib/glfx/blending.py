@@ -17,7 +17,12 @@ import numpy as np
 from . import enums, images, meshes, scene, target, transforms as T, viewer
 from .figures import RendererFigure
 
-FACTORS = tuple(enums.BLEND_FACTORS)        # every glBlendFunc factor, in the enum's order
+FACTORS = tuple(enums.BLEND_FACTORS)        # every single-source glBlendFunc factor, in the enum's order
+DUAL_SOURCE_FACTORS = tuple(enums.DUAL_SOURCE_FACTORS)  # GL 3.3's SRC1_* factors: named here, never drawn
+GL33_FACTORS = FACTORS + DUAL_SOURCE_FACTORS  # the 19 factors of the OpenGL 3.3 core specification (its table 4.2)
+# Valid as a destination factor in OpenGL 3.3 core: all of them. SRC_ALPHA_SATURATE was source-only up to GL 3.2
+# (a footnote of the factor table); ARB_blend_func_extended, core in 3.3, removed that footnote.
+DESTINATION_FACTORS = FACTORS
 SLIDE_FACTORS = ("ZERO", "ONE", "SRC_ALPHA", "DST_ALPHA", "ONE_MINUS_SRC_ALPHA", "ONE_MINUS_DST_ALPHA")
 EQUATIONS = tuple(enums.BLEND_EQUATIONS)    # ADD, SUBTRACT, REVERSE_SUBTRACT, MIN, MAX
 
@@ -461,6 +466,30 @@ def sorted_reference(ls: Layers) -> np.ndarray:
     return out
 
 
+def order_indices(gs: GlassScene, camera, order) -> list:
+    """The indices (into gs.translucent, the order of Layers) in which the translucent pass draws the objects."""
+    drawn = sort_objects(gs.translucent, camera or gs.camera, order)
+    return [next(i for i, o in enumerate(gs.translucent) if o is d) for d in drawn]
+
+
+def draw_order_reference(ls: Layers, order, depth_write=False):
+    """The translucent pass simulated in numpy: the objects in this order, GL_LESS against the opaque depth and,
+    with depth writes, against the panes drawn before. Returns (frame as floats, per pixel how many pane fragments
+    the depth test dropped): with depth writes off none, with them on a pane vanishes behind a nearer one drawn first."""
+    out = quantize(ls.opaque.copy())
+    zbuf = np.full(ls.opaque.shape[:2], np.inf)
+    dropped = np.zeros(ls.opaque.shape[:2], np.int64)
+    for k in order:
+        passes = ls.covered[k] & (ls.depth[k] < zbuf)
+        dropped += ls.covered[k] & ~passes
+        step = quantize(blend(ls.color[k], out, "SRC_ALPHA", "ONE_MINUS_SRC_ALPHA"))
+        out = np.where(passes[..., None], step, out)
+        if depth_write:
+            zbuf = np.where(passes, ls.depth[k], zbuf)
+    out[..., 3] = ls.opaque[..., 3]
+    return out, dropped
+
+
 def error_map(frame, reference) -> np.ndarray:
     """Per-pixel colour error (max over R, G, B) in 1/255 steps between a frame and a reference."""
     return images.diff(frame, reference)
@@ -785,24 +814,45 @@ class GlassFigure(RendererFigure):
         return int((error_map(img, ref) > threshold).sum())
 
 
+def short_name(factor_name: str) -> str:
+    """A factor's name short enough to label a row or a column: ONE_MINUS_ as 1-, CONSTANT as CONST."""
+    return factor_name.replace("ONE_MINUS_", "1-").replace("CONSTANT", "CONST").replace("_SATURATE", "_SAT")
+
+
 class ExplorerFigure:
-    """The blend explorer: every source × destination factor pair as one image grid, drawn by the GPU."""
+    """The blend explorer: every source × destination factor pair as one labelled image grid, drawn by the GPU.
+
+    One cell is picked (pick_src, pick_dst): it is outlined, and the caption reads out its centre texel, S, D,
+    both factors and the equation with the numbers, next to what the GPU stored there.
+    """
 
     title = "glBlendFunc(row, column) for every pair"
     main = "src_alpha"
     camera = None
+    LABELS_FROM = 12     # cells smaller than this (pixels) are too small to label
 
     def __init__(self, cell=32, gap=2, factors=FACTORS):
         self.cell, self.gap, self.factors = int(cell), int(gap), tuple(factors)
         self.compositor = compositor()       # the module's shared compositor: not this figure's to release
+        self._last = None                    # (values, grid) of the last frame, for the caption
+
+    def controls(self) -> list:
+        """The blend equation, the source's alpha, the blend colour (glBlendColor) and its alpha, the picked cell."""
+        return [viewer.choice("equation", list(EQUATIONS), "ADD"),
+                viewer.slider("src_alpha", 0.0, 1.0, 0.6, 0.02, label="source alpha"),
+                viewer.color("constant", "#4d99e6", label="blend colour (RGB)"),
+                viewer.slider("constant_alpha", 0.0, 1.0, 0.5, 0.05, label="blend colour alpha"),
+                viewer.choice("pick_src", list(self.factors), self._default("SRC_ALPHA"), label="picked row"),
+                viewer.choice("pick_dst", list(self.factors), self._default("ONE_MINUS_SRC_ALPHA"),
+                              label="picked column")]
+
+    def _default(self, name):
+        return name if name in self.factors else self.factors[0]
 
     @staticmethod
-    def controls() -> list:
-        """The blend equation, the source's alpha, the blend colour (glBlendColor) and its alpha."""
-        return [viewer.choice("equation", list(EQUATIONS), "ADD"),
-                viewer.slider("src_alpha", 0.0, 1.0, 0.6, 0.05, label="source alpha"),
-                viewer.color("constant", "#4d99e6", label="blend colour (RGB)"),
-                viewer.slider("constant_alpha", 0.0, 1.0, 0.5, 0.05, label="blend colour alpha")]
+    def disabled(equation="ADD", **_values) -> set:
+        """MIN and MAX ignore the factors, so the blend colour (a factor's input) changes nothing."""
+        return {"constant", "constant_alpha"} if enums.canonical("blend equation", equation) in ("MIN", "MAX") else set()
 
     def close(self) -> None:
         """Nothing to release: the grid is drawn by the module's shared compositor."""
@@ -810,20 +860,71 @@ class ExplorerFigure:
     def images(self, src_alpha=0.6):
         return explorer_images(self.cell, src_alpha)
 
-    def render(self, equation="ADD", src_alpha=0.6, constant=(0.3, 0.6, 0.9), constant_alpha=0.5,
-               camera=None) -> np.ndarray:
-        """The grid: row = source factor, column = destination factor (uint8)."""
+    def grid(self, equation="ADD", src_alpha=0.6, constant=(0.3, 0.6, 0.9), constant_alpha=0.5) -> np.ndarray:
+        """The bare grid: row = source factor, column = destination factor (uint8), as the GPU drew it."""
         src, dst = self.images(src_alpha)
         return self.compositor.grid(src, dst, self.factors, self.factors, equation=equation,
                                     constant=(*constant, constant_alpha), gap=self.gap,
                                     background=(1.0, 1.0, 1.0, 1.0))
 
-    def cell_at(self, grid, src_factor, dst_factor) -> np.ndarray:
-        """The cell of the grid for one factor pair."""
+    def render(self, equation="ADD", src_alpha=0.6, constant=(0.3, 0.6, 0.9), constant_alpha=0.5,
+               pick_src="SRC_ALPHA", pick_dst="ONE_MINUS_SRC_ALPHA", camera=None) -> np.ndarray:
+        """The labelled grid with the picked cell outlined (uint8); rows are source factors, columns destination."""
+        grid = self.grid(equation, src_alpha, constant, constant_alpha)
+        self._last = (dict(equation=equation, src_alpha=src_alpha, constant=(*constant, constant_alpha),
+                           pick_src=pick_src, pick_dst=pick_dst), grid)
+        out = grid.copy()
+        y, x = self._origin(pick_src, pick_dst)
+        g, c = self.gap, self.cell
+        if g:
+            ring = np.zeros((c + 2 * g, c + 2 * g), bool)
+            ring[:g], ring[-g:], ring[:, :g], ring[:, -g:] = True, True, True, True
+            out[y - g:y + c + g, x - g:x + c + g][ring] = (230, 20, 20, 255)
+        if self.cell < self.LABELS_FROM:
+            return out
+        names = [short_name(f) for f in self.factors]
+        return images.grid_labels(out, names, names, first=g + c / 2, step=c + g, row_title="source",
+                                  col_title="destination")
+
+    def _origin(self, src_factor, dst_factor):
         i = self.factors.index(enums.canonical("blend factor", src_factor))
         j = self.factors.index(enums.canonical("blend factor", dst_factor))
-        y, x = self.gap + i * (self.cell + self.gap), self.gap + j * (self.cell + self.gap)
-        return grid[y:y + self.cell, x:x + self.cell]
+        return self.gap + i * (self.cell + self.gap), self.gap + j * (self.cell + self.gap)
+
+    def cell_at(self, grid, src_factor, dst_factor) -> np.ndarray:
+        """The cell of one factor pair, in the bare grid or in the labelled frame render() returns."""
+        y, x = self._origin(src_factor, dst_factor)
+        n = len(self.factors) * (self.cell + self.gap) + self.gap
+        dy, dx = grid.shape[0] - n, grid.shape[1] - n          # the label margins, 0 for the bare grid
+        return grid[dy + y:dy + y + self.cell, dx + x:dx + x + self.cell]
+
+    def readout(self) -> dict:
+        """The picked cell's centre texel in the last frame: S, D, both factors, blend()'s result and the GPU's."""
+        if self._last is None:
+            raise ValueError("nothing rendered yet: call render() first")
+        v, grid = self._last
+        src, dst = self.images(v["src_alpha"])
+        k = self.cell // 2
+        s, d = src[k, k], quantize(dst[k, k])
+        fs, fd = (enums.canonical("blend factor", v[n]) for n in ("pick_src", "pick_dst"))
+        return {"S": s, "D": d, "src_factor": fs, "dst_factor": fd, "equation": enums.canonical("blend equation",
+                                                                                                   v["equation"]),
+                "Bs": factor(fs, s, d, v["constant"]), "Bd": factor(fd, s, d, v["constant"]),
+                "blend": blend(s, d, fs, fd, equation=v["equation"], constant=v["constant"]),
+                "gpu": self.cell_at(grid, fs, fd)[k, k].copy()}
+
+    def caption(self) -> str:
+        """The picked cell's numbers, as HTML: the equation with S, D and the factors filled in."""
+        r = self.readout()
+        f = lambda a: "(" + ", ".join(f"{x:.3f}" for x in a) + ")"  # noqa: E731
+        eq = r["equation"]
+        formula = {"ADD": "B_s·S + B_d·D", "SUBTRACT": "B_s·S − B_d·D", "REVERSE_SUBTRACT": "B_d·D − B_s·S",
+                   "MIN": "min(S, D) (factors ignored)", "MAX": "max(S, D) (factors ignored)"}[eq]
+        gpu = ", ".join(str(int(x)) for x in r["gpu"])
+        return (f"<b>glBlendFunc({r['src_factor']}, {r['dst_factor']})</b>, glBlendEquation({eq}); "
+                f"the cell's centre texel:<br>S = {f(r['S'])}, D = {f(r['D'])}<br>"
+                f"B_s = {f(r['Bs'])}, B_d = {f(r['Bd'])}<br>{formula} = {f(r['blend'])} "
+                f"(clamped); the GPU stored ({gpu}) / 255")
 
 
 class BillboardFigure(RendererFigure):

@@ -11,6 +11,11 @@ BLEND_FACTORS = {
     "CONSTANT_COLOR": 0x8001, "ONE_MINUS_CONSTANT_COLOR": 0x8002,
     "CONSTANT_ALPHA": 0x8003, "ONE_MINUS_CONSTANT_ALPHA": 0x8004,
 }
+# OpenGL 3.3 (ARB_blend_func_extended, core since 3.3) adds four dual-source factors: they weigh by a second colour
+# output of the fragment shader (layout(location = 0, index = 1)). glfx names them but draws nothing with them.
+DUAL_SOURCE_FACTORS = {
+    "SRC1_COLOR": 0x88F9, "ONE_MINUS_SRC1_COLOR": 0x88FA, "SRC1_ALPHA": 0x8589, "ONE_MINUS_SRC1_ALPHA": 0x88FB,
+}
 BLEND_EQUATIONS = {
     "ADD": 0x8006, "SUBTRACT": 0x800A, "REVERSE_SUBTRACT": 0x800B, "MIN": 0x8007, "MAX": 0x8008,
 }
@@ -47,6 +52,10 @@ def canonical(kind: str, name) -> str:
         key = key.replace("FUNC_", "", 1) if kind == "blend equation" else key
         if key in table:
             return key
+        if kind == "blend factor" and key in DUAL_SOURCE_FACTORS:
+            raise ValueError(f"{name!r} is one of OpenGL 3.3's dual-source blend factors: it needs a second colour "
+                             "output of the fragment shader, which glfx does not draw; valid names: "
+                             f"{', '.join(table)}")
     raise ValueError(f"unknown {kind} {name!r}; valid names: {', '.join(table)}")
 
 

@@ -230,6 +230,49 @@ def _legend(h, vmax, cmap, label) -> np.ndarray:
 
 
 # ---------------------------------------------------------------------------------------------------------------
+# Words in pictures: titles over panels, labels beside the rows and columns of a grid
+# ---------------------------------------------------------------------------------------------------------------
+INK, PAPER = (20, 20, 24, 255), (255, 255, 255, 255)
+
+
+def titled(image, title: str, *, height: int = 18) -> np.ndarray:
+    """The image with a white strip above it carrying a title (uint8, one strip's height taller)."""
+    from PIL import Image, ImageDraw
+
+    img = np.asarray(image, np.uint8)
+    strip = Image.new("RGBA", (img.shape[1], height), PAPER)
+    ImageDraw.Draw(strip).text((3, 2), title, fill=INK, font=font())
+    return np.vstack([np.asarray(strip), img])
+
+
+def grid_labels(grid, rows, cols, *, first: float, step: float, row_title: str = "", col_title: str = "",
+                margin: int = 104) -> np.ndarray:
+    """A grid image with its row labels on the left and its column labels (read upwards) on top.
+
+    first: the pixel centre of the first row and column; step: the distance between consecutive ones.
+    """
+    from PIL import Image, ImageDraw
+
+    g = np.asarray(grid, np.uint8)
+    h, w = g.shape[:2]
+    left = Image.new("RGBA", (margin, h), PAPER)
+    draw = ImageDraw.Draw(left)
+    for i, text in enumerate(rows):
+        draw.text((margin - 4, first + i * step), text, fill=INK, font=font(), anchor="rm")
+    columns = Image.new("RGBA", (margin, w), PAPER)          # drawn as rows, then turned a quarter left
+    draw = ImageDraw.Draw(columns)
+    for j, text in enumerate(cols):
+        draw.text((4, first + j * step), text, fill=INK, font=font(), anchor="lm")
+    top = columns.rotate(90, expand=True)
+    corner = Image.new("RGBA", (margin, margin), PAPER)
+    draw = ImageDraw.Draw(corner)
+    draw.text((margin - 4, margin - 4), f"{col_title} →", fill=INK, font=font(), anchor="rd")
+    draw.text((4, margin // 2), f"{row_title} ↓", fill=INK, font=font(), anchor="lm")
+    upper = np.hstack([np.asarray(corner), np.asarray(top)])
+    return np.vstack([upper, np.hstack([np.asarray(left), g])])
+
+
+# ---------------------------------------------------------------------------------------------------------------
 # Rows of panels, for people to look at
 # ---------------------------------------------------------------------------------------------------------------
 def _shown(im) -> np.ndarray:
