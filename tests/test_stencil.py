@@ -341,10 +341,11 @@ def test_stencil_image_one_colour_per_value():
 
 def test_explorer_frames_and_binoculars_mask():
     ex = stencil.ExplorerFigure(size=(96, 96))
-    frame = ex.render(func="EQUAL", ref=1, pattern="binoculars")
+    frame = ex.render(func="EQUAL", ref=1, pattern="binoculars", pick_x=0, pick_y=95)
     assert frame.shape == (96, 96 + 4 + 48, 4)  # colour | stencil after (top) over stencil before (bottom)
     before = images.stencil_image(ex.renderer.target.read_stencil()[::2, ::2], vmax=4)
-    assert np.array_equal(frame[48:, 100:], before)  # EQUAL / KEEP leaves the mask as it was
+    # EQUAL / KEEP leaves the mask as it was (away from the panel's label and the picked pixel's cross)
+    assert np.array_equal(frame[48 + 24:-8, 100 + 8:], before[24:-8, 8:])
     ex.write_pattern("binoculars")
     s = ex.renderer.target.read_stencil()
     t = (np.arange(96) + 0.5) / 96
@@ -352,3 +353,76 @@ def test_explorer_frames_and_binoculars_mask():
     d = np.minimum(np.hypot(x - 0.34, y - 0.5), np.hypot(x - 0.66, y - 0.5)) - 0.27
     sure = np.abs(d) > 2.0 / 96
     assert np.array_equal((s == 1)[sure], (d < 0)[sure])
+
+
+# ------------------------------------------------------------------------------------------------------------
+# Issue 14: the explorer's zfail demo changes pixels, its read-out, its disabled controls, its main control
+# ------------------------------------------------------------------------------------------------------------
+def test_explorer_always_with_zfail_incr_counts_the_hidden_fragments():
+    """The floor is drawn after the objects, so its fragments behind them fail the depth test: zfail INCR adds
+    one exactly there (and wherever one object hides a part of another drawn later), never where nothing is hidden."""
+    ex = stencil.ExplorerFigure(size=(128, 128))
+    before = []
+    ex.draw(func="ALWAYS", zfail="INCR", pattern="bars", before=before)
+    after = ex.renderer.target.read_stencil().astype(int)
+    gained = after - before[0].astype(int)
+    assert set(np.unique(gained)) <= {0, 1, 2} and (gained > 0).sum() > 200
+    r = ex.renderer                                   # the floor alone and the objects alone, as depth buffers
+    depth = {}
+    for name, objs in (("floor", [ex.scene.floor]), ("objects", ex.scene.objects)):
+        r.clear((0, 0, 0, 1))
+        with stencil.disabled():
+            r.draw(objs, ex.camera, (), state=S.RenderState(cull="BACK", lighting=False))
+        depth[name] = np.array(r.target.read_depth(), copy=True)
+    hidden_floor = (depth["floor"] < 1) & (depth["objects"] < depth["floor"])
+    assert hidden_floor.sum() > 100
+    assert np.all(gained[hidden_floor] >= 1)          # every hidden floor pixel counted
+    assert not gained[depth["objects"] >= 1].any()    # nothing counted where no object hides anything
+    ex.draw(func="ALWAYS", zfail="KEEP", zpass="KEEP", pattern="bars", before=before)
+    assert np.array_equal(ex.renderer.target.read_stencil(), before[-1])
+
+
+def test_explorer_reads_out_the_picked_pixel():
+    ex = stencil.ExplorerFigure(size=(128, 128))
+    ex.render(func="LEQUAL", ref=40, pattern="ramp", zpass="INCR", pick_x=100, pick_y=64)
+    r = ex.readout()
+    assert r["before"] == stencil.ramp_values(128)[100] == 200
+    assert r["passed"] is True and (r["left"], r["right"]) == (40, 200)
+    assert r["after"] == int(ex.renderer.target.read_stencil()[64, 100])
+    assert "(40 &amp; 0xff) LEQUAL (200 &amp; 0xff)" in ex.caption()
+    ex.render(func="LEQUAL", ref=40, pattern="ramp", fail="ZERO", pick_x=5, pick_y=64)
+    r = ex.readout()
+    assert r["before"] == 10 and r["passed"] is False and r["candidates"]["fail"] == 0
+    assert "fails" in ex.caption() and "fail (the stencil test failed): ZERO gives 0" in ex.caption()
+    ex.render(enabled=False)
+    assert "disabled" in ex.caption()
+
+
+def test_ramp_pattern_holds_256_x_over_width():
+    ex = stencil.ExplorerFigure(size=(100, 40))
+    ex.write_pattern("ramp")
+    s = ex.renderer.target.read_stencil()
+    assert np.array_equal(s, np.broadcast_to((np.arange(100) * 256) // 100, s.shape))
+    with pytest.raises(ValueError, match="one value per column"):
+        stencil.clear_columns(ex.renderer.target, np.zeros(99, int))
+
+
+def test_explorer_disables_what_the_values_make_irrelevant():
+    d = stencil.explorer_disabled
+    assert d(enabled=False) >= {"func", "ref", "mask", "fail", "zfail", "zpass", "writemask"}
+    assert d(func="ALWAYS", zpass="INCR") == {"mask", "fail", "ref"}
+    assert d(func="ALWAYS", zpass="REPLACE") == {"mask", "fail"}     # ref is written
+    assert d(func="NEVER", fail="INCR") == {"mask", "zfail", "zpass", "ref"}
+    assert d(func="EQUAL") == {"writemask"}                             # every operation KEEP
+    assert d(func="EQUAL", zpass="INCR", writemask=0) == {"fail", "zfail", "zpass"}
+    assert d(func="LESS", zpass="INCR") == set()
+    ex = stencil.ExplorerFigure(size=(32, 32))
+    assert ex.disabled(func="ALWAYS", zpass="KEEP") == d(func="ALWAYS", zpass="KEEP")
+
+
+def test_explorer_main_control_changes_the_frame_over_its_whole_range():
+    ex = stencil.ExplorerFigure(size=(512, 512))
+    spec = next(sp for sp in ex.controls() if sp["name"] == ex.main)
+    frames = [ex.render(ref=int(v)).astype(int) for v in np.round(np.linspace(spec["min"], spec["max"], 50))]
+    changed = [(np.abs(a - b) > 2).any(axis=-1).mean() > 0.001 for a, b in zip(frames, frames[1:])]
+    assert sum(changed) >= 44, sum(changed)

@@ -235,14 +235,16 @@ def _legend(h, vmax, cmap, label) -> np.ndarray:
 INK, PAPER = (20, 20, 24, 255), (255, 255, 255, 255)
 
 
-def titled(image, title: str, *, height: int = 18) -> np.ndarray:
-    """The image with a white strip above it carrying a title (uint8, one strip's height taller)."""
+def label(image, text: str) -> np.ndarray:
+    """A copy of the image with a short text in a dark box at its top-left corner (same shape, uint8)."""
     from PIL import Image, ImageDraw
 
-    img = np.asarray(image, np.uint8)
-    strip = Image.new("RGBA", (img.shape[1], height), PAPER)
-    ImageDraw.Draw(strip).text((3, 2), title, fill=INK, font=font())
-    return np.vstack([np.asarray(strip), img])
+    pil = Image.fromarray(np.ascontiguousarray(np.asarray(image, np.uint8)))
+    draw = ImageDraw.Draw(pil)
+    box = draw.textbbox((4, 3), text, font=font())
+    draw.rectangle((box[0] - 3, box[1] - 2, box[2] + 3, box[3] + 2), fill=(0, 0, 0, 255))
+    draw.text((4, 3), text, fill=PAPER, font=font())
+    return np.asarray(pil).copy()
 
 
 def grid_labels(grid, rows, cols, *, first: float, step: float, row_title: str = "", col_title: str = "",

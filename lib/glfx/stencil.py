@@ -13,9 +13,9 @@ import numpy as np
 
 from . import meshes, scene as S, transforms as T, viewer as V  # S: the classes take a scene= argument
 from .figures import RendererFigure
-from .images import depth_image, side_by_side, stencil_image
+from .images import depth_image, label, side_by_side, stencil_image
 from .stencil_state import (ALL_BITS, BITS, FACES, FUNCTIONS, MAX_BITS, OPERATIONS, Face, _check_int, apply, clear,
-                            current, disabled, simulate, state, stencil_bits, stencil_op, stencil_test, two_sided)
+                            clear_columns, current, disabled, simulate, state, stencil_bits, stencil_op, stencil_test, two_sided)
 from .switches import Switches
 
 __all__ = ["ALL_BITS", "BITS", "FACES", "FUNCTIONS", "MAX_BITS", "OPERATIONS", "Face", "apply", "clear", "current",
@@ -227,19 +227,58 @@ def binoculars(size: int = 256) -> np.ndarray:
     return img
 
 
-PATTERNS = ("bars", "binoculars", "floor", "overdraw")
+PATTERNS = ("ramp", "bars", "binoculars", "floor", "overdraw")
+def ramp_values(width: int) -> np.ndarray:
+    """The ramp pattern's stored value in each column: 0 at the left edge growing to 255 at the right (256 x / width)."""
+    return (np.arange(int(width)) * 256) // int(width)
+
+
+_CASES = {"fail": "the stencil test failed", "zfail": "the stencil test passed, the depth test failed",
+          "zpass": "both tests passed"}
+
+
+def explorer_disabled(func="LEQUAL", fail="KEEP", zfail="KEEP", zpass="KEEP", writemask=255, enabled=True,
+                      **_values) -> set:
+    """The stencil explorer's controls that these values make irrelevant (the viewer greys them out)."""
+    state_names = {"func", "ref", "mask", "fail", "zfail", "zpass", "writemask"}
+    if not enabled:
+        return state_names                       # glDisable(GL_STENCIL_TEST): no test, no write
+    off = set()
+    if func in ("ALWAYS", "NEVER"):
+        off |= {"mask"}                          # no comparison, so nothing to mask
+        off |= {"fail"} if func == "ALWAYS" else {"zfail", "zpass"}
+        used = {"ALWAYS": (zfail, zpass), "NEVER": (fail,)}[func]
+        if "REPLACE" not in used:
+            off.add("ref")                       # ref is neither compared nor written
+    if int(writemask) == 0:
+        off |= {"fail", "zfail", "zpass"}        # every bit protected: no operation changes anything
+    if all(op == "KEEP" for op in (fail, zfail, zpass)):
+        off.add("writemask")                     # nothing is written, so nothing to protect
+    return off
 
 
 class ExplorerFigure(_StencilFigure):
-    """The stencil explorer: write a pattern into the stencil, then draw the scene under any func, ref, mask, ops."""
+    """The stencil explorer: write a pattern into the stencil, then draw the scene under any func, ref, mask, ops.
+
+    The scene is drawn objects first, then the floor, so the floor's fragments behind the objects fail the depth
+    test: that is where zfail runs. One pixel is picked (pick_x, pick_y): marked with a cross, and the caption
+    reads out its stored value before and after, the test with the numbers, and how many pixels each case changed.
+    """
 
     title = "glStencilFunc(func, ref, mask) + glStencilOp(fail, zfail, zpass) + glStencilMask"
-    main = "func"
+    main = "ref"
 
     def __init__(self, size=(512, 512), renderer=None, scene=None):
         super().__init__(size, renderer, scene)
+        if scene is None:   # closer than the chapter's camera: the floor spans the window, so every ref matters
+            self.camera = self.S.Camera.orbit(10, 40, 4.8, target=(0.15, 0.2, 0.0))
         self._mask_tex = binoculars()
         self._objects_cache = {}
+        self._last = None          # the values and the buffers of the last frame, for the caption
+
+    def disabled(self, **values) -> set:
+        """The controls these values make irrelevant (see explorer_disabled)."""
+        return explorer_disabled(**values)
 
     def _pattern_objects(self, pattern, cam):
         w, h = self.renderer.size
@@ -254,7 +293,7 @@ class ExplorerFigure(_StencilFigure):
             self._objects_cache = {key: objs}
         return self._objects_cache[key]
 
-    def write_pattern(self, pattern: str = "bars", clear_value: int = 0, camera=None) -> None:
+    def write_pattern(self, pattern: str = "ramp", clear_value: int = 0, camera=None) -> None:
         """Clear (glClearStencil(clear_value)) and write a pattern into the stencil buffer only."""
         if pattern not in PATTERNS:
             raise ValueError(f"unknown stencil pattern {pattern!r}; valid patterns: {', '.join(PATTERNS)}")
@@ -267,6 +306,8 @@ class ExplorerFigure(_StencilFigure):
         elif pattern == "overdraw":
             with state("ALWAYS", 0, zpass="INCR"):
                 r.draw(self.scene.everything, cam, (), state=mask_only, label="overdraw count")
+        elif pattern == "ramp":   # column x holds 256 x / width: one scissored glClear per value
+            clear_columns(r.target, ramp_values(r.size[0]))
         elif pattern == "bars":
             with state("ALWAYS", 0, zpass="INCR"):
                 r.draw(self._pattern_objects(pattern, cam), cam, (), state=mask_only, label="bars")
@@ -274,10 +315,11 @@ class ExplorerFigure(_StencilFigure):
             with state("ALWAYS", 1, zpass="REPLACE"):
                 r.draw(self._pattern_objects(pattern, cam), cam, (), state=mask_only, label="binoculars")
 
-    def draw(self, func="EQUAL", ref=1, mask=0xFF, fail="KEEP", zfail="KEEP", zpass="KEEP", writemask=0xFF,
-             pattern="bars", enabled=True, clear_value=0, camera=None, before: list | None = None) -> None:
+    def draw(self, func="LEQUAL", ref=128, mask=0xFF, fail="KEEP", zfail="KEEP", zpass="KEEP", writemask=0xFF,
+             pattern="ramp", enabled=True, clear_value=0, camera=None, before: list | None = None) -> None:
         """The pattern, then the whole scene drawn with this stencil state (glStencilFunc, glStencilOp, glStencilMask).
 
+        The objects go first and the floor last, so the floor behind them fails the depth test (zfail).
         With a list as `before`, the stencil buffer between the two is read back and appended to it.
         """
         cam = camera or self.camera
@@ -287,26 +329,85 @@ class ExplorerFigure(_StencilFigure):
             before.append(self.renderer.target.read_stencil())
         with state(face.func, face.ref, face.mask, face.fail, face.zfail, face.zpass, writemask=face.writemask,
                    enabled=enabled):
-            self.renderer.draw(self.scene.everything, cam, self.scene.lights, state=self.S.RenderState(cull="BACK"),
+            self.renderer.draw([*self.scene.objects, self.scene.floor], cam, self.scene.lights,
+                               state=self.S.RenderState(cull="BACK"),
                                label=f"scene, {face.func} {face.ref} {face.mask:#x}")
 
-    def render(self, func="EQUAL", ref=1, mask=255, fail="KEEP", zfail="KEEP", zpass="KEEP", writemask=255,
-               pattern="bars", enabled=True, camera=None) -> np.ndarray:
-        """The figure's frame: the colour buffer, and beside it the stencil after the pass (top) and before (bottom)."""
+    def render(self, func="LEQUAL", ref=128, mask=255, fail="KEEP", zfail="KEEP", zpass="KEEP", writemask=255,
+               pattern="ramp", enabled=True, pick_x=None, pick_y=None, camera=None) -> np.ndarray:
+        """The figure's frame: the colour buffer, and beside it the stencil after the pass (top) and before (bottom).
+
+        A cross marks the picked pixel (pick_x, pick_y, in pixels of the colour buffer, from the top-left).
+        """
         before = []
         self.draw(func, ref, mask, fail, zfail, zpass, writemask, pattern, enabled, camera=camera, before=before)
         t = self.renderer.target
         color = t.read()
         color[..., 3] = 255
         after = t.read_stencil()
+        w, h = self.renderer.size
+        px, py = self._pick(pick_x, pick_y)
+        self._last = (dict(func=func, ref=int(ref), mask=int(mask), fail=fail, zfail=zfail, zpass=zpass,
+                           writemask=int(writemask), enabled=enabled, x=px, y=py), before[0], after, color)
         vmax = max(4, int(after.max()), int(before[0].max()))
         small = (slice(None, None, 2), slice(None, None, 2))
-        column = np.vstack([stencil_image(after[small], vmax=vmax), stencil_image(before[0][small], vmax=vmax)])
-        return side_by_side(color, column[: color.shape[0]])
+        top = _cross(stencil_image(after[small], vmax=vmax), px // 2, py // 2)
+        bottom = _cross(stencil_image(before[0][small], vmax=vmax), px // 2, py // 2)
+        column = np.vstack([label(top, f"stencil after (0..{vmax})"), label(bottom, "before: the pattern")])
+        return side_by_side(label(_cross(color, px, py), "colour"), column[: color.shape[0]])
+
+    def _pick(self, pick_x, pick_y):
+        w, h = self.renderer.size
+        px = w // 2 if pick_x is None else int(np.clip(int(pick_x), 0, w - 1))
+        py = h // 2 if pick_y is None else int(np.clip(int(pick_y), 0, h - 1))
+        return px, py
 
     def controls(self) -> list:
-        """The figure's controls: glStencilFunc's three arguments, glStencilOp's three, glStencilMask, the pattern."""
-        return [V.choice("func", FUNCTIONS, "EQUAL"), V.int_slider("ref", 0, 255, 1), V.int_slider("mask", 0, 255, 255),
+        """glStencilFunc's three arguments, glStencilOp's three, glStencilMask, the pattern, the picked pixel."""
+        w, h = self.renderer.size
+        return [V.choice("func", FUNCTIONS, "LEQUAL"), V.int_slider("ref", 0, 255, 128),
+                V.int_slider("mask", 0, 255, 255),
                 V.choice("fail", OPERATIONS, "KEEP"), V.choice("zfail", OPERATIONS, "KEEP"),
                 V.choice("zpass", OPERATIONS, "KEEP"), V.int_slider("writemask", 0, 255, 255),
-                V.choice("pattern", PATTERNS, "bars"), V.toggle("enabled", True, "glEnable(GL_STENCIL_TEST)")]
+                V.choice("pattern", PATTERNS, "ramp"), V.toggle("enabled", True, "glEnable(GL_STENCIL_TEST)"),
+                V.int_slider("pick_x", 0, w - 1, w // 2, label="picked pixel x"),
+                V.int_slider("pick_y", 0, h - 1, h // 2, label="picked pixel y")]
+
+    def readout(self) -> dict:
+        """The last frame's numbers: the picked pixel's stored values and test, and the pixels each case changed."""
+        if self._last is None:
+            raise ValueError("nothing rendered yet: call render() first")
+        v, before, after, color = self._last
+        stored, now = int(before[v["y"], v["x"]]), int(after[v["y"], v["x"]])
+        passed = bool(stencil_test(v["func"], v["ref"], v["mask"], stored)) if v["enabled"] else None
+        changed = before != after
+        return {"x": v["x"], "y": v["y"], "before": stored, "after": now, "passed": passed,
+                "left": v["ref"] & v["mask"], "right": stored & v["mask"],
+                "changed": int(changed.sum()), "values": v,
+                "candidates": {case: int(stencil_op(v[case], stored, v["ref"], writemask=v["writemask"]))
+                               for case in _CASES}}
+
+    def caption(self) -> str:
+        """The picked pixel's test with the numbers filled in, and how many stencil values the pass changed (HTML)."""
+        r = self.readout()
+        v = r["values"]
+        head = f"pixel ({r['x']}, {r['y']}): stored {r['before']} before the pass, {r['after']} after it"
+        if r["passed"] is None:
+            return f"{head}<br>GL_STENCIL_TEST disabled: no test, nothing written ({r['changed']} values changed)"
+        verdict = "passes" if r["passed"] else "fails"
+        test = (f"({v['ref']} &amp; {v['mask']:#04x}) {v['func']} ({r['before']} &amp; {v['mask']:#04x}) = "
+                f"{r['left']} {v['func']} {r['right']}: the stencil test {verdict}")
+        cases = ["fail"] if not r["passed"] else ["zfail", "zpass"]
+        ops = "; ".join(f"{c} ({_CASES[c]}): {v[c]} gives {r['candidates'][c]}" for c in cases)
+        return (f"{head}<br>{test}<br>{ops} (the first fragment here; the floor behind an object is a second one)"
+                f"<br>the pass changed {r['changed']} stencil values")
+
+
+def _cross(image, x: int, y: int, arm: int = 6) -> np.ndarray:
+    """A copy of the image with a small red cross centred on pixel (x, y) (column, row from the top-left)."""
+    out = np.array(image, np.uint8, copy=True)
+    h, w = out.shape[:2]
+    x, y = min(max(x, 0), w - 1), min(max(y, 0), h - 1)
+    out[y, max(x - arm, 0):x + arm + 1] = (255, 40, 40, 255)
+    out[max(y - arm, 0):y + arm + 1, x] = (255, 40, 40, 255)
+    return out

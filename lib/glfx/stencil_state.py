@@ -134,6 +134,28 @@ def clear(target, value: int = 0) -> None:
     target.clear_stencil(_check_int("clear value", value, 0, (1 << BITS) - 1))
 
 
+def clear_columns(target, values) -> None:
+    """Column x of the target's stencil buffer cleared to values[x]: glScissor round each run of equal values, then
+    glClearStencil + glClear(GL_STENCIL_BUFFER_BIT) (a clear obeys the scissor box; the write mask is set to all)."""
+    w, h = target.size
+    v = _ints("column values", values, 0, (1 << BITS) - 1, BITS).ravel()
+    if v.shape != (w,):
+        raise ValueError(f"clear_columns needs one value per column ({w}), got {v.size}")
+    gl = rawgl.GL()
+    target.use()
+    old_mask = int(gl.glGetIntegerv(gl.GL_STENCIL_WRITEMASK))
+    was_on = bool(gl.glIsEnabled(gl.GL_SCISSOR_TEST))
+    gl.glStencilMask(0xFF)
+    gl.glEnable(gl.GL_SCISSOR_TEST)
+    starts = np.flatnonzero(np.r_[True, v[1:] != v[:-1]])
+    for a, b in zip(starts, np.r_[starts[1:], w]):
+        gl.glScissor(int(a), 0, int(b - a), h)
+        gl.glClearStencil(int(v[a]))
+        gl.glClear(gl.GL_STENCIL_BUFFER_BIT)
+    (gl.glEnable if was_on else gl.glDisable)(gl.GL_SCISSOR_TEST)
+    gl.glStencilMask(old_mask)
+
+
 # ---------------------------------------------------------------------------------------------------------------
 # The slide's two functions as a numpy reference: the stencil test and the stencil operation
 # ---------------------------------------------------------------------------------------------------------------
