@@ -29,3 +29,24 @@ def test_00_keeps_gldrawbuffer_in_core_opengl():
     assert re.search(r"3\.1 removed", text), "00 must say when the fixed-function pipeline was removed"
     proof = [c.source for c in cells if c.cell_type == "code" and "glDrawBuffer(GL.GL_NONE)" in c.source]
     assert proof and "GL_CONTEXT_CORE_PROFILE_BIT" in proof[0], "00 shows glDrawBuffer(GL_NONE) on a core context"
+
+
+FRENCH_QUOTE = re.compile(r"«\s*([^»]*?)\s*»")
+ENGLISH_GLOSS = re.compile(r"\s*\(“[^”]+”")
+
+
+def test_05_glosses_every_french_expression_it_uses():
+    """The slides are French; the English edition follows every « ... » with its English (“ ... ”) in parentheses,
+    and leaves no French word outside those quotes (accented words are the give-away)."""
+    unglossed, stray = [], []
+    for cell in _cells("05_stencil.ipynb"):
+        text = cell.source
+        for m in FRENCH_QUOTE.finditer(text):
+            if not ENGLISH_GLOSS.match(text, m.end()):
+                unglossed.append(f"{cell.id}: « {m.group(1)} »")
+        outside = FRENCH_QUOTE.sub("", text)
+        stray += [f"{cell.id}: {w}" for w in re.findall(r"\b\w*[éèêàçâîôûù]\w*\b", outside)]
+        if "mamelles" in text and "breasts" not in text:
+            unglossed.append(f"{cell.id}: 'mamelles' without its English")
+    assert not unglossed, "French without an English gloss: " + "; ".join(unglossed)
+    assert not stray, "French words outside « »: " + ", ".join(stray)
