@@ -237,14 +237,25 @@ INK, PAPER = (20, 20, 24, 255), (255, 255, 255, 255)
 
 def label(image, text: str) -> np.ndarray:
     """A copy of the image with a short text in a dark box at its top-left corner (same shape, uint8)."""
+    out = np.array(image, np.uint8, copy=True)
+    patch = _label_patch(text)
+    h, w = min(patch.shape[0], out.shape[0]), min(patch.shape[1], out.shape[1])
+    out[:h, :w] = patch[:h, :w]
+    return out
+
+
+@functools.lru_cache(maxsize=64)
+def _label_patch(text: str) -> np.ndarray:
+    """The dark box with the text in white, made once per text (a slider move redraws the same labels)."""
     from PIL import Image, ImageDraw
 
-    pil = Image.fromarray(np.ascontiguousarray(np.asarray(image, np.uint8)))
-    draw = ImageDraw.Draw(pil)
-    box = draw.textbbox((4, 3), text, font=font())
-    draw.rectangle((box[0] - 3, box[1] - 2, box[2] + 3, box[3] + 2), fill=(0, 0, 0, 255))
-    draw.text((4, 3), text, fill=PAPER, font=font())
-    return np.asarray(pil).copy()
+    probe = ImageDraw.Draw(Image.new("RGBA", (1, 1)))
+    box = probe.textbbox((4, 3), text, font=font())
+    pil = Image.new("RGBA", (box[2] + 4, box[3] + 3), (0, 0, 0, 255))
+    ImageDraw.Draw(pil).text((4, 3), text, fill=PAPER, font=font())
+    out = np.asarray(pil).copy()
+    out.flags.writeable = False
+    return out
 
 
 def grid_labels(grid, rows, cols, *, first: float, step: float, row_title: str = "", col_title: str = "",
@@ -253,10 +264,17 @@ def grid_labels(grid, rows, cols, *, first: float, step: float, row_title: str =
 
     first: the pixel centre of the first row and column; step: the distance between consecutive ones.
     """
+    g = np.asarray(grid, np.uint8)
+    upper, left = _grid_margins(tuple(rows), tuple(cols), g.shape[0], g.shape[1], float(first), float(step),
+                                row_title, col_title, int(margin))
+    return np.vstack([upper, np.hstack([left, g])])
+
+
+@functools.lru_cache(maxsize=16)
+def _grid_margins(rows, cols, h, w, first, step, row_title, col_title, margin):
+    """The label strips of grid_labels: (the top strip with its corner, the left strip), made once per layout."""
     from PIL import Image, ImageDraw
 
-    g = np.asarray(grid, np.uint8)
-    h, w = g.shape[:2]
     left = Image.new("RGBA", (margin, h), PAPER)
     draw = ImageDraw.Draw(left)
     for i, text in enumerate(rows):
@@ -265,13 +283,14 @@ def grid_labels(grid, rows, cols, *, first: float, step: float, row_title: str =
     draw = ImageDraw.Draw(columns)
     for j, text in enumerate(cols):
         draw.text((4, first + j * step), text, fill=INK, font=font(), anchor="lm")
-    top = columns.rotate(90, expand=True)
     corner = Image.new("RGBA", (margin, margin), PAPER)
     draw = ImageDraw.Draw(corner)
     draw.text((margin - 4, margin - 4), f"{col_title} →", fill=INK, font=font(), anchor="rd")
     draw.text((4, margin // 2), f"{row_title} ↓", fill=INK, font=font(), anchor="lm")
-    upper = np.hstack([np.asarray(corner), np.asarray(top)])
-    return np.vstack([upper, np.hstack([np.asarray(left), g])])
+    upper = np.hstack([np.asarray(corner), np.asarray(columns.rotate(90, expand=True))])
+    left = np.asarray(left).copy()
+    upper.flags.writeable = left.flags.writeable = False
+    return upper, left
 
 
 # ---------------------------------------------------------------------------------------------------------------
