@@ -379,9 +379,39 @@ def test_blend_explorer_labels_outline_and_read_out_the_picked_cell(ctx):
     assert ex.disabled(equation="MIN") == {"constant", "constant_alpha"} and ex.disabled(equation="ADD") == set()
 
 
-def test_blend_explorer_main_control_changes_the_frame_over_its_whole_range(ctx):
-    ex = B.ExplorerFigure(cell=32, gap=2)
-    spec = next(sp for sp in ex.controls() if sp["name"] == ex.main)
-    frames = [ex.render(src_alpha=float(a)).astype(int) for a in np.linspace(spec["min"], spec["max"], 50)]
+MAIN_FIGURES = {"explorer": lambda: B.ExplorerFigure(cell=32, gap=2), "glass": lambda: B.GlassFigure((512, 512)),
+                "billboards": lambda: B.BillboardFigure((512, 512))}
+
+
+@pytest.mark.parametrize("name", list(MAIN_FIGURES))
+def test_main_control_changes_the_frame_over_its_whole_range(ctx, name):
+    """50 evenly spaced positions of the main slider (on its step grid), other controls at their defaults: at least
+    44 of the 49 steps change more than 0.1 % of the pixels by more than 2/255."""
+    fig = MAIN_FIGURES[name]()
+    specs = {sp["name"]: sp for sp in fig.controls()}
+    spec = specs[fig.main]
+    assert spec["type"] == "float", f"{name}: the main control {fig.main!r} is not a slider"
+    values = {n: sp["value"] for n, sp in specs.items() if sp["type"] != "color"}
+    grid = np.round((np.linspace(spec["min"], spec["max"], 50) - spec["min"]) / spec["step"]) * spec["step"]
+    frames = [fig.render(**{**values, fig.main: float(spec["min"] + v)}).astype(int) for v in grid]
     changed = [(np.abs(a - b) > 2).any(axis=-1).mean() > 0.001 for a, b in zip(frames, frames[1:])]
-    assert sum(changed) >= 44, sum(changed)
+    assert sum(changed) >= 44, f"{name}: {sum(changed)} of 49 steps of {fig.main} change the frame"
+
+
+def test_glass_and_billboards_disable_what_their_values_ignore():
+    assert B.BillboardFigure.disabled(mode="blend") == {"threshold"}
+    assert B.BillboardFigure.disabled(mode="alpha test") == set()
+    assert B.GlassFigure.disabled(view="frame", blending=False) == {"additive"}
+    assert "order" in B.GlassFigure.disabled(view="reference") and B.GlassFigure.disabled() == set()
+
+
+def test_billboard_opacity_fades_blended_trees_and_cuts_alpha_tested_ones(ctx):
+    trees = B.BillboardFigure((96, 96), n=3)
+    sky = trees.render(mode="alpha test", opacity=0.3, threshold=0.5)     # alpha 0.3 < 0.5: every tree discarded
+    empty = B.BillboardFigure((96, 96), n=0).render()
+    assert np.array_equal(sky, empty)
+    faint, full = trees.render(mode="blend", opacity=0.3), trees.render(mode="blend", opacity=1.0)
+    assert (np.abs(faint.astype(int) - empty)[..., :3].max(axis=-1) > 8).sum() > 50      # still there, fainter
+    assert (np.abs(faint.astype(int) - full)[..., :3].max(axis=-1) > 8).sum() > 50
+    with pytest.raises(ValueError, match="opacity"):
+        B.forest(trees.gs.camera, n=1, opacity=1.5)

@@ -545,15 +545,19 @@ def billboard(position, camera: scene.Camera, size=1.0, *, upright=True) -> np.n
 BILLBOARD_MODES = ("alpha test", "blend", "blend + alpha test")
 
 
-def forest(camera: scene.Camera, texture=None, n=7) -> list:
-    """Tree billboards on a diagonal line through the floor, turned towards the camera (in the listed order, near last)."""
+def forest(camera: scene.Camera, texture=None, n=7, opacity=1.0) -> list:
+    """Tree billboards on a diagonal line through the floor, turned towards the camera (in the listed order, near last).
+
+    opacity is the material's alpha: the shader multiplies the texture's alpha by it."""
+    if not 0 <= opacity <= 1:
+        raise ValueError(f"opacity is an alpha and must lie in [0, 1], got {opacity}")
     texture = tree_texture() if texture is None else texture
     quad = meshes.quad(1.0, 1.0)
     out = []
     for k in range(n):
         t = k / max(n - 1, 1)
         pos = (-1.4 + 2.8 * t, 0.55, -1.4 + 2.8 * t * 0.9 + 0.3 * np.sin(5 * t))
-        out.append(scene.Object(quad, billboard(pos, camera, 1.1), scene.Material((1, 1, 1, 1), ambient=1.0,
+        out.append(scene.Object(quad, billboard(pos, camera, 1.1), scene.Material((1, 1, 1, opacity), ambient=1.0,
                                                                                   specular=0.0),
                                 f"tree {k}", texture=texture))
     return out
@@ -724,10 +728,17 @@ class GlassFigure(RendererFigure):
                 viewer.choice("order", list(ORDERS), "as listed"),
                 viewer.toggle("translucent_last", True, label="translucent objects last"),
                 viewer.toggle("depth_write", False, label="depth writes during the translucent pass"),
-                viewer.slider("alpha", 0.05, 1.0, 0.5, 0.05, label="glass alpha"),
+                viewer.slider("alpha", 0.05, 1.0, 0.5, 0.01, label="glass alpha"),
                 viewer.toggle("additive", False, label="additive blending (SRC_ALPHA, ONE)"),
                 viewer.toggle("intersecting", False, label="crossing panes"),
                 viewer.choice("view", list(GLASS_VIEWS), "frame")]
+
+    @staticmethod
+    def disabled(view="frame", blending=True, additive=False, **_values) -> set:
+        """The reference and the OIT views ignore the drawing switches; without blending, additive means nothing."""
+        if view in ("reference", "weighted OIT"):
+            return {"blending", "order", "translucent_last", "depth_write", "additive"}
+        return {"additive"} if not blending else set()
 
     def close(self) -> None:
         """Release the renderer and the cached opaque pass this figure made."""
@@ -931,7 +942,7 @@ class BillboardFigure(RendererFigure):
     """Tree billboards over the floor: alpha test, blending, or both; drawing order and depth writes as switches."""
 
     title = "Billboards: alpha test or blending"
-    main = "mode"
+    main = "opacity"
 
     def __init__(self, size=(512, 512), n=7):
         super().__init__(size)
@@ -946,12 +957,18 @@ class BillboardFigure(RendererFigure):
         return [viewer.choice("mode", list(BILLBOARD_MODES), "blend"),
                 viewer.choice("order", list(ORDERS), "front to back"),
                 viewer.toggle("depth_write", True, label="depth writes"),
-                viewer.slider("threshold", 0.05, 0.95, 0.5, 0.05, label="alpha test threshold")]
+                viewer.slider("threshold", 0.05, 0.95, 0.5, 0.05, label="alpha test threshold"),
+                viewer.slider("opacity", 0.02, 1.0, 1.0, 0.02, label="tree opacity (material alpha)")]
 
-    def render(self, mode="blend", order="front to back", depth_write=True, threshold=0.5, camera=None):
-        """One frame (uint8)."""
+    @staticmethod
+    def disabled(mode="blend", **_values) -> set:
+        """Blending alone has no alpha test, so its threshold changes nothing."""
+        return {"threshold"} if mode == "blend" else set()
+
+    def render(self, mode="blend", order="front to back", depth_write=True, threshold=0.5, opacity=1.0, camera=None):
+        """One frame (uint8): the texture's alpha times opacity is what the alpha test and the blend read."""
         cam = camera or self.gs.camera
-        boards = forest(cam, self.texture, self.n)
+        boards = forest(cam, self.texture, self.n, float(opacity))
         draw_billboards(self.renderer, self.gs.opaque[0], boards, cam, self.gs.lights, mode=mode, order=order,
                         threshold=threshold, depth_write=depth_write)
         return self.renderer.read()
