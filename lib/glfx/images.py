@@ -230,6 +230,70 @@ def _legend(h, vmax, cmap, label) -> np.ndarray:
 
 
 # ---------------------------------------------------------------------------------------------------------------
+# Words in pictures: titles over panels, labels beside the rows and columns of a grid
+# ---------------------------------------------------------------------------------------------------------------
+INK, PAPER = (20, 20, 24, 255), (255, 255, 255, 255)
+
+
+def label(image, text: str) -> np.ndarray:
+    """A copy of the image with a short text in a dark box at its top-left corner (same shape, uint8)."""
+    out = np.array(image, np.uint8, copy=True)
+    patch = _label_patch(text)
+    h, w = min(patch.shape[0], out.shape[0]), min(patch.shape[1], out.shape[1])
+    out[:h, :w] = patch[:h, :w]
+    return out
+
+
+@functools.lru_cache(maxsize=64)
+def _label_patch(text: str) -> np.ndarray:
+    """The dark box with the text in white, made once per text (a slider move redraws the same labels)."""
+    from PIL import Image, ImageDraw
+
+    probe = ImageDraw.Draw(Image.new("RGBA", (1, 1)))
+    box = probe.textbbox((4, 3), text, font=font())
+    pil = Image.new("RGBA", (box[2] + 4, box[3] + 3), (0, 0, 0, 255))
+    ImageDraw.Draw(pil).text((4, 3), text, fill=PAPER, font=font())
+    out = np.asarray(pil).copy()
+    out.flags.writeable = False
+    return out
+
+
+def grid_labels(grid, rows, cols, *, first: float, step: float, row_title: str = "", col_title: str = "",
+                margin: int = 104) -> np.ndarray:
+    """A grid image with its row labels on the left and its column labels (read upwards) on top.
+
+    first: the pixel centre of the first row and column; step: the distance between consecutive ones.
+    """
+    g = np.asarray(grid, np.uint8)
+    upper, left = _grid_margins(tuple(rows), tuple(cols), g.shape[0], g.shape[1], float(first), float(step),
+                                row_title, col_title, int(margin))
+    return np.vstack([upper, np.hstack([left, g])])
+
+
+@functools.lru_cache(maxsize=16)
+def _grid_margins(rows, cols, h, w, first, step, row_title, col_title, margin):
+    """The label strips of grid_labels: (the top strip with its corner, the left strip), made once per layout."""
+    from PIL import Image, ImageDraw
+
+    left = Image.new("RGBA", (margin, h), PAPER)
+    draw = ImageDraw.Draw(left)
+    for i, text in enumerate(rows):
+        draw.text((margin - 4, first + i * step), text, fill=INK, font=font(), anchor="rm")
+    columns = Image.new("RGBA", (margin, w), PAPER)          # drawn as rows, then turned a quarter left
+    draw = ImageDraw.Draw(columns)
+    for j, text in enumerate(cols):
+        draw.text((4, first + j * step), text, fill=INK, font=font(), anchor="lm")
+    corner = Image.new("RGBA", (margin, margin), PAPER)
+    draw = ImageDraw.Draw(corner)
+    draw.text((margin - 4, margin - 4), f"{col_title} →", fill=INK, font=font(), anchor="rd")
+    draw.text((4, margin // 2), f"{row_title} ↓", fill=INK, font=font(), anchor="lm")
+    upper = np.hstack([np.asarray(corner), np.asarray(columns.rotate(90, expand=True))])
+    left = np.asarray(left).copy()
+    upper.flags.writeable = left.flags.writeable = False
+    return upper, left
+
+
+# ---------------------------------------------------------------------------------------------------------------
 # Rows of panels, for people to look at
 # ---------------------------------------------------------------------------------------------------------------
 def _shown(im) -> np.ndarray:
