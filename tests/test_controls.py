@@ -154,9 +154,24 @@ def variants(specs) -> list:
     return out
 
 
-def test_every_name_disabled_returns_is_a_control(figure):
-    if not callable(getattr(figure, "disabled", None)):
-        pytest.skip(f"{type(figure).__name__} greys no control")
+def _greys(name) -> bool:
+    module, cls = name.split(".")
+    return callable(getattr(getattr(importlib.import_module(f"glfx.{module}"), cls), "disabled", None))
+
+
+GREYING = [(n, kw) for n, kw in FIGURES if _greys(n)]     # the figures with a disabled() (not a skip for the rest)
+
+
+@pytest.fixture(params=GREYING, ids=[n for n, _ in GREYING])
+def greying(request):
+    name, kwargs = request.param
+    obj = make(name, kwargs)
+    yield obj
+    obj.close()
+
+
+def test_every_name_disabled_returns_is_a_control(greying):
+    figure = greying
     specs = {s["name"]: viewer.check_spec(s) for s in figure.controls()}
     base = {k: v for k, v in defaults(figure, specs).items() if k != "camera"}
     for change in variants(specs):
@@ -176,10 +191,9 @@ def other_values(spec) -> list:
     return [viewer.hex_to_rgb(c) for c in ("#000000", "#ffffff")]
 
 
-def test_a_greyed_control_leaves_the_frame_as_it_is(figure):
+def test_a_greyed_control_leaves_the_frame_as_it_is(greying):
     """Whatever disabled() names for the defaults and each choice or toggle flipped does not change the frame."""
-    if not callable(getattr(figure, "disabled", None)):
-        pytest.skip(f"{type(figure).__name__} greys no control")
+    figure = greying
     specs = {s["name"]: viewer.check_spec(s) for s in figure.controls()}
     base = defaults(figure, specs)
     for change in variants(specs):
