@@ -14,12 +14,42 @@ sys.path.insert(0, str(ROOT / "tools"))
 import student  # noqa: E402
 
 
+TRANSLUCENT = "GLFX_TRANSLUCENT_PICTURE"
+# Run first in the kernel: any picture matplotlib is given (imshow, set_data, imsave) that is an RGBA frame with
+# alpha < 1 somewhere prints TRANSLUCENT: matplotlib would blend the page's white into it, a colour the
+# framebuffer does not hold. The cell is taken out again after the run (cell indexes stay the notebook's).
+SHOWN_PROBE = f"""
+import sys as _sys, numpy as _np, matplotlib.image as _mimage, matplotlib.pyplot as _plt
+def _glfx_translucent(a):
+    a = _np.asarray(a)
+    if a.ndim == 3 and a.shape[2] == 4 and a.size:
+        top = 255 if a.dtype == _np.uint8 else 1.0
+        if (a[..., 3] < top).any():
+            print("{TRANSLUCENT}", a.shape, a.dtype, file=_sys.stderr)
+def _glfx_wrap(f, at):
+    def wrapped(*args, **kwargs):
+        if len(args) > at:
+            _glfx_translucent(args[at])
+        return f(*args, **kwargs)
+    return wrapped
+_mimage._ImageBase.set_data = _glfx_wrap(_mimage._ImageBase.set_data, 1)
+_mimage.imsave = _plt.imsave = _glfx_wrap(_mimage.imsave, 1)
+"""
+
+
 def errors(nb, cwd=NOTEBOOKS, timeout=900):
-    """Execute the notebook with errors allowed; per cell (ename, evalue), or None where the cell ran."""
+    """Execute the notebook with errors allowed; per cell (ename, evalue), or None where the cell ran.
+
+    The outputs stay in nb (for shown_problems), run with SHOWN_PROBE first."""
     from nbclient import NotebookClient
 
-    NotebookClient(nb, timeout=timeout, allow_errors=True, kernel_name="python3",
-                   resources={"metadata": {"path": str(cwd)}}).execute()
+    probe = nbformat.v4.new_code_cell(SHOWN_PROBE)
+    nb.cells.insert(0, probe)
+    try:
+        NotebookClient(nb, timeout=timeout, allow_errors=True, kernel_name="python3",
+                       resources={"metadata": {"path": str(cwd)}}).execute()
+    finally:
+        nb.cells.remove(probe)
     out = []
     for c in nb.cells:
         err = None
@@ -28,6 +58,28 @@ def errors(nb, cwd=NOTEBOOKS, timeout=900):
                         if o.get("output_type") == "error"), None)
         out.append(err)
     return out
+
+
+def shown_problems(nb) -> list:
+    """What an executed notebook shows that is not opaque: per cell, translucent pictures given to matplotlib
+    (SHOWN_PROBE's reports) and PNG outputs with alpha < 255 (matplotlib figures, and each figure widget's PNG)."""
+    import base64
+    import io
+
+    import numpy as np
+    from PIL import Image
+
+    found = []
+    for i, c in enumerate(nb.cells):
+        for o in c.get("outputs", []) if c.cell_type == "code" else []:
+            if o.get("output_type") == "stream" and TRANSLUCENT in o.get("text", ""):
+                found.append(f"cell {i} ({c.get('id')}): matplotlib was given a translucent RGBA frame")
+            png = o.get("data", {}).get("image/png")
+            if png:
+                img = Image.open(io.BytesIO(base64.b64decode(png)))
+                if "A" in img.getbands() and np.asarray(img.getchannel("A")).min() < 255:
+                    found.append(f"cell {i} ({c.get('id')}): a PNG output with alpha < 255")
+    return found
 
 
 def grade_id(cell) -> str | None:

@@ -323,4 +323,6 @@ def test_checks_pass_the_solution_and_reject_every_wrong_answer(name):
             where = f"{ex}'s {kind} cell" if ex else f"cell {i}"
             problems.append(f"{where} fails: {err[0]}: {err[1][:300]}")
     print(f"\n{name}: " + "; ".join(f"{ex} rejects {len(v)} wrong answers" for ex, v in sorted(rejected.items())))
+    # the same run, looked at as a student sees it: every picture opaque, the framebuffer's own RGB
+    problems += nbrun.shown_problems(nb)
     assert not problems, "\n".join(problems)

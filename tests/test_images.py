@@ -39,7 +39,7 @@ def test_diff_of_float_images_in_steps_of_255():
 
 def test_fire_heat_map_runs_black_red_yellow_white():
     v = np.array([[0.0, 16.0, 32.0, 48.0, 99.0]])
-    img = images.heat(v, 48)
+    img = images.heat(v, 48, legend=False)
     assert img.dtype == np.uint8 and img.shape == (1, 5, 4)
     assert img[0, :, :3].tolist() == [[0, 0, 0], [255, 0, 0], [255, 255, 0], [255, 255, 255], [255, 255, 255]]
     assert np.all(img[..., 3] == 255)
@@ -47,7 +47,7 @@ def test_fire_heat_map_runs_black_red_yellow_white():
 
 def test_matplotlib_heat_map_greys_nan_and_adds_a_legend():
     v = np.array([[0.0, np.nan], [0.05, 0.1]])
-    img = images.heat(v, 0.1, cmap="magma")
+    img = images.heat(v, 0.1, cmap="magma", legend=False)
     assert tuple(img[0, 1]) == images.NAN_RGBA
     lut = (matplotlib.colormaps["magma"](np.linspace(0, 1, 256)) * 255).round().astype(np.uint8)
     assert tuple(img[1, 1]) == tuple(lut[255]) and tuple(img[0, 0]) == tuple(lut[0])
@@ -63,7 +63,8 @@ def test_panels_show_frames_opaque_in_a_row_or_a_grid():
     a, b = _frames()
     fig = images.panels(a, b, a[..., 0] > 128, titles=["a", "b"])
     shown = [ax.images[0].get_array() for ax in fig.axes]
-    assert len(shown) == 3 and np.all(np.asarray(shown[0])[..., 3] == 255), "frames are shown opaque"
+    assert len(shown) == 3 and np.asarray(shown[0]).shape[-1] == 3, "frames are shown as their opaque RGB"
+    assert np.array_equal(np.asarray(shown[0]), a[..., :3])
     assert [ax.get_title() for ax in fig.axes] == ["a", "b", ""]
     assert np.array_equal(a[..., 3], _frames()[0][..., 3]), "the caller's frame is not changed"
     grid = images.panels(a, b, a, titles="xyz", cols=2)
@@ -75,7 +76,7 @@ def test_panels_show_frames_opaque_in_a_row_or_a_grid():
 def test_png_is_lossless_and_jpeg_decodes_to_the_frame_size():
     a, _ = _frames()
     back = np.asarray(Image.open(io.BytesIO(encode.encode_png(a))))
-    assert np.array_equal(back, a)
+    assert np.array_equal(back, a[..., :3]), "the PNG holds the frame's RGB exactly (and no alpha)"
     jpg = Image.open(io.BytesIO(encode.encode_jpeg(a, 90)))
     assert jpg.size == (5, 6) and jpg.format == "JPEG"
 

@@ -772,7 +772,7 @@ class GlassFigure(RendererFigure):
         if view == "reference":
             return to_uint8(ref)
         img = self.frame(alpha, order, translucent_last, depth_write, additive, intersecting, camera, blending)
-        return images.heat(error_map(img, ref), 48.0)
+        return images.heat(error_map(img, ref), 48.0, inside=True)
 
     def wrong_pixels(self, threshold=8.0, **settings) -> int:
         """How many pixels are more than threshold/255 away from the sorted reference."""

@@ -1,7 +1,8 @@
 """Frames as bytes: JPEG while a control moves, PNG once still, and the flipbook's budgeted JPEG sweeps.
 
 Shared by ``glfx.viewer`` (the live figure) and ``glfx.flipbook`` (its deck twin), so neither imports the other
-for its encoders. Frames are top-down uint8 arrays (H, W, 3 or 4); what is encoded is opaque RGB.
+for its encoders. Frames are top-down uint8 arrays (H, W, 3 or 4); what is encoded is opaque RGB (``shown``), the colour a
+student sees.
 """
 from __future__ import annotations
 
@@ -17,20 +18,33 @@ QUALITIES = (80, 70, 60, 50, 40)
 SIDES = (None, 384, 256, 192)
 
 
+def shown(frame) -> np.ndarray:
+    """What a student sees of a frame: the framebuffer's RGB, opaque, as a C-contiguous (H, W, 3) array.
+
+    The colour buffer's alpha is destination alpha, a number blending may read, not a transparency of the picture:
+    an RGBA picture would let the page behind show through wherever alpha < 1. Every route that shows a frame
+    (viewer, notebook pictures, flipbooks, exports) goes through here; a chapter that wants to show destination
+    alpha shows it as its own grey picture. Float frames stay float, uint8 stay uint8; (H, W, 3) passes as it is.
+    """
+    a = np.asarray(frame)
+    if a.ndim != 3 or a.shape[2] not in (3, 4):
+        raise ValueError(f"a colour frame is an (H, W, 3) or (H, W, 4) array, got shape {a.shape}")
+    return np.ascontiguousarray(a[..., :3])
+
+
 def encode_jpeg(frame: np.ndarray, quality: int = 85) -> bytes:
-    """A frame as JPEG bytes (libjpeg-turbo through simplejpeg)."""
+    """A frame as JPEG bytes (libjpeg-turbo through simplejpeg): its opaque RGB, as shown()."""
     frame = np.asarray(frame)
     if frame.ndim == 3 and frame.shape[2] == 4 and frame.dtype == np.uint8 and frame.flags.c_contiguous:
         # RGBA as it comes from read(): libjpeg-turbo skips the 4th byte itself (same bytes, no RGB copy)
         return simplejpeg.encode_jpeg(frame, quality=quality, colorspace="RGBX")
-    rgb = np.ascontiguousarray(frame[..., :3])
-    return simplejpeg.encode_jpeg(rgb, quality=quality, colorspace="RGB")
+    return simplejpeg.encode_jpeg(shown(frame), quality=quality, colorspace="RGB")
 
 
 def encode_png(frame: np.ndarray) -> bytes:
-    """A frame as lossless PNG bytes."""
+    """A frame as lossless PNG bytes of its opaque RGB (shown()): the same colours as its JPEG, no alpha channel."""
     buf = io.BytesIO()
-    Image.fromarray(np.ascontiguousarray(frame)).save(buf, format="PNG", compress_level=1)
+    Image.fromarray(shown(frame)).save(buf, format="PNG", compress_level=1)
     return buf.getvalue()
 
 
@@ -40,7 +54,7 @@ def _resize(frame: np.ndarray, side):
         return frame
     h, w = frame.shape[:2]
     k = side / max(h, w)
-    img = Image.fromarray(np.ascontiguousarray(frame[..., :3])).resize((max(1, round(w * k)), max(1, round(h * k))),
+    img = Image.fromarray(shown(frame)).resize((max(1, round(w * k)), max(1, round(h * k))),
                                                                       Image.Resampling.LANCZOS)
     return np.asarray(img)
 

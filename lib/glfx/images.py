@@ -7,9 +7,11 @@ No GL: pictures of what ``Target.read()``, ``read_depth()`` and ``read_stencil()
 from __future__ import annotations
 
 import functools
+import textwrap
 
 import numpy as np
 
+from .encode import shown
 from .stencil_state import _ints
 
 
@@ -110,9 +112,7 @@ def show_buffers(color, depth, stencil, *, title: str | None = None, vmax: int |
         fig = axes[0].figure
     s = np.asarray(stencil)
     vmax = vmax or max(int(s.max(initial=0)), 1)
-    shown = np.array(color, np.uint8, copy=True)
-    shown[..., 3] = 255  # the screen shows colour, not the buffer's alpha
-    for ax, img, name in zip(axes, (shown, depth_image(depth), stencil_image(s, vmax=vmax)),
+    for ax, img, name in zip(axes, (shown(color), depth_image(depth), stencil_image(s, vmax=vmax)),
                              ("colour", "depth", "stencil")):
         ax.imshow(img)
         ax.set_title(name)
@@ -167,10 +167,18 @@ def _lut(cmap: str) -> np.ndarray:
     return lut
 
 
-def heat(values, vmax=64.0, *, cmap: str = "fire", legend: bool = False, label: str = "") -> np.ndarray:
-    """Values in [0, vmax] as an RGBA uint8 heat map; "fire" (black, red, yellow, white) or a matplotlib map.
+HEAT_LABEL = "difference (1/255)"
+LEGEND_WIDTH = 110   # the colour-bar strip of heat(legend=True), in pixels
 
-    With a matplotlib map, NaN pixels are grey and legend=True adds a colour-bar strip on the right.
+
+def heat(values, vmax=64.0, *, cmap: str = "fire", legend: bool = True, label: str = HEAT_LABEL,
+         inside: bool = False) -> np.ndarray:
+    """Values in [0, vmax] as an opaque RGBA uint8 heat map; "fire" (black, red, yellow, white) or a matplotlib map.
+
+    An error map is read against its scale: by default a labelled colour bar (0 to vmax, `label`) is added on the
+    right, LEGEND_WIDTH pixels wide; inside=True draws it over the map's right edge instead, so that the picture
+    keeps its size (a figure whose views share one viewport); legend=False gives the bare map. With a matplotlib
+    map, NaN pixels are grey.
     """
     vmax = float(vmax)
     if not (np.isfinite(vmax) and vmax > 0):
@@ -188,7 +196,12 @@ def heat(values, vmax=64.0, *, cmap: str = "fire", legend: bool = False, label: 
         img[~np.isfinite(v)] = NAN_RGBA
     if not legend:
         return img
-    return np.concatenate([img, _legend(img.shape[0], vmax, cmap, label)], axis=1)
+    bar = _legend(img.shape[0], vmax, cmap, label)
+    if inside and img.ndim == 3 and img.shape[1] >= 2 * LEGEND_WIDTH:
+        out = img.copy()
+        out[:, -LEGEND_WIDTH:] = bar
+        return out
+    return np.concatenate([img, bar], axis=1)
 
 
 def font():
@@ -216,14 +229,16 @@ def _legend(h, vmax, cmap, label) -> np.ndarray:
         lut = (np.c_[_fire(np.linspace(0, 1, 256)), np.ones(256)] * 255).round().astype(np.uint8)
     else:
         lut = _lut(cmap)
-    bar = np.full((h, 110, 4), 255, np.uint8)
-    ramp = lut[np.linspace(255, 0, h - 40).astype(np.intp)]
-    bar[20:h - 20, 8:30] = ramp[:, None, :]
+    bar = np.full((h, LEGEND_WIDTH, 4), 255, np.uint8)
+    m = min(20, h // 4)                 # margins for the end labels (a short map keeps a ramp)
+    ramp = lut[np.linspace(255, 0, h - 2 * m).astype(np.intp)]
+    bar[m:h - m, 8:30] = ramp[:, None, :]
     pil = Image.fromarray(bar)
     draw = ImageDraw.Draw(pil)
     draw.text((34, 14), f"{vmax:.3g}", fill=(0, 0, 0, 255), font=font())
     draw.text((34, h - 30), "0", fill=(0, 0, 0, 255), font=font())
-    draw.multiline_text((34, h // 2 - 14), label.replace(" - ", "\n- "), fill=(0, 0, 0, 255), font=font())
+    lines = [textwrap.fill(part, 11) for part in label.replace(" - ", "\n- ").split("\n")]
+    draw.multiline_text((34, h // 2 - 14), "\n".join(lines), fill=(0, 0, 0, 255), font=font())
     out = np.asarray(pil).copy()
     out.flags.writeable = False     # shared between calls
     return out
@@ -232,12 +247,20 @@ def _legend(h, vmax, cmap, label) -> np.ndarray:
 # ---------------------------------------------------------------------------------------------------------------
 # Rows of panels, for people to look at
 # ---------------------------------------------------------------------------------------------------------------
+def alpha_image(frame) -> np.ndarray:
+    """A frame's destination alpha as its own opaque grey picture (H, W, 4) uint8: alpha 0 black, 1 white."""
+    a = np.asarray(frame)
+    if a.ndim != 3 or a.shape[2] != 4:
+        raise ValueError(f"destination alpha needs an RGBA frame (H, W, 4), got shape {a.shape}")
+    g = a[..., 3] if a.dtype == np.uint8 else (np.clip(a[..., 3], 0, 1) * 255).round().astype(np.uint8)
+    return np.dstack([g, g, g, np.full(g.shape, 255, np.uint8)])
+
+
 def _shown(im) -> np.ndarray:
-    """What the screen shows: an RGBA frame opaque (the buffer's alpha is not a colour), other arrays as given."""
+    """What the screen shows: a colour frame's opaque RGB (the buffer's alpha is not a colour), other arrays as given."""
     a = np.asarray(im)
     if a.ndim == 3 and a.shape[2] == 4:
-        a = np.array(a, copy=True)
-        a[..., 3] = 255 if a.dtype == np.uint8 else 1.0
+        a = shown(a)
     elif a.dtype == bool:
         a = a.astype(np.float64)
     return a

@@ -22,7 +22,7 @@ import numpy as np
 
 from . import flipbook, gpu, transforms as T
 from . import viewport as _vp
-from .encode import encode_jpeg, encode_png  # noqa: F401 (viewer.encode_jpeg / encode_png stay importable)
+from .encode import encode_jpeg, encode_png, shown  # noqa: F401 (viewer.encode_jpeg / encode_png stay importable)
 from .scene import Camera
 
 CONTROL_TYPES = ("float", "int", "choice", "toggle", "color")
@@ -461,7 +461,7 @@ class Figure:
             self.view = self._make_viewport()
         elif self.route == "image":
             h, w = self.frame.shape[:2]
-            self.view = W.Image(value=encode_png(_vp.opaque_rgb(self.frame)), format="png",
+            self.view = W.Image(value=encode_png(self.frame), format="png",
                                 layout=W.Layout(width=f"{w}px", height=f"{h}px"))
             if self.camera is not None:
                 self._attach_mouse()
@@ -716,8 +716,7 @@ class Figure:
 
     def _publish(self, frame, lossy: bool):
         """Send a frame to the viewport: JPEG while a control moves, lossless PNG at rest; opaque RGB either way."""
-        rgb = _vp.opaque_rgb(frame)
-        data = encode_jpeg(rgb, self.quality) if lossy else encode_png(rgb)
+        data = encode_jpeg(frame, self.quality) if lossy else encode_png(frame)
         fmt = "jpeg" if lossy else "png"
         if self.route == "viewport":
             with self.view.hold_sync():
@@ -772,7 +771,7 @@ class Figure:
             widget = self.controls[self.main]
             widget.step = _vp.grid_step(self.specs[self.main], widget.step)
             self._grid = _vp.grid_for(self.specs[self.main], widget)
-        view = _vp.Viewport(width=w, height=h, frame=encode_png(_vp.opaque_rgb(self.frame)), frame_format="png",
+        view = _vp.Viewport(width=w, height=h, frame=encode_png(self.frame), frame_format="png",
                             frame_key=[0, self._main_index()], grid=self._grid or {},
                             main=self.controls[self.main] if self._grid else None, orbit=self.camera is not None)
         view.on_msg(self._on_view_msg)
@@ -837,10 +836,9 @@ class Figure:
                 frame = self.render_direct(**{self.main: _vp.value_at(grid, spec, i)})
             except Exception:  # a refused combination: that step stays a round trip
                 continue
-            rgb = _vp.opaque_rgb(frame)
             if quality is None:    # fit the whole range in the browser's budget
-                quality = _vp.cache_quality(len(encode_jpeg(rgb, self.quality)) * len(order), self.quality)
-            data = encode_jpeg(rgb, quality)
+                quality = _vp.cache_quality(len(encode_jpeg(frame, self.quality)) * len(order), self.quality)
+            data = encode_jpeg(frame, quality)
             if self._sent_bytes + sum(len(d) for _, d in batch) + len(data) > _vp.CACHE_BUDGET:
                 break
             batch.append((i, data))
@@ -909,7 +907,7 @@ class Figure:
         if self.closed:
             return {"text/plain": f"<glfx figure, closed: {', '.join(self.specs) or 'no controls'}>"}
         data = dict(self.widget._repr_mimebundle_(**kwargs) or {})
-        data["image/png"] = encode_png(_vp.opaque_rgb(self.frame))
+        data["image/png"] = encode_png(self.frame)
         if os.environ.get("GLFX_FLIPBOOK"):
             # Slide decks (make slides): a precomputed sweep of the main control, pure HTML + JS, no kernel.
             data["text/html"] = flipbook.html(self)
@@ -935,7 +933,7 @@ def _make_rfb(fig: Figure):
 
     class _FigureRFB(RemoteFrameBuffer):
         def get_frame(self):
-            return fig.frame[..., :3]
+            return shown(fig.frame)
 
         def handle_event(self, event):
             kind = event.get("event_type")

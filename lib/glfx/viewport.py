@@ -15,7 +15,6 @@ import math
 from pathlib import Path
 
 import anywidget
-import numpy as np
 import traitlets as t
 from ipywidgets import Widget, widget_serialization
 
@@ -110,11 +109,6 @@ def fill_order(grid: dict, current: int) -> list:
     indexes = [i for i in range(grid["count"]) if i % every == 0 or i == grid["count"] - 1]
     anchor = current if current >= 0 else 0
     return sorted(indexes, key=lambda i: (abs(i - anchor), i))
-
-
-def opaque_rgb(frame: np.ndarray) -> np.ndarray:
-    """The framebuffer's RGB, which is what a student sees (the page never shows through destination alpha)."""
-    return np.ascontiguousarray(np.asarray(frame)[..., :3])
 
 
 def cache_quality(estimate: int, quality: int) -> int:
