@@ -18,11 +18,11 @@ from common import stats, table, time_frames
 SIZE = (512, 512)
 
 
-def _world():
+def _world(samples: int = 0):
     from glfx import scene
 
     demo = scene.demo_scene()
-    renderer = scene.Renderer(SIZE)
+    renderer = scene.Renderer(SIZE, samples=samples)
 
     def render(light_azimuth=30.0, camera=None):
         a = np.radians(light_azimuth)
@@ -32,10 +32,10 @@ def _world():
     return demo, renderer, render
 
 
-def frame_split():
+def frame_split(samples: int = 0):
     from glfx import gpu, scene, viewer
 
-    demo, renderer, _ = _world()
+    demo, renderer, _ = _world(samples)
     light = [scene.Light.directional((-0.5, -1.5, -0.8))]
     ctx = gpu.context()
     state = {"frame": None}
@@ -64,9 +64,24 @@ def frame_split():
         med, p95 = stats(time_frames(fn, 200))
         rows.append((name, med, p95, "10.0 (whole)" if name.startswith("render +") else ""))
     tris = sum(o.mesh.triangle_count for o in demo.everything)
-    table(f"core: lit demo scene, {tris} triangles, {SIZE[0]}x{SIZE[1]}, {gpu.info()['renderer']}", rows,
+    aa = f", {samples}x multisampled (resolved on readback)" if samples else ", single-sample"
+    table(f"core: lit demo scene, {tris} triangles, {SIZE[0]}x{SIZE[1]}{aa}, {gpu.info()['renderer']}", rows,
           ("stage", "median ms", "p95 ms", "target ms"))
     return rows[-1][1]
+
+
+def antialiasing():
+    """What the chapter figures' 4x multisampling costs a frame of the demo scene (render + resolve + readback +
+    JPEG), against the single-sample frame the pixel-exact paths keep."""
+    from glfx.figures import DISPLAY_SAMPLES
+
+    single = frame_split(0)
+    multi = frame_split(DISPLAY_SAMPLES)
+    table("antialiasing: the cost of a displayed frame", [
+        ("single-sample (pixel-exact paths)", single, "10.0"),
+        (f"{DISPLAY_SAMPLES}x multisampled (chapter figures)", multi, "10.0"),
+        ("cost of antialiasing", multi - single, ""),
+    ], ("frame", "median ms", "target ms"))
 
 
 def _viewer_update_ms(n=200):
@@ -159,7 +174,7 @@ def memory():
 
 
 def main():
-    frame_split()
+    antialiasing()
     baseline()
     memory()
 

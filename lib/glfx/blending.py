@@ -678,6 +678,7 @@ class GlassFigure(RendererFigure):
     """Translucent panes among opaque objects: draw order, depth writes and sorting as switches, with an error map."""
 
     title = "Translucent objects: order, depth writes, sorting"
+    samples = 0   # measured against the per-pixel reference, and fed single-sample cached opaque frames
     main = "alpha"
 
     def __init__(self, size=(512, 512)):

@@ -8,22 +8,27 @@ from __future__ import annotations
 
 from .scene import Camera, Renderer
 
+DISPLAY_SAMPLES = 4    # samples per pixel of the pictures students look at (4x multisampling, resolved on read)
+
 
 class RendererFigure:
     """A chapter figure drawing with one Renderer: made here (then close() releases it) or borrowed (then not).
 
     A figure with a scene names the function that makes it (``make_scene``) or is given one (``scene=``); its
-    camera is the scene's unless the class sets its own.
+    camera is the scene's unless the class sets its own. The renderer it makes is antialiased (``samples``
+    multisampling); a figure whose own frames are measured pixel by pixel (counts, references, stencil pictures)
+    sets ``samples = 0``. A borrowed renderer is used as it is.
     """
 
     title: str | None = None
     main: str | None = None
     camera: Camera | None = None
     make_scene = None
+    samples: int = DISPLAY_SAMPLES
 
     def __init__(self, size=(512, 512), renderer: Renderer | None = None, scene=None):
         self._owns_renderer = renderer is None
-        self.renderer = renderer or Renderer(size)
+        self.renderer = renderer or Renderer(size, samples=self.samples)
         if scene is not None or self.make_scene is not None:
             self.scene = scene if scene is not None else type(self).make_scene()
             if self.camera is None:

@@ -4,11 +4,12 @@ from __future__ import annotations
 import numpy as np
 
 from . import scene, viewer
-from .figures import RendererFigure
+from .figures import DISPLAY_SAMPLES, RendererFigure
 
 
 class IntroFigure(RendererFigure):
-    """The demo scene, orbited with the mouse; two sliders turn the light around it and raise it."""
+    """The demo scene, orbited with the mouse; two sliders turn the light around it and raise it; a toggle shows
+    it antialiased (4x multisampling, the default of every chapter figure) or single-sample (jagged edges)."""
 
     title = "The demo scene (drag to orbit)"
     main = "light_azimuth"
@@ -21,10 +22,13 @@ class IntroFigure(RendererFigure):
     def controls(self) -> list:
         """The light's azimuth (degrees) and height (how steeply its rays come down)."""
         return [viewer.slider("light_azimuth", 0.0, 360.0, 30.0, step=1.0),
-                viewer.slider("light_height", 0.2, 3.0, 1.5)]
+                viewer.slider("light_height", 0.2, 3.0, 1.5),
+                viewer.toggle("antialiased", True, label="antialiased (4x multisampling)")]
 
-    def render(self, light_azimuth=30.0, light_height=1.5, camera=None) -> np.ndarray:
-        """One frame: the whole scene under a directional light coming from that azimuth and height."""
+    def render(self, light_azimuth=30.0, light_height=1.5, antialiased=True, camera=None) -> np.ndarray:
+        """One frame: the whole scene under a directional light coming from that azimuth and height, drawn into a
+        multisampled framebuffer (resolved when read back) or a single-sample one."""
+        self.renderer.target.set_samples(DISPLAY_SAMPLES if antialiased else 0)
         a = np.radians(light_azimuth)
         light = scene.Light.directional((-np.sin(a), -light_height, -np.cos(a)))
         return self.renderer.render(self.scene.everything, camera or self.camera, [light])

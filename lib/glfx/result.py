@@ -335,6 +335,7 @@ class ResultFigure(RendererFigure):
     """The final scene's figure: the light dragged by two sliders, one toggle per trick; caption() lists the
     passes as drawn and the artefacts counted in pixels (the last Frame is kept as ``last``)."""
 
+    samples = 0   # the artefact counts read the stencil and alpha of each pixel: single-sample
     title = "06 · the final scene: every trick switchable"
     main = "light_azimuth"
 

@@ -320,11 +320,11 @@ class Renderer(gpu.Closable):
     object the renderer made; a renderer that is garbage-collected has them released at the next frame.
     """
 
-    def __init__(self, size=(512, 512), *, alpha: bool = True):
+    def __init__(self, size=(512, 512), *, alpha: bool = True, samples: int = 0):
         self.ctx = gpu.context()
         gc.collect()      # renderers a re-run cell dropped (often in reference cycles) go before this one is made
         gpu.collect()
-        self.target = target.Target(size, alpha=alpha)
+        self.target = target.Target(size, alpha=alpha, samples=samples)
         self.program = shared_program(self.ctx, _shader("scene.vert.glsl"), _shader("scene.frag.glsl"))
         self._uniform_maps: dict[int, tuple] = {}
         self._u = self._uniforms(self.program)

@@ -104,6 +104,7 @@ STEPS = (
 class _StencilFigure(RendererFigure):
     """What chapter 05's figures share: the chapter's scene on a dark background."""
 
+    samples = 0   # they show and count stencil values, one per pixel
     BACKGROUND = (0.10, 0.10, 0.13, 1.0)
     make_scene = staticmethod(chapter_scene)
 

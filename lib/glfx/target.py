@@ -1,4 +1,10 @@
-"""An offscreen framebuffer: RGBA8 (or RGB8) colour, 24-bit depth, 8-bit stencil, read back top-down."""
+"""An offscreen framebuffer: RGBA8 (or RGB8) colour, 24-bit depth, 8-bit stencil, read back top-down.
+
+With ``samples=4`` the framebuffer is multisampled (antialiased edges, for the pictures students look at): it is
+drawn into as usual, and every read-back first resolves it (glBlitFramebuffer into a single-sample framebuffer of
+the same size: colour averaged over the samples; depth and stencil one sample each). Pixel-exact work (numpy
+references, stencil and artefact pixel counts, exercise checks) uses the default single-sample framebuffer.
+"""
 from __future__ import annotations
 
 import numpy as np
@@ -16,15 +22,26 @@ def _check_size(size) -> tuple[int, int]:
     return w, h
 
 
+SAMPLES = (0, 2, 4)     # 0: single-sample; 2 or 4 samples per pixel (llvmpipe's GL_MAX_SAMPLES is 4)
+
+
+def _check_samples(samples) -> int:
+    if samples not in SAMPLES or isinstance(samples, bool):
+        raise ValueError(f"samples must be one of {SAMPLES} (0 = single-sample), got {samples!r}")
+    return int(samples)
+
+
 class Target(gpu.Closable):
     """An offscreen framebuffer with colour, depth and stencil; reused across frames, resizable; close() frees it."""
 
-    def __init__(self, size=(512, 512), *, alpha: bool = True):
+    def __init__(self, size=(512, 512), *, alpha: bool = True, samples: int = 0):
         self.ctx = gpu.context()
         self.alpha = bool(alpha)
+        self.samples = _check_samples(samples)
         self._fbo_id = None
         self._ds_id = None
         self._color = None
+        self._resolve = None      # (colour renderbuffer, depth-stencil id, framebuffer id) of a multisampled target
         self.fbo = None
         self.resize(size)
 
@@ -37,23 +54,42 @@ class Target(gpu.Closable):
             return
         self.release()
         gpu.collect()
-        gl = rawgl.GL()
-        w, h = size
-        self._color = self.ctx.renderbuffer(size, components=4 if self.alpha else 3)
-        self._ds_id = int(gl.glGenRenderbuffers(1))
-        gl.glBindRenderbuffer(gl.GL_RENDERBUFFER, self._ds_id)
-        gl.glRenderbufferStorage(gl.GL_RENDERBUFFER, gl.GL_DEPTH24_STENCIL8, w, h)
-        self._fbo_id = int(gl.glGenFramebuffers(1))
-        gl.glBindFramebuffer(gl.GL_FRAMEBUFFER, self._fbo_id)
-        gl.glFramebufferRenderbuffer(gl.GL_FRAMEBUFFER, gl.GL_COLOR_ATTACHMENT0, gl.GL_RENDERBUFFER, self._color.glo)
-        gl.glFramebufferRenderbuffer(gl.GL_FRAMEBUFFER, gl.GL_DEPTH_STENCIL_ATTACHMENT, gl.GL_RENDERBUFFER, self._ds_id)
-        status = gl.glCheckFramebufferStatus(gl.GL_FRAMEBUFFER)
-        if status != gl.GL_FRAMEBUFFER_COMPLETE:
-            raise RuntimeError(f"offscreen framebuffer incomplete (status 0x{int(status):04x})")
+        self._color, self._ds_id, self._fbo_id = self._framebuffer(size, self.samples)
+        if self.samples:
+            self._resolve = self._framebuffer(size, 0)
         self.fbo = self.ctx.detect_framebuffer(self._fbo_id)
         self.size = size
-        self._rgba = np.empty((h, w, 4), np.uint8)
+        self._rgba = np.empty((size[1], size[0], 4), np.uint8)
         self.use()
+
+    def _framebuffer(self, size, samples) -> tuple:
+        """A framebuffer with a colour and a depth-stencil renderbuffer: (colour, depth-stencil id, framebuffer id)."""
+        gl = rawgl.GL()
+        w, h = size
+        color = self.ctx.renderbuffer(size, components=4 if self.alpha else 3, samples=samples)
+        ds_id = int(gl.glGenRenderbuffers(1))
+        gl.glBindRenderbuffer(gl.GL_RENDERBUFFER, ds_id)
+        if samples:
+            gl.glRenderbufferStorageMultisample(gl.GL_RENDERBUFFER, samples, gl.GL_DEPTH24_STENCIL8, w, h)
+        else:
+            gl.glRenderbufferStorage(gl.GL_RENDERBUFFER, gl.GL_DEPTH24_STENCIL8, w, h)
+        fbo_id = int(gl.glGenFramebuffers(1))
+        gl.glBindFramebuffer(gl.GL_FRAMEBUFFER, fbo_id)
+        gl.glFramebufferRenderbuffer(gl.GL_FRAMEBUFFER, gl.GL_COLOR_ATTACHMENT0, gl.GL_RENDERBUFFER, color.glo)
+        gl.glFramebufferRenderbuffer(gl.GL_FRAMEBUFFER, gl.GL_DEPTH_STENCIL_ATTACHMENT, gl.GL_RENDERBUFFER, ds_id)
+        status = gl.glCheckFramebufferStatus(gl.GL_FRAMEBUFFER)
+        if status != gl.GL_FRAMEBUFFER_COMPLETE:
+            raise RuntimeError(f"offscreen framebuffer incomplete (status 0x{int(status):04x}, {samples} samples)")
+        return color, ds_id, fbo_id
+
+    def set_samples(self, samples: int) -> None:
+        """Switch between single-sample (0) and multisampled (2, 4) storage; reallocates only on a change."""
+        samples = _check_samples(samples)
+        self._check_open()
+        if samples != self.samples:
+            size, self.samples = self.size, samples
+            self.release()
+            self.resize(size)
 
     def release(self) -> None:
         """Free the GL objects (the Target can be resized again afterwards)."""
@@ -64,7 +100,12 @@ class Target(gpu.Closable):
         self.fbo.release()                  # the detected wrapper deletes the framebuffer (glDeleteFramebuffers)
         gl.glDeleteRenderbuffers(1, [self._ds_id])
         self._color.release()
-        self.fbo = self._color = self._ds_id = self._fbo_id = None
+        if self._resolve is not None:
+            color, ds_id, fbo_id = self._resolve
+            gl.glDeleteFramebuffers(1, [fbo_id])
+            gl.glDeleteRenderbuffers(1, [ds_id])
+            color.release()
+        self.fbo = self._color = self._ds_id = self._fbo_id = self._resolve = None
 
     def _release_all(self) -> None:  # close(): the framebuffer and its renderbuffers, for good
         self.release()
@@ -75,6 +116,9 @@ class Target(gpu.Closable):
         if getattr(self, "_ds_id", None) is not None and gpu is not None:   # (gpu is None at interpreter exit)
             gpu.defer_delete("renderbuffers", self._ds_id)
             gpu.defer_delete("framebuffers", self._fbo_id)
+            if getattr(self, "_resolve", None) is not None:
+                gpu.defer_delete("renderbuffers", self._resolve[1])
+                gpu.defer_delete("framebuffers", self._resolve[2])
 
     # -- drawing --------------------------------------------------------------------
     def use(self) -> None:
@@ -103,10 +147,30 @@ class Target(gpu.Closable):
         gl.glStencilMask(old_mask)
 
     # -- readback -------------------------------------------------------------------
+    def _resolved(self, bits) -> int:
+        """The framebuffer to read from: this one, or (multisampled) its samples resolved into the single-sample one."""
+        if not self.samples:
+            return self._fbo_id
+        gl = rawgl.GL()
+        w, h = self.size
+        gl.glBindFramebuffer(gl.GL_READ_FRAMEBUFFER, self._fbo_id)
+        gl.glBindFramebuffer(gl.GL_DRAW_FRAMEBUFFER, self._resolve[2])
+        gl.glBlitFramebuffer(0, 0, w, h, 0, 0, w, h, bits, gl.GL_NEAREST)
+        return self._resolve[2]
+
     def read(self) -> np.ndarray:
         """The colour buffer as a top-down uint8 array of shape (H, W, 4) (alpha 255 on an RGB target)."""
         self._check_open()
-        self.fbo.read_into(self._rgba, components=4, alignment=1)
+        if self.samples:
+            gl = rawgl.GL()
+            fbo_id = self._resolved(gl.GL_COLOR_BUFFER_BIT)
+            gl.glBindFramebuffer(gl.GL_READ_FRAMEBUFFER, fbo_id)
+            gl.glPixelStorei(gl.GL_PACK_ALIGNMENT, 1)
+            w, h = self.size
+            gl.glReadPixels(0, 0, w, h, gl.GL_RGBA, gl.GL_UNSIGNED_BYTE, self._rgba)
+            self.use()
+        else:
+            self.fbo.read_into(self._rgba, components=4, alignment=1)
         return self._rgba[::-1].copy()
 
     def read_depth(self) -> np.ndarray:
@@ -123,6 +187,9 @@ class Target(gpu.Closable):
         gl = rawgl.GL()
         self.use()
         w, h = self.size
+        gl.glBindFramebuffer(gl.GL_READ_FRAMEBUFFER,
+                             self._resolved(gl.GL_DEPTH_BUFFER_BIT | gl.GL_STENCIL_BUFFER_BIT))
         gl.glPixelStorei(gl.GL_PACK_ALIGNMENT, 1)
         data = gl.glReadPixels(0, 0, w, h, fmt, gl_type)
+        self.use()
         return np.frombuffer(data, dtype).reshape(h, w)[::-1].copy()

@@ -1,0 +1,84 @@
+"""Antialiased pictures (issue 14.5): chapter figures draw into a multisampled framebuffer resolved on read-back;
+the pixel-exact paths (numpy references, stencil and artefact counts, exercise checks) stay single-sample."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from glfx import figures, intro, meshes, scene, target, stencil
+from glfx import transforms as T
+
+SIZE = (96, 96)
+CAMERA = scene.Camera(eye=(0.0, 0.0, 3.0), target=(0.0, 0.0, 0.0), fovy=45.0)
+WHITE_FLAT = scene.RenderState(lighting=False, color_override=(1.0, 1.0, 1.0, 1.0))
+# a resolved 4-sample pixel is the mean of 4 samples of 0 or 255: k * 255 / 4, rounded either way
+FOUR_SAMPLE_LEVELS = np.array([0, 63.75, 127.5, 191.25, 255])
+
+
+def tilted_square(samples: int):
+    """A white square turned 17 degrees on black (no lighting): every edge crosses pixels at all offsets."""
+    obj = scene.Object(meshes.quad(1.4, 1.4), T.rotate(17.0, (0, 0, 1)))
+    with scene.Renderer(SIZE, samples=samples) as r:
+        frame = r.render([obj], CAMERA, (), background=(0, 0, 0, 1), state=WHITE_FLAT)
+        st = r.target.read_stencil()
+    return frame, st
+
+
+def test_an_antialiased_edge_has_intermediate_values_where_single_sample_has_two_colours():
+    single, _ = tilted_square(0)
+    multi, _ = tilted_square(4)
+    assert set(np.unique(single[..., :3])) == {0, 255}, "single-sample: each pixel is in or out"
+    grey = multi[..., 0]
+    between = (grey > 0) & (grey < 255)
+    inside, outside = single[..., 0] == 255, single[..., 0] == 0
+    edge = inside & ~np.roll(inside, 1, 0) | inside & ~np.roll(inside, 1, 1) | outside & ~np.roll(outside, 1, 0)
+    assert between.sum() >= 0.5 * edge.sum() > 40, (between.sum(), edge.sum())
+    off = np.abs(grey[between][:, None] - FOUR_SAMPLE_LEVELS[None, :]).min(axis=1)
+    assert off.max() <= 1.0, "every edge value is a mean of 4 samples (k/4 of white, within rounding)"
+    far_in = inside & np.roll(inside, 2, 0) & np.roll(inside, -2, 0) & np.roll(inside, 2, 1) & np.roll(inside, -2, 1)
+    assert np.all(grey[far_in] == 255) and multi[..., :3].max(axis=-1)[outside].max() < 255
+
+
+def test_the_depth_and_stencil_of_a_multisampled_target_read_back_resolved():
+    obj = scene.Object(meshes.quad(1.4, 1.4), T.rotate(17.0, (0, 0, 1)))
+    with scene.Renderer(SIZE, samples=4) as r:
+        r.clear((0, 0, 0, 1))
+        with stencil.state("ALWAYS", 1, zpass="REPLACE"):
+            r.draw([obj], CAMERA, (), state=WHITE_FLAT)
+        st, depth, frame = r.target.read_stencil(), r.target.read_depth(), r.read()
+    assert set(np.unique(st)) == {0, 1} and set(np.unique(depth < 1)) == {False, True}
+    assert np.array_equal(st == 1, depth < 1), "one sample per pixel for depth and stencil"
+    covered = (frame[..., 0] == 255)
+    assert np.all(st[covered] == 1), "fully covered pixels carry the stencil value"
+
+
+def test_pixel_exact_paths_stay_single_sample():
+    with scene.Renderer(SIZE) as r:
+        assert r.target.samples == 0, "a Renderer is single-sample unless asked"
+    assert figures.RendererFigure.samples == figures.DISPLAY_SAMPLES == 4
+    from glfx import blending, result
+    from glfx.stencil import _StencilFigure
+
+    for cls in (blending.GlassFigure, result.ResultFigure, _StencilFigure):
+        assert cls.samples == 0, f"{cls.__name__} measures its own frames pixel by pixel"
+    with pytest.raises(ValueError, match=r"samples must be one of \(0, 2, 4\)"):
+        target.Target(SIZE, samples=3)
+
+
+def test_chapter_00_toggles_antialiasing():
+    fig = intro.IntroFigure(size=(160, 160))
+    try:
+        assert any(c["name"] == "antialiased" and c["value"] is True for c in fig.controls())
+        smooth = fig.render()
+        assert fig.renderer.target.samples == 4
+        jagged = fig.render(antialiased=False)
+        assert fig.renderer.target.samples == 0
+        with scene.Renderer((160, 160)) as plain:
+            fig_plain = intro.IntroFigure.__new__(intro.IntroFigure)
+            fig_plain.scene, fig_plain.camera, fig_plain.renderer = fig.scene, fig.camera, plain
+            assert np.array_equal(jagged, fig_plain.render(antialiased=False)), "off = plain single-sample"
+        changed = np.abs(smooth.astype(int) - jagged).max(axis=-1) > 2
+        assert 50 < changed.sum() < 0.2 * changed.size, "the toggle changes the edges, not the whole picture"
+        assert np.array_equal(fig.render(antialiased=True), smooth), "and back"
+    finally:
+        fig.close()
