@@ -32,10 +32,11 @@ def _world(samples: int = 0):
     return demo, renderer, render
 
 
-def frame_split(samples: int = 0):
+def frame_split(samples: int = 0, draft: bool = False):
     from glfx import gpu, scene, viewer
 
     demo, renderer, _ = _world(samples)
+    renderer.target.set_draft(draft)
     light = [scene.Light.directional((-0.5, -1.5, -0.8))]
     ctx = gpu.context()
     state = {"frame": None}
@@ -64,7 +65,8 @@ def frame_split(samples: int = 0):
         med, p95 = stats(time_frames(fn, 200))
         rows.append((name, med, p95, "10.0 (whole)" if name.startswith("render +") else ""))
     tris = sum(o.mesh.triangle_count for o in demo.everything)
-    aa = f", {samples}x multisampled (resolved on readback)" if samples else ", single-sample"
+    aa = (f", {samples}x multisampled (resolved on readback)" if samples and not draft else
+          f", {samples}x multisampled target drafting single-sample (a dragged frame)" if samples else ", single-sample")
     table(f"core: lit demo scene, {tris} triangles, {SIZE[0]}x{SIZE[1]}{aa}, {gpu.info()['renderer']}", rows,
           ("stage", "median ms", "p95 ms", "target ms"))
     return rows[-1][1]
@@ -72,15 +74,18 @@ def frame_split(samples: int = 0):
 
 def antialiasing():
     """What the chapter figures' 4x multisampling costs a frame of the demo scene (render + resolve + readback +
-    JPEG), against the single-sample frame the pixel-exact paths keep."""
+    JPEG), against the single-sample frame the pixel-exact paths keep, and the drafted frame a figure draws while
+    a control is dragged (single-sample into the same target; the frame at rest is drawn again antialiased)."""
     from glfx.figures import DISPLAY_SAMPLES
 
     single = frame_split(0)
     multi = frame_split(DISPLAY_SAMPLES)
+    drafted = frame_split(DISPLAY_SAMPLES, draft=True)
     table("antialiasing: the cost of a displayed frame", [
         ("single-sample (pixel-exact paths)", single, "10.0"),
-        (f"{DISPLAY_SAMPLES}x multisampled (chapter figures)", multi, "10.0"),
-        ("cost of antialiasing", multi - single, ""),
+        (f"{DISPLAY_SAMPLES}x multisampled: the frame at rest (PNG, once)", multi, "-"),
+        (f"{DISPLAY_SAMPLES}x multisampled target, drafted: a dragged frame (JPEG)", drafted, "10.0"),
+        ("cost of antialiasing, once per rest", multi - single, ""),
     ], ("frame", "median ms", "target ms"))
 
 

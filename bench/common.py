@@ -41,9 +41,15 @@ def frame_row(name: str, ms: np.ndarray, target_ms: float) -> tuple:
     return (name, med, p95, target_ms, "yes" if med <= target_ms else "NO")
 
 
-def figure(obj):
+def figure(obj, *, dragged: bool = True):
     """A chapter's figure object shown as a notebook shows it, ``viewer.Figure(obj)``: benchmarks time
-    ``fig.render_direct(**values)``, the figure's own render call (its camera included) without the widgets."""
+    ``fig.render_direct(**values)``, the figure's own render call (its camera included) without the widgets.
+
+    dragged=True times the frames a drag shows: an antialiased figure drafts them single-sample (set_draft), as
+    the viewer asks while a control moves; its antialiased frame at rest is timed in bench_core (antialiasing)."""
     from glfx import viewer
 
-    return viewer.Figure(obj)
+    fig = viewer.Figure(obj)
+    if dragged and hasattr(obj, "set_draft"):
+        obj.set_draft(True)
+    return fig

@@ -82,3 +82,42 @@ def test_chapter_00_toggles_antialiasing():
         assert np.array_equal(fig.render(antialiased=True), smooth), "and back"
     finally:
         fig.close()
+
+
+def test_a_dragged_frame_is_drafted_single_sample_and_the_frame_at_rest_is_antialiased():
+    import asyncio
+
+    from glfx import viewer
+
+    async def drag_then_rest():
+        fig = viewer.Figure(intro.IntroFigure(size=(128, 128)), cache=False)
+        fig.controls["light_height"].value = 2.0          # a slider moving: the quick JPEG frame
+        dragged, fmt = fig.frame.copy(), fig.view.frame_format
+        await asyncio.sleep(fig.settle + 0.4)
+        return fig, dragged, fmt, fig.frame.copy(), fig.view.frame_format
+
+    fig, dragged, fmt, rest, rest_fmt = asyncio.run(drag_then_rest())
+    ref = intro.IntroFigure(size=(128, 128))
+    try:
+        assert fmt == "jpeg" and rest_fmt == "png"
+        assert np.array_equal(dragged, ref.render(light_height=2.0, antialiased=False)), "drafted: single-sample"
+        assert np.array_equal(rest, ref.render(light_height=2.0, antialiased=True)), "at rest: antialiased"
+        assert fig.source.renderer.target.draft is False
+    finally:
+        fig.close()
+        ref.close()
+
+
+def test_a_drafted_multisampled_target_reads_exactly_like_a_single_sample_one():
+    obj = scene.Object(meshes.quad(1.4, 1.4), T.rotate(17.0, (0, 0, 1)))
+    single, st_single = tilted_square(0)
+    with scene.Renderer(SIZE, samples=4) as r:
+        r.target.set_draft(True)
+        r.clear((0, 0, 0, 1))
+        with stencil.state("ALWAYS", 1, zpass="REPLACE"):
+            r.draw([obj], CAMERA, (), state=WHITE_FLAT)
+        drafted, st = r.read(), r.target.read_stencil()
+        r.target.set_draft(False)
+        smooth = r.render([obj], CAMERA, (), background=(0, 0, 0, 1), state=WHITE_FLAT)
+    assert np.array_equal(drafted, single) and np.array_equal(st, (single[..., 0] == 255).astype(np.uint8))
+    assert len(np.unique(smooth[..., 0])) > 2

@@ -34,6 +34,11 @@ class RendererFigure:
             if self.camera is None:
                 self.camera = self.scene.camera
 
+    def set_draft(self, on: bool) -> None:
+        """Draw single-sample while on: the viewer's quick frames while a control is dragged (the frame at rest is
+        drawn again antialiased). Keeps a multisampled figure's drag frames at the single-sample cost."""
+        self.renderer.target.set_draft(on)
+
     def close(self) -> None:
         """Release the renderer, if this figure made it."""
         if self._owns_renderer:

@@ -42,6 +42,8 @@ class Target(gpu.Closable):
         self._ds_id = None
         self._color = None
         self._resolve = None      # (colour renderbuffer, depth-stencil id, framebuffer id) of a multisampled target
+        self._frames = ()         # the moderngl wrappers: (multisampled, resolve) or (single-sample,)
+        self.draft = False        # a multisampled target drawing single-sample for now (set_draft)
         self.fbo = None
         self.resize(size)
 
@@ -55,9 +57,11 @@ class Target(gpu.Closable):
         self.release()
         gpu.collect()
         self._color, self._ds_id, self._fbo_id = self._framebuffer(size, self.samples)
+        self._frames = (self.ctx.detect_framebuffer(self._fbo_id),)
         if self.samples:
             self._resolve = self._framebuffer(size, 0)
-        self.fbo = self.ctx.detect_framebuffer(self._fbo_id)
+            self._frames += (self.ctx.detect_framebuffer(self._resolve[2]),)
+        self.fbo = self._frames[-1] if self.draft else self._frames[0]
         self.size = size
         self._rgba = np.empty((size[1], size[0], 4), np.uint8)
         self.use()
@@ -82,12 +86,21 @@ class Target(gpu.Closable):
             raise RuntimeError(f"offscreen framebuffer incomplete (status 0x{int(status):04x}, {samples} samples)")
         return color, ds_id, fbo_id
 
+    def set_draft(self, on: bool) -> None:
+        """A multisampled target draws single-sample while on (straight into its resolve framebuffer, read back as
+        it is): the quick frames of a control being dragged; the still frame is drawn antialiased again. No effect
+        on a single-sample target. The framebuffer bound changes: call before a frame, not between its passes."""
+        self._check_open()
+        self.draft = bool(on) and self.samples > 0
+        self.fbo = self._frames[-1] if self.draft else self._frames[0]
+
     def set_samples(self, samples: int) -> None:
         """Switch between single-sample (0) and multisampled (2, 4) storage; reallocates only on a change."""
         samples = _check_samples(samples)
         self._check_open()
         if samples != self.samples:
             size, self.samples = self.size, samples
+            self.draft = self.draft and samples > 0
             self.release()
             self.resize(size)
 
@@ -97,15 +110,15 @@ class Target(gpu.Closable):
             return
         gl = rawgl.GL()
         self.ctx.screen.use() if self.ctx.screen is not None else None
-        self.fbo.release()                  # the detected wrapper deletes the framebuffer (glDeleteFramebuffers)
+        for fbo in self._frames:
+            fbo.release()                   # the detected wrapper deletes the framebuffer (glDeleteFramebuffers)
         gl.glDeleteRenderbuffers(1, [self._ds_id])
         self._color.release()
         if self._resolve is not None:
-            color, ds_id, fbo_id = self._resolve
-            gl.glDeleteFramebuffers(1, [fbo_id])
-            gl.glDeleteRenderbuffers(1, [ds_id])
-            color.release()
+            gl.glDeleteRenderbuffers(1, [self._resolve[1]])
+            self._resolve[0].release()
         self.fbo = self._color = self._ds_id = self._fbo_id = self._resolve = None
+        self._frames = ()
 
     def _release_all(self) -> None:  # close(): the framebuffer and its renderbuffers, for good
         self.release()
@@ -151,6 +164,8 @@ class Target(gpu.Closable):
         """The framebuffer to read from: this one, or (multisampled) its samples resolved into the single-sample one."""
         if not self.samples:
             return self._fbo_id
+        if self.draft:
+            return self._resolve[2]
         gl = rawgl.GL()
         w, h = self.size
         gl.glBindFramebuffer(gl.GL_READ_FRAMEBUFFER, self._fbo_id)
@@ -161,7 +176,7 @@ class Target(gpu.Closable):
     def read(self) -> np.ndarray:
         """The colour buffer as a top-down uint8 array of shape (H, W, 4) (alpha 255 on an RGB target)."""
         self._check_open()
-        if self.samples:
+        if self.samples and not self.draft:
             gl = rawgl.GL()
             fbo_id = self._resolved(gl.GL_COLOR_BUFFER_BIT)
             gl.glBindFramebuffer(gl.GL_READ_FRAMEBUFFER, fbo_id)

@@ -623,9 +623,17 @@ class Figure:
             kw["camera"] = self.camera
         return kw
 
-    def _render_now(self):
+    def _render_now(self, draft: bool = False):
+        """Render the current values; draft=True asks a figure with set_draft() for its quick single-sample frame."""
+        set_draft = getattr(self.source, "set_draft", None) if draft else None
         try:
-            frame = _check_frame(self.render_fn(**self._kwargs(self.values)))
+            if set_draft is not None:
+                set_draft(True)
+            try:
+                frame = _check_frame(self.render_fn(**self._kwargs(self.values)))
+            finally:
+                if set_draft is not None:
+                    set_draft(False)
         except Exception as exc:  # a bad value must not kill the kernel nor blank the figure
             message = str(exc) if isinstance(exc, ValueError) else f"{type(exc).__name__}: {exc}"
             self._roll_back()
@@ -700,15 +708,18 @@ class Figure:
             self._stale = True
             self._arm_settle()
             return
-        frame = self._render_now()
+        moving = lossy and self.route != "rfb" and _running_loop() is not None and self.settle > 0
+        frame = self._render_now(draft=moving)
         if frame is None:
             return
         self.frame, self._stale = frame, False
         if self.route == "rfb":
             self.view.request_draw()
             return
-        if lossy and _running_loop() is not None and self.settle > 0:
+        if moving:
             self._publish(frame, lossy=True)
+            # a drafted (single-sample) frame is drawn again, antialiased, when the controls rest
+            self._stale = hasattr(self.source, "set_draft")
             self._arm_settle()
         else:
             self._send_lossless()
