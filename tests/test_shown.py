@@ -100,3 +100,5 @@ def test_every_error_map_has_a_labelled_opaque_colour_scale():
     assert not np.array_equal(images.heat(err, 48, label="other words"), shown), "the label is drawn"
     inside = images.heat(err, 48, inside=True)
     assert inside.shape == bare.shape and np.array_equal(inside[:, -images.LEGEND_WIDTH:], bar)
+    left = inside[:, :-images.LEGEND_WIDTH]
+    assert left[60, 0, 0] == 0 and tuple(left[60, -1, :3]) == (255, 255, 255), "the whole map, 0 to past vmax"

@@ -176,8 +176,8 @@ def heat(values, vmax=64.0, *, cmap: str = "fire", legend: bool = True, label: s
     """Values in [0, vmax] as an opaque RGBA uint8 heat map; "fire" (black, red, yellow, white) or a matplotlib map.
 
     An error map is read against its scale: by default a labelled colour bar (0 to vmax, `label`) is added on the
-    right, LEGEND_WIDTH pixels wide; inside=True draws it over the map's right edge instead, so that the picture
-    keeps its size (a figure whose views share one viewport); legend=False gives the bare map. With a matplotlib
+    right, LEGEND_WIDTH pixels wide; inside=True keeps the picture's size instead (a figure whose views share
+    one viewport): the whole map scaled down beside the bar; legend=False gives the bare map. With a matplotlib
     map, NaN pixels are grey.
     """
     vmax = float(vmax)
@@ -198,10 +198,21 @@ def heat(values, vmax=64.0, *, cmap: str = "fire", legend: bool = True, label: s
         return img
     bar = _legend(img.shape[0], vmax, cmap, label)
     if inside and img.ndim == 3 and img.shape[1] >= 2 * LEGEND_WIDTH:
-        out = img.copy()
-        out[:, -LEGEND_WIDTH:] = bar
-        return out
+        return np.concatenate([_shrunk_to(img, img.shape[1] - LEGEND_WIDTH), bar], axis=1)
     return np.concatenate([img, bar], axis=1)
+
+
+def _shrunk_to(img, width: int) -> np.ndarray:
+    """The whole picture scaled down (nearest pixel, aspect kept) to `width` columns, centred on white rows."""
+    from PIL import Image
+
+    h, w = img.shape[:2]
+    rows = max(1, round(h * width / w))
+    small = np.asarray(Image.fromarray(np.ascontiguousarray(img)).resize((width, rows), Image.Resampling.NEAREST))
+    out = np.full((h, width, img.shape[2]), 255, np.uint8)
+    top = (h - rows) // 2
+    out[top:top + rows] = small
+    return out
 
 
 def font():
