@@ -91,15 +91,18 @@ def test_a_dragged_frame_is_drafted_single_sample_and_the_frame_at_rest_is_antia
 
     async def drag_then_rest():
         fig = viewer.Figure(intro.IntroFigure(size=(128, 128)), cache=False)
-        fig.controls["light_height"].value = 2.0          # a slider moving: the quick JPEG frame
+        fig.controls["light_height"].value = 1.9          # one change, set from code: drawn in full at once
+        first = fig.frame.copy()
+        fig.controls["light_height"].value = 2.0          # the next within the settle time: a drag, drafted
         dragged, fmt = fig.frame.copy(), fig.view.frame_format
         await asyncio.sleep(fig.settle + 0.4)
-        return fig, dragged, fmt, fig.frame.copy(), fig.view.frame_format
+        return fig, first, dragged, fmt, fig.frame.copy(), fig.view.frame_format
 
-    fig, dragged, fmt, rest, rest_fmt = asyncio.run(drag_then_rest())
+    fig, first, dragged, fmt, rest, rest_fmt = asyncio.run(drag_then_rest())
     ref = intro.IntroFigure(size=(128, 128))
     try:
         assert fmt == "jpeg" and rest_fmt == "png"
+        assert np.array_equal(first, ref.render(light_height=1.9, antialiased=True)), "a lone change: in full"
         assert np.array_equal(dragged, ref.render(light_height=2.0, antialiased=False)), "drafted: single-sample"
         assert np.array_equal(rest, ref.render(light_height=2.0, antialiased=True)), "at rest: antialiased"
         assert fig.source.renderer.target.draft is False

@@ -422,6 +422,7 @@ class Figure:
         self._reverting = False
         self._holding = False
         self._settle_handle = None
+        self._last_moved = -1e9          # when a control last moved (drafting, see _render_and_show)
         self._drag = None
         self._events = None
         # The course's JupyterLab settings send widget messages to the main shell (the GL thread). Where comms go over
@@ -709,7 +710,12 @@ class Figure:
             self._arm_settle()
             return
         moving = lossy and self.route != "rfb" and _running_loop() is not None and self.settle > 0
-        frame = self._render_now(draft=moving)
+        # a drag: changes closer together than the settle time; the first change of a burst (or one set from
+        # code) is drawn in full, so fig.frame is then what render_direct() gives
+        now = time.monotonic()
+        draft = moving and now - self._last_moved < self.settle
+        self._last_moved = now if moving else self._last_moved
+        frame = self._render_now(draft=draft)
         if frame is None:
             return
         self.frame, self._stale = frame, False
@@ -719,7 +725,7 @@ class Figure:
         if moving:
             self._publish(frame, lossy=True)
             # a drafted (single-sample) frame is drawn again, antialiased, when the controls rest
-            self._stale = hasattr(self.source, "set_draft")
+            self._stale = draft and hasattr(self.source, "set_draft")
             self._arm_settle()
         else:
             self._send_lossless()
