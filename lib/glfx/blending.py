@@ -711,6 +711,7 @@ class GlassFigure(RendererFigure):
     """Translucent panes among opaque objects: draw order, depth writes and sorting as switches, with an error map."""
 
     title = "Translucent objects: order, depth writes, sorting"
+    samples = 0   # measured against the per-pixel reference, and fed single-sample cached opaque frames
     main = "alpha"
 
     def __init__(self, size=(512, 512)):
@@ -812,7 +813,7 @@ class GlassFigure(RendererFigure):
         if view == "reference":
             return to_uint8(ref)
         img = self.frame(alpha, order, translucent_last, depth_write, additive, intersecting, camera, blending)
-        return images.heat(error_map(img, ref), 48.0)
+        return images.heat(error_map(img, ref), 48.0, inside=True)
 
     def wrong_pixels(self, threshold=8.0, **settings) -> int:
         """How many pixels are more than threshold/255 away from the sorted reference."""
