@@ -16,6 +16,7 @@ dependencies:
   - psutil=7.2.2
   - pyyaml=6.0.4
   - tornado=6.6.2
+  - babel=2.19.0
   - nbconvert=7.18.0
   - pip:
       - moderngl==5.13.0
@@ -32,4 +33,5 @@ dependencies:
       - playwright==1.66.0
       - jupyterhub==6.1.1
       - websocket-client==1.9.2
+      - jupyterlab-language-pack-fr-FR==4.5.post3
       - -e .

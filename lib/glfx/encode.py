@@ -11,6 +11,7 @@ import io
 import numpy as np
 import simplejpeg
 from PIL import Image
+from .i18n import _
 
 DEFAULT_BUDGET = 1_500_000
 QUALITIES = (80, 70, 60, 50, 40)
@@ -48,7 +49,7 @@ def _resize(frame: np.ndarray, side):
 def encode_frames(frames, budget: int = DEFAULT_BUDGET, quality: int | None = None) -> tuple:
     """JPEG-encode every frame, lowering quality then size until all of them fit the byte budget."""
     if not frames:
-        raise ValueError("a flipbook needs at least one frame")
+        raise ValueError(_("a flipbook needs at least one frame"))
     qualities = (quality,) if quality is not None else QUALITIES
     best = None
     for side in SIDES:

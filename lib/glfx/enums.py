@@ -1,5 +1,6 @@
 """GL enums as the slides spell them: "SRC_ALPHA", "GL_EQUAL", "exp2"; any case, with or without GL_."""
 from __future__ import annotations
+from .i18n import _
 
 BLEND_FACTORS = {
     "ZERO": 0x0000, "ONE": 0x0001,
@@ -47,7 +48,8 @@ def canonical(kind: str, name) -> str:
         key = key.replace("FUNC_", "", 1) if kind == "blend equation" else key
         if key in table:
             return key
-    raise ValueError(f"unknown {kind} {name!r}; valid names: {', '.join(table)}")
+    raise ValueError(_("unknown {kind} {name!r}; valid names: {value}").format(
+                         kind=kind, name=name, value=', '.join(table)))
 
 
 def value(kind: str, name) -> int:

@@ -22,6 +22,7 @@ import numpy as np
 
 from .encode import DEFAULT_BUDGET, data_uri, encode_frames
 from .viewport import ESM
+from .i18n import _
 
 DEFAULT_FRAMES = 24
 DEFAULT_QUALITY = 80
@@ -37,9 +38,9 @@ def _env_int(name, default, lo):
     try:
         v = int(raw)
     except ValueError:
-        raise ValueError(f"{name} must be an integer, got {raw!r}") from None
+        raise ValueError(_("{name} must be an integer, got {raw!r}").format(name=name, raw=raw)) from None
     if v < lo:
-        raise ValueError(f"{name} must be at least {lo}, got {v}")
+        raise ValueError(_("{name} must be at least {lo}, got {v}").format(name=name, lo=lo, v=v))
     return v
 
 
@@ -111,7 +112,7 @@ def html(fig, n: int | None = None, *, budget: int | None = None, quality: int |
     """A self-contained HTML flipbook of the figure: its main control swept, a slider flips the frames."""
     n = _env_int("GLFX_FLIPBOOK_FRAMES", DEFAULT_FRAMES, 2) if n is None else int(n)
     if n < 2:
-        raise ValueError(f"a flipbook needs at least 2 frames, got n={n}")
+        raise ValueError(_("a flipbook needs at least 2 frames, got n={n}").format(n=n))
     budget = _env_int("GLFX_FLIPBOOK_BUDGET", DEFAULT_BUDGET, 10_000) if budget is None else int(budget)
     values, frames = _render_all(fig, sweep_values(fig, n))
     blobs, q, (h, w) = encode_frames(frames, budget, quality)
@@ -120,15 +121,15 @@ def html(fig, n: int | None = None, *, budget: int | None = None, quality: int |
     uid = f"{CLASS}-{next(_ids)}"
     name = fig.main or ""
     spec = fig.specs.get(fig.main, {}) if fig.main else {}
-    label = spec.get("label") or name.replace("_", " ")
+    label = _(spec.get("label") or name.replace("_", " "))
     data = {"control": name, "values": [_jsonable(v) for v in values], "labels": [_label(v) for v in values],
             "frames": [data_uri(b) for b in blobs], "quality": q}
     payload = json.dumps(data, separators=(",", ":")).replace("</", "<\\/")
-    title = f'<div class="{CLASS}-title"><b>{_html.escape(fig.title)}</b></div>' if fig.title else ""
+    title = f'<div class="{CLASS}-title"><b>{_html.escape(_(fig.title))}</b></div>' if fig.title else ""
     others = ", ".join(f"{k} = {_label(v)}" for k, v in fig.values.items() if k != fig.main)
     caption = (f'<div class="{CLASS}-others" style="font-size:15px;line-height:1.3;color:#555">{_html.escape(others)}</div>'
                if others else "")
-    alt = _html.escape(fig.title or f"glfx figure, {label} swept")
+    alt = _html.escape(_(fig.title) if fig.title else _("glfx figure, {label} swept").format(label=label))
     slider = (f'<input type="range" min="0" max="{len(blobs) - 1}" step="1" value="{start}" '
               f'aria-label="{_html.escape(label)}" style="width:{min(w, 420)}px;vertical-align:middle">')
     return (

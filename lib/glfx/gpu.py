@@ -10,6 +10,7 @@ from __future__ import annotations
 import os
 import sys
 import threading
+from .i18n import N_, _
 
 BACKENDS = ("auto", "egl", "native")
 REQUIRE = 330
@@ -22,17 +23,17 @@ _malloc_trim = None   # glibc's malloc_trim, looked up on first use (False where
 _pending: list = []   # raw GL names of collected objects, deleted by collect() on the GL thread
 
 INSTALL_HINTS = {
-    "linux": (
+    "linux": N_(
         "Install Mesa's EGL and OpenGL drivers, which run OpenGL on the CPU when there is no GPU:\n"
         "  Debian/Ubuntu: sudo apt-get install libegl1 libegl-mesa0 libgl1 libgl1-mesa-dri libgbm1\n"
         "  Fedora:        sudo dnf install mesa-libEGL mesa-dri-drivers\n"
         "  conda:         conda install -c conda-forge mesa-libegl-cos7-x86_64 (or use the system packages)\n"
         "On a machine with an NVIDIA GPU, try GLFX_EGL_DEVICE=0, 1, ... to choose the EGL device."
     ),
-    "darwin": "macOS ships OpenGL; check that Python is not running under an unsupported emulator, "
-              "and reinstall moderngl/glcontext with `pip install --force-reinstall moderngl glcontext`.",
-    "win32": "Update the graphics driver, or install Mesa for Windows (opengl32.dll from the mesa-dist-win "
-             "project) next to python.exe to run OpenGL on the CPU.",
+    "darwin": N_("macOS ships OpenGL; check that Python is not running under an unsupported emulator, "
+                 "and reinstall moderngl/glcontext with `pip install --force-reinstall moderngl glcontext`."),
+    "win32": N_("Update the graphics driver, or install Mesa for Windows (opengl32.dll from the mesa-dist-win "
+                "project) next to python.exe to run OpenGL on the CPU."),
 }
 
 
@@ -43,7 +44,8 @@ class NoOpenGLError(RuntimeError):
 def _wanted_backend() -> str:
     name = os.environ.get("GLFX_BACKEND", "auto").strip().lower()
     if name not in BACKENDS:
-        raise ValueError(f"GLFX_BACKEND={name!r} is not a backend; valid names: {', '.join(BACKENDS)}")
+        raise ValueError(_("GLFX_BACKEND={name!r} is not a backend; valid names: {value}").format(
+                             name=name, value=', '.join(BACKENDS)))
     return name
 
 
@@ -62,8 +64,9 @@ def _egl_device():
     except ValueError:
         device = -1
     if device < 0:
-        raise ValueError(f"GLFX_EGL_DEVICE={raw!r} is not an EGL device index; valid values are whole numbers "
-                         "0, 1, 2, ... (0 is the first device), or leave it unset for the default device")
+        raise ValueError(_("GLFX_EGL_DEVICE={raw!r} is not an EGL device index; valid values are whole numbers 0, "
+                           "1, 2, ... (0 is the first device), or leave it unset for the default device").format(
+                             raw=raw))
     return device
 
 
@@ -73,9 +76,10 @@ def _check_pyopengl_platform(backend: str) -> None:
     valid = PYOPENGL_PLATFORMS[backend]
     if raw is not None and raw.strip().lower() not in valid:
         raise ValueError(
-            f"PYOPENGL_PLATFORM={raw!r} makes PyOpenGL use another OpenGL than glfx's {backend} context (stencil "
-            f"readback would be all zeros); valid values with GLFX_BACKEND={backend}: {', '.join(valid)}. "
-            "Unset PYOPENGL_PLATFORM and glfx sets it itself.")
+            _("PYOPENGL_PLATFORM={raw!r} makes PyOpenGL use another OpenGL than glfx's {backend} context (stencil "
+              "readback would be all zeros); valid values with GLFX_BACKEND={backend}: {value}. Unset "
+              "PYOPENGL_PLATFORM and glfx sets it itself.").format(
+                raw=raw, backend=backend, value=', '.join(valid)))
 
 
 def _create(backend: str):
@@ -104,9 +108,10 @@ def check_thread(what: str = "OpenGL") -> None:
     """RuntimeError unless this is the thread that owns the context (GL calls elsewhere silently do nothing)."""
     here = threading.current_thread()
     if _owner is not None and here is not _owner:
-        raise RuntimeError(f"{what} must run on the thread that owns the OpenGL context ({_owner.name}), not on "
-                           f"{here.name}: OpenGL calls from another thread silently do nothing. Render in a "
-                           "notebook cell, or hand the work to that thread (glfx.viewer.Figure.set does).")
+        raise RuntimeError(_("{what} must run on the thread that owns the OpenGL context ({name}), not on {name2}: "
+                             "OpenGL calls from another thread silently do nothing. Render in a notebook cell, or "
+                             "hand the work to that thread (glfx.viewer.Figure.set does).").format(
+                               what=what, name=_owner.name, name2=here.name))
 
 
 def context():
@@ -130,12 +135,10 @@ def context():
         _ctx.gc_mode = "context_gc"   # a collected moderngl object is queued, and released by collect()
         return _ctx
     platform = "linux" if sys.platform.startswith("linux") else sys.platform
-    raise NoOpenGLError(
-        f"glfx could not create an OpenGL {REQUIRE // 100}.{REQUIRE % 100 // 10} context.\nTried:\n"
-        + "\n".join(errors)
-        + "\n" + INSTALL_HINTS.get(platform, INSTALL_HINTS["linux"])
-        + "\nSet GLFX_BACKEND to one of " + ", ".join(BACKENDS) + " to force a backend."
-    )
+    raise NoOpenGLError(_("glfx could not create an OpenGL {version} context.\nTried:\n{errors}\n{hints}\n"
+                          "Set GLFX_BACKEND to one of {backends} to force a backend.").format(
+        version=f"{REQUIRE // 100}.{REQUIRE % 100 // 10}", errors="\n".join(errors),
+        hints=_(INSTALL_HINTS.get(platform, INSTALL_HINTS["linux"])), backends=", ".join(BACKENDS)))
 
 
 def info() -> dict:
@@ -176,7 +179,8 @@ class Closable:
     def _check_open(self) -> None:
         if self.closed:
             name = type(self).__name__
-            raise RuntimeError(f"this {name} was closed (its GL objects are released); make a new {name}")
+            raise RuntimeError(_("this {name} was closed (its GL objects are released); make a new {name}").format(
+                                   name=name))
 
     def __enter__(self):
         return self
@@ -188,7 +192,7 @@ class Closable:
 def defer_delete(kind: str, name: int) -> None:
     """Queue a raw GL name for deletion by the next collect() (safe from __del__, on any thread)."""
     if kind not in ("renderbuffers", "framebuffers"):
-        raise ValueError(f"defer_delete takes renderbuffers or framebuffers, got {kind!r}")
+        raise ValueError(_("defer_delete takes renderbuffers or framebuffers, got {kind!r}").format(kind=kind))
     _pending.append((kind, int(name)))
 
 

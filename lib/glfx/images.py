@@ -11,6 +11,7 @@ import functools
 import numpy as np
 
 from .stencil_state import _ints
+from .i18n import N_, _
 
 
 # ---------------------------------------------------------------------------------------------------------------
@@ -32,7 +33,8 @@ def palette(vmax: int, cmap: str = "viridis") -> np.ndarray:
         try:
             cm = colormaps[cmap]
         except KeyError:
-            raise ValueError(f"unknown colour map {cmap!r}; try viridis, magma, plasma, turbo") from None
+            raise ValueError(_("unknown colour map {cmap!r}; try viridis, magma, plasma, turbo").format(
+                cmap=cmap)) from None
         t = np.linspace(0.25, 1.0, vmax) if vmax > 1 else np.array([1.0])
         rgba = np.vstack([[*(np.array(EMPTY_RGB) / 255), 1.0], cm(t)])
         if len(_PALETTES) > 64:
@@ -45,7 +47,7 @@ def stencil_image(values, *, vmax: int | None = None, cmap: str = "viridis") -> 
     """The stencil buffer (H, W) as an (H, W, 4) uint8 image: one colour per integer, 0 dark, vmax brightest."""
     v = np.asarray(values)
     if v.ndim != 2:
-        raise ValueError(f"a stencil buffer is a 2-D array (H, W), got shape {v.shape}")
+        raise ValueError(_("a stencil buffer is a 2-D array (H, W), got shape {shape}").format(shape=v.shape))
     if v.dtype != np.uint8:
         v = _ints("buffer", v, 0, 0xFFFFFFFF)
     if vmax is None:
@@ -59,7 +61,7 @@ def stencil_image(values, *, vmax: int | None = None, cmap: str = "viridis") -> 
     return pal[np.minimum(v, vmax)]
 
 
-def stencil_legend(ax, vmax: int, *, cmap: str = "viridis", label: str = "stencil value", ticks=None):
+def stencil_legend(ax, vmax: int, *, cmap: str = "viridis", label: str = N_("stencil value"), ticks=None):
     """A matplotlib colour bar beside ax with one step per stencil value 0 .. vmax (matches stencil_image)."""
     import matplotlib.pyplot as plt
     from matplotlib.colors import BoundaryNorm, ListedColormap
@@ -70,7 +72,7 @@ def stencil_legend(ax, vmax: int, *, cmap: str = "viridis", label: str = "stenci
     if ticks is None:
         ticks = range(vmax + 1) if vmax <= 16 else np.linspace(0, vmax, 9).round().astype(int)
     bar = ax.figure.colorbar(sm, ax=ax, ticks=list(ticks), fraction=0.046, pad=0.04)
-    bar.set_label(label)
+    bar.set_label(_(label))
     return bar
 
 
@@ -78,7 +80,7 @@ def depth_image(depth) -> np.ndarray:
     """The depth buffer (H, W) in [0, 1] as an (H, W, 4) grey image: near bright, far dark, cleared (1.0) black."""
     d = np.asarray(depth, np.float64)
     if d.ndim != 2:
-        raise ValueError(f"a depth buffer is a 2-D array (H, W), got shape {d.shape}")
+        raise ValueError(_("a depth buffer is a 2-D array (H, W), got shape {shape}").format(shape=d.shape))
     drawn = d < 1.0
     g = np.zeros(d.shape)
     if drawn.any():
@@ -92,7 +94,8 @@ def side_by_side(*images, gap: int = 4) -> np.ndarray:
     """Images of one height joined left to right with a gap, as one (H, W, 4) uint8 frame."""
     h = images[0].shape[0]
     if any(im.shape[0] != h for im in images):
-        raise ValueError(f"side_by_side needs images of one height, got {[im.shape for im in images]}")
+        raise ValueError(_("side_by_side needs images of one height, got {value}").format(
+                             value=[im.shape for im in images]))
     sep = np.full((h, gap, 4), 255, np.uint8)
     parts = []
     for i, im in enumerate(images):
@@ -135,7 +138,8 @@ def diff(a, b, *, darker: bool = False) -> np.ndarray:
     """
     a, b = np.asarray(a), np.asarray(b)
     if a.shape[:-1] != b.shape[:-1] or a.shape[-1] < 3 or b.shape[-1] < 3:
-        raise ValueError(f"frames must be (H, W, 3 or 4) of one size, got {a.shape} and {b.shape}")
+        raise ValueError(_("frames must be (H, W, 3 or 4) of one size, got {shape} and {shape2}").format(
+                             shape=a.shape, shape2=b.shape))
     if a.dtype.kind in "iu" and b.dtype.kind in "iu":
         d = b[..., :3].astype(np.int16) - a[..., :3].astype(np.int16)
     else:
@@ -162,7 +166,8 @@ def _lut(cmap: str) -> np.ndarray:
         try:
             cm = colormaps[cmap]
         except KeyError:
-            raise ValueError(f"unknown colour map {cmap!r}; try fire, magma, viridis, inferno, turbo") from None
+            raise ValueError(_("unknown colour map {cmap!r}; try fire, magma, viridis, inferno, turbo").format(
+                                 cmap=cmap)) from None
         lut = _LUTS[cmap] = (cm(np.linspace(0, 1, 256)) * 255).round().astype(np.uint8)
     return lut
 
@@ -174,7 +179,7 @@ def heat(values, vmax=64.0, *, cmap: str = "fire", legend: bool = False, label: 
     """
     vmax = float(vmax)
     if not (np.isfinite(vmax) and vmax > 0):
-        raise ValueError(f"vmax must be a positive number, got {vmax!r}")
+        raise ValueError(_("vmax must be a positive number, got {vmax!r}").format(vmax=vmax))
     v = np.asarray(values, np.float64)
     if cmap == "fire":
         t = np.clip(v / vmax, 0, 1)
@@ -251,7 +256,7 @@ def panels(*images, titles=(), size: float = 3.4, cols: int | None = None, vmin=
     import matplotlib.pyplot as plt
 
     if not images:
-        raise ValueError("show() needs at least one image")
+        raise ValueError(_("show() needs at least one image"))
     titles = list(titles) + [""] * (len(images) - len(titles))
     shown = [_shown(im) for im in images]
     if cols is None:

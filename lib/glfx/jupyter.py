@@ -24,6 +24,7 @@ import socket
 
 from traitlets import Bool
 from traitlets.config import Configurable
+from .i18n import _
 
 EXTENSION = "glfx.jupyter"
 API_PATH = "glfx/api/kernel-websockets"
@@ -51,8 +52,8 @@ def nodelay_class(base: type) -> type:
     from jupyter_server.services.kernels.connection.base import BaseKernelWebsocketConnection
 
     if not (isinstance(base, type) and issubclass(base, BaseKernelWebsocketConnection)):
-        raise ValueError(f"nodelay_class needs a subclass of jupyter_server's BaseKernelWebsocketConnection, "
-                         f"not {base!r}")
+        raise ValueError(_("nodelay_class needs a subclass of jupyter_server's BaseKernelWebsocketConnection, not "
+                           "{base!r}").format(base=base))
     if issubclass(base, NoDelayMixin):
         return base
     return type(f"NoDelay{base.__name__}", (NoDelayMixin, base),

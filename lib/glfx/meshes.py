@@ -4,6 +4,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from .i18n import _
 
 
 @dataclass(eq=False)
@@ -23,9 +24,9 @@ class Mesh:
         n = len(self.positions)
         self.uvs = np.zeros((n, 2), np.float32) if self.uvs is None else np.ascontiguousarray(self.uvs, np.float32).reshape(-1, 2)
         if len(self.normals) != n or len(self.uvs) != n:
-            raise ValueError("positions, normals and uvs must have one row per vertex")
+            raise ValueError(_("positions, normals and uvs must have one row per vertex"))
         if self.indices.size and self.indices.max() >= n:
-            raise ValueError("an index points past the last vertex")
+            raise ValueError(_("an index points past the last vertex"))
 
     @property
     def triangle_count(self) -> int:
@@ -57,7 +58,7 @@ def _grid(rows, cols):
 def floor(size=4.0, divisions: int = 1, y: float = 0.0) -> Mesh:
     """A square floor in the plane y = const facing +y, split into divisions x divisions cells."""
     if divisions < 1:
-        raise ValueError(f"divisions must be at least 1, got {divisions}")
+        raise ValueError(_("divisions must be at least 1, got {divisions}").format(divisions=divisions))
     t = np.linspace(-size / 2, size / 2, divisions + 1)
     x, z = np.meshgrid(t, t, indexing="ij")
     pos = np.c_[x.ravel(), np.full(x.size, y), z.ravel()]
@@ -98,7 +99,7 @@ def cube(size=1.0) -> Mesh:
 def sphere(radius=0.5, stacks: int = 24, slices: int = 48) -> Mesh:
     """A UV sphere centred on the origin: stacks rings from pole to pole, slices segments around y."""
     if stacks < 2 or slices < 3:
-        raise ValueError("a sphere needs stacks >= 2 and slices >= 3")
+        raise ValueError(_("a sphere needs stacks >= 2 and slices >= 3"))
     theta = np.linspace(0, np.pi, stacks + 1)
     phi = np.linspace(0, 2 * np.pi, slices + 1)
     t, p = np.meshgrid(theta, phi, indexing="ij")
@@ -116,7 +117,8 @@ def sphere(radius=0.5, stacks: int = 24, slices: int = 48) -> Mesh:
 def torus(major=0.5, minor=0.2, rings: int = 48, sides: int = 24) -> Mesh:
     """A torus around the y axis: tube of radius minor whose centre circle has radius major."""
     if not (0 < minor < major):
-        raise ValueError(f"need 0 < minor < major, got minor={minor}, major={major}")
+        raise ValueError(_("need 0 < minor < major, got minor={minor}, major={major}").format(
+                             minor=minor, major=major))
     u = np.linspace(0, 2 * np.pi, rings + 1)
     v = np.linspace(0, 2 * np.pi, sides + 1)
     uu, vv = np.meshgrid(u, v, indexing="ij")

@@ -14,6 +14,7 @@ import moderngl
 import numpy as np
 
 from . import enums, gpu, meshes, rawgl, target, transforms as T
+from .i18n import _
 
 MAX_LIGHTS = 4
 
@@ -23,9 +24,9 @@ def _rgba(c, name="colour"):
     if a.shape == (3,):
         a = np.r_[a, 1.0]
     if a.shape != (4,):
-        raise ValueError(f"{name} must be RGB or RGBA, got {np.shape(c)}")
+        raise ValueError(_("{name} must be RGB or RGBA, got {value}").format(name=name, value=np.shape(c)))
     if np.any(a < 0) or np.any(a > 1):
-        raise ValueError(f"{name} components must lie in [0, 1], got {a.tolist()}")
+        raise ValueError(_("{name} components must lie in [0, 1], got {value}").format(name=name, value=a.tolist()))
     return a
 
 
@@ -117,7 +118,7 @@ class Object:
     def __post_init__(self):
         self.model = np.asarray(self.model, np.float64)
         if self.model.shape != (4, 4):
-            raise ValueError(f"model matrix must be 4x4, got {self.model.shape}")
+            raise ValueError(_("model matrix must be 4x4, got {shape}").format(shape=self.model.shape))
         if not self.name:
             self.name = self.mesh.name
 
@@ -169,11 +170,12 @@ class Fog:
         for name in ("density", "start", "end", "height"):
             setattr(self, name, T.number(getattr(self, name), f"fog {name}"))
         if self.density < 0:
-            raise ValueError(f"fog density must be >= 0, got {self.density}")
+            raise ValueError(_("fog density must be >= 0, got {density}").format(density=self.density))
         if self.mode == "linear" and self.end == self.start:
-            raise ValueError(f"GL_LINEAR fog needs end != start (both are {self.start})")
+            raise ValueError(_("GL_LINEAR fog needs end != start (both are {start})").format(start=self.start))
         if self.coordinate not in FOG_COORDINATES:
-            raise ValueError(f"unknown fog coordinate {self.coordinate!r}; valid: {', '.join(FOG_COORDINATES)}")
+            raise ValueError(_("unknown fog coordinate {coordinate!r}; valid: {value}").format(
+                                 coordinate=self.coordinate, value=', '.join(FOG_COORDINATES)))
 
 
 @dataclass
@@ -204,7 +206,7 @@ class RenderState:
         if self.color_override is not None:
             self.color_override = tuple(_rgba(self.color_override, "override colour"))
         if len(self.color_mask) != 4:
-            raise ValueError("color_mask must have 4 booleans (r, g, b, a)")
+            raise ValueError(_("color_mask must have 4 booleans (r, g, b, a)"))
         self.color_mask = tuple(bool(c) for c in self.color_mask)
 
     def but(self, **changes) -> "RenderState":
@@ -388,7 +390,8 @@ class Renderer(gpu.Closable):
         if entry is None or entry[0] is not image:
             img = np.ascontiguousarray(np.asarray(image, np.uint8)[::-1])  # top-down image, uv (0, 0) bottom-left
             if img.ndim != 3 or img.shape[2] != 4:
-                raise ValueError(f"a texture must be an (H, W, 4) RGBA uint8 image, got shape {img.shape}")
+                raise ValueError(_("a texture must be an (H, W, 4) RGBA uint8 image, got shape {shape}").format(
+                                     shape=img.shape))
             tex = self.ctx.texture((img.shape[1], img.shape[0]), 4, img.tobytes())
             tex.filter = (moderngl.LINEAR, moderngl.LINEAR)
             tex.repeat_x = tex.repeat_y = False
@@ -428,7 +431,8 @@ class Renderer(gpu.Closable):
         state = state or RenderState()
         lights = list(lights)
         if len(lights) > MAX_LIGHTS:
-            raise ValueError(f"at most {MAX_LIGHTS} lights, got {len(lights)}")
+            raise ValueError(_("at most {MAX_LIGHTS} lights, got {value}").format(
+                                 MAX_LIGHTS=MAX_LIGHTS, value=len(lights)))
         program = program or self.program
         fb = self.target if framebuffer is None else framebuffer
         apply_state(self.ctx, fb, state)

@@ -18,6 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import enums, rawgl
+from .i18n import _
 
 BITS = 8  # the depth-stencil attachment of glfx.target is DEPTH24_STENCIL8
 FACES = ("FRONT_AND_BACK", "FRONT", "BACK")
@@ -25,10 +26,12 @@ FACES = ("FRONT_AND_BACK", "FRONT", "BACK")
 
 def _check_int(name, v, lo, hi):
     if isinstance(v, bool) or not float(v).is_integer():
-        raise ValueError(f"stencil {name} must be an integer in [{lo}, {hi}], got {v!r}")
+        raise ValueError(_("stencil {name} must be an integer in [{lo}, {hi}], got {v!r}").format(
+                             name=name, lo=lo, hi=hi, v=v))
     v = int(v)
     if not lo <= v <= hi:
-        raise ValueError(f"stencil {name} must be in [{lo}, {hi}] for an {BITS}-bit stencil buffer, got {v}")
+        raise ValueError(_("stencil {name} must be in [{lo}, {hi}] for an {BITS}-bit stencil buffer, got {v}").format(
+                             name=name, lo=lo, hi=hi, BITS=BITS, v=v))
     return v
 
 
@@ -161,7 +164,8 @@ ALL_BITS = _AllBits(0xFF)
 
 def _check_bits(bits) -> int:
     if isinstance(bits, bool) or not isinstance(bits, (int, np.integer)) or not 1 <= int(bits) <= MAX_BITS:
-        raise ValueError(f"stencil bits must be an integer from 1 to {MAX_BITS}, got {bits!r}")
+        raise ValueError(_("stencil bits must be an integer from 1 to {MAX_BITS}, got {bits!r}").format(
+                             MAX_BITS=MAX_BITS, bits=bits))
     return int(bits)
 
 
@@ -169,13 +173,16 @@ def _ints(name, v, lo, hi, bits=None) -> np.ndarray:
     """v as an int64 array, refused unless every element is an integer in [lo, hi]."""
     a = np.asarray(v)
     if a.dtype == bool or a.dtype.kind not in "iuf":
-        raise ValueError(f"stencil {name} must be integers in [{lo}, {hi}], got {v!r}")
+        raise ValueError(_("stencil {name} must be integers in [{lo}, {hi}], got {v!r}").format(
+                             name=name, lo=lo, hi=hi, v=v))
     if a.dtype.kind == "f" and (not np.all(np.isfinite(a)) or not np.all(a == np.floor(a))):
-        raise ValueError(f"stencil {name} must be whole numbers in [{lo}, {hi}], got {v!r}")
+        raise ValueError(_("stencil {name} must be whole numbers in [{lo}, {hi}], got {v!r}").format(
+                             name=name, lo=lo, hi=hi, v=v))
     if a.size and (np.min(a) < lo or np.max(a) > hi):
         where = f" for a stencil buffer of {bits} bits" if bits else ""
         bad = a[(a < lo) | (a > hi)].reshape(-1)[0]
-        raise ValueError(f"stencil {name} must be in [{lo}, {hi}]{where}, got {bad!r}")
+        raise ValueError(_("stencil {name} must be in [{lo}, {hi}]{where}, got {bad!r}").format(
+                             name=name, lo=lo, hi=hi, where=where, bad=bad))
     return a.astype(np.int64)
 
 
@@ -271,7 +278,7 @@ def stencil_bits(target=None) -> int:
 def two_sided(front: Face, back: Face, *, enabled: bool = True):
     """with stencil.two_sided(Face(...), Face(...)): separate state for front and back faces, restored on exit."""
     if not isinstance(front, Face) or not isinstance(back, Face):
-        raise ValueError("two_sided needs two stencil.Face objects (front, back)")
+        raise ValueError(_("two_sided needs two stencil.Face objects (front, back)"))
     saved = current()
     apply(enabled, front, back)
     try:

@@ -17,6 +17,7 @@ import math
 from dataclasses import dataclass, fields, replace
 
 import numpy as np
+from .i18n import _
 
 STYLES = ("opaque", "translucent")
 ZFIGHT_FIXES = ("none", "raise", "offset")
@@ -63,19 +64,20 @@ class Switches:
         for f in fields(self):
             v = getattr(self, f.name)
             if f.type == "bool" and not isinstance(v, (bool, np.bool_)):
-                raise ValueError(f"switch {f.name!r} needs True or False, got {v!r}")
+                raise ValueError(_("switch {name!r} needs True or False, got {v!r}").format(name=f.name, v=v))
             if f.type == "bool":
                 object.__setattr__(self, f.name, bool(v))
         for name, valid in _CHOICES.items():
             if getattr(self, name) not in valid:
-                raise ValueError(f"switch {name!r} must be one of {', '.join(valid)}, got {getattr(self, name)!r}")
+                raise ValueError(_("switch {name!r} must be one of {value}, got {value2!r}").format(
+                                     name=name, value=', '.join(valid), value2=getattr(self, name)))
         for name, (lo, hi) in _RANGES.items():
             object.__setattr__(self, name, _number(name, getattr(self, name), lo, hi))
         object.__setattr__(self, "lift", _number("lift", self.lift))
         off = np.asarray(self.offset, np.float64).reshape(-1) if _numbers(self.offset) else None
         if off is None or off.shape != (2,) or not np.all(np.isfinite(off)):
-            raise ValueError(f"switch 'offset' is glPolygonOffset's two finite numbers (factor, units), "
-                             f"got {self.offset!r}")
+            raise ValueError(_("switch 'offset' is glPolygonOffset's two finite numbers (factor, units), got "
+                               "{offset!r}").format(offset=self.offset))
         object.__setattr__(self, "offset", (float(off[0]), float(off[1])))
 
     @classmethod
@@ -87,7 +89,8 @@ class Switches:
         """A copy with some switches changed; ValueError naming an unknown switch and listing the valid ones."""
         unknown = [k for k in changes if k not in self.names()]
         if unknown:
-            raise ValueError(f"unknown switch {unknown[0]!r}; valid switches: {', '.join(self.names())}")
+            raise ValueError(_("unknown switch {name!r}; valid switches: {valid}").format(
+                                 name=unknown[0], valid=', '.join(self.names())))
         return replace(self, **changes)
 
 
@@ -103,5 +106,6 @@ def _number(name, v, lo=-math.inf, hi=math.inf) -> float:
     if isinstance(v, bool) or not isinstance(v, (int, float, np.floating, np.integer)) \
             or not math.isfinite(float(v)) or not lo <= float(v) <= hi:
         where = f" in [{lo:g}, {hi:g}]" if math.isfinite(lo) else ""
-        raise ValueError(f"switch {name!r} must be a finite number{where}, got {v!r}")
+        raise ValueError(_("switch {name!r} must be a finite number{where}, got {v!r}").format(
+                             name=name, where=where, v=v))
     return float(v)

@@ -4,15 +4,16 @@ from __future__ import annotations
 import numpy as np
 
 from . import gpu, rawgl
+from .i18n import _
 
 
 def _check_size(size) -> tuple[int, int]:
     try:
         w, h = (int(size[0]), int(size[1]))
     except (TypeError, ValueError, IndexError):
-        raise ValueError(f"size must be (width, height) in pixels, got {size!r}") from None
+        raise ValueError(_("size must be (width, height) in pixels, got {size!r}").format(size=size)) from None
     if w < 1 or h < 1 or w > 8192 or h > 8192:
-        raise ValueError(f"size must be between (1, 1) and (8192, 8192) pixels, got {size!r}")
+        raise ValueError(_("size must be between (1, 1) and (8192, 8192) pixels, got {size!r}").format(size=size))
     return w, h
 
 
@@ -49,7 +50,8 @@ class Target(gpu.Closable):
         gl.glFramebufferRenderbuffer(gl.GL_FRAMEBUFFER, gl.GL_DEPTH_STENCIL_ATTACHMENT, gl.GL_RENDERBUFFER, self._ds_id)
         status = gl.glCheckFramebufferStatus(gl.GL_FRAMEBUFFER)
         if status != gl.GL_FRAMEBUFFER_COMPLETE:
-            raise RuntimeError(f"offscreen framebuffer incomplete (status 0x{int(status):04x})")
+            raise RuntimeError(_("offscreen framebuffer incomplete (status 0x{value:04x})").format(
+                                   value=int(status)))
         self.fbo = self.ctx.detect_framebuffer(self._fbo_id)
         self.size = size
         self._rgba = np.empty((h, w, 4), np.uint8)

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import numpy as np
+from .i18n import _
 
 
 # ---------------------------------------------------------------------------------------------------------------
@@ -12,20 +13,22 @@ def vector(values, name: str, n: int | None = None) -> np.ndarray:
     try:
         a = np.asarray(values, dtype=np.float64).reshape(-1)
     except (TypeError, ValueError):
-        raise ValueError(f"{name} must be numbers, got {values!r}") from None
+        raise ValueError(_("{name} must be numbers, got {values!r}").format(name=name, values=values)) from None
     if n is not None and a.shape != (n,):
-        raise ValueError(f"{name} must have {n} components, got {np.shape(values)}")
+        raise ValueError(_("{name} must have {n} components, got {value}").format(
+                             name=name, n=n, value=np.shape(values)))
     if not np.all(np.isfinite(a)):
-        raise ValueError(f"{name} must be finite numbers (no NaN or inf), got {a.tolist()}")
+        raise ValueError(_("{name} must be finite numbers (no NaN or inf), got {value}").format(
+                             name=name, value=a.tolist()))
     return a
 
 
 def finite(value, name: str):
     """One finite number, returned as given (an int stays an int); refuses strings, bools, NaN and infinities."""
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise ValueError(f"{name} must be a number, got {value!r}")
+        raise ValueError(_("{name} must be a number, got {value!r}").format(name=name, value=value))
     if not np.isfinite(float(value)):
-        raise ValueError(f"{name} must be a finite number, got {value!r}")
+        raise ValueError(_("{name} must be a finite number, got {value!r}").format(name=name, value=value))
     return value
 
 
@@ -39,13 +42,17 @@ def check_plane(p, name: str = "plane") -> np.ndarray:
     try:
         a = np.asarray(p, dtype=np.float64)
     except (TypeError, ValueError):
-        raise ValueError(f"a {name} is 4 numbers (a, b, c, d) for ax + by + cz + d = 0, got {p!r}") from None
+        raise ValueError(_("a {name} is 4 numbers (a, b, c, d) for ax + by + cz + d = 0, got {p!r}").format(
+                             name=name, p=p)) from None
     if a.shape != (4,):
-        raise ValueError(f"a {name} is 4 numbers (a, b, c, d) for ax + by + cz + d = 0, got shape {a.shape}")
+        raise ValueError(_("a {name} is 4 numbers (a, b, c, d) for ax + by + cz + d = 0, got shape {shape}").format(
+                             name=name, shape=a.shape))
     if not np.all(np.isfinite(a)):
-        raise ValueError(f"the {name} (a, b, c, d) must be finite numbers (no NaN or inf), got {a.tolist()}")
+        raise ValueError(_("the {name} (a, b, c, d) must be finite numbers (no NaN or inf), got {value}").format(
+                             name=name, value=a.tolist()))
     if not np.linalg.norm(a[:3]) > 0:
-        raise ValueError(f"the {name}'s normal (a, b, c) must not be the zero vector: {a.tolist()} is no plane")
+        raise ValueError(_("the {name}'s normal (a, b, c) must not be the zero vector: {value} is no plane").format(
+                             name=name, value=a.tolist()))
     return a
 
 
@@ -58,15 +65,16 @@ def check_light(light) -> np.ndarray:
     try:
         v = np.asarray(light, dtype=np.float64).reshape(-1)
     except (TypeError, ValueError):
-        raise ValueError(f"a light is 4 numbers (x, y, z, w), w = 1 a point, w = 0 a direction; "
-                         f"got {light!r}") from None
+        raise ValueError(_("a light is 4 numbers (x, y, z, w), w = 1 a point, w = 0 a direction; got {light!r}").format(
+                             light=light)) from None
     if v.shape != (4,):
-        raise ValueError(f"a light is 4 numbers (x, y, z, w) (w = 1 a point light, w = 0 a directional light), "
-                         f"got shape {np.shape(light)}")
+        raise ValueError(_("a light is 4 numbers (x, y, z, w) (w = 1 a point light, w = 0 a directional light), got "
+                           "shape {value}").format(value=np.shape(light)))
     if not np.all(np.isfinite(v)):
-        raise ValueError(f"the light (x, y, z, w) must be finite numbers (no NaN or inf), got {v.tolist()}")
+        raise ValueError(_("the light (x, y, z, w) must be finite numbers (no NaN or inf), got {value}").format(
+                             value=v.tolist()))
     if v[3] == 0 and np.linalg.norm(v[:3]) == 0:
-        raise ValueError("a directional light (w = 0) needs a non-zero direction (x, y, z)")
+        raise ValueError(_("a directional light (w = 0) needs a non-zero direction (x, y, z)"))
     return v
 
 
@@ -94,7 +102,7 @@ def rotate(angle_deg, axis=(0.0, 0.0, 1.0)) -> np.ndarray:
     a = vector(axis, "axis", 3)
     n = np.linalg.norm(a)
     if n == 0:
-        raise ValueError("rotation axis must not be the zero vector")
+        raise ValueError(_("rotation axis must not be the zero vector"))
     x, y, z = a / n
     t = np.radians(float(angle_deg))
     c, s, k = np.cos(t), np.sin(t), 1 - np.cos(t)
@@ -110,9 +118,9 @@ def rotate(angle_deg, axis=(0.0, 0.0, 1.0)) -> np.ndarray:
 def perspective(fovy_deg, aspect, near, far) -> np.ndarray:
     """gluPerspective: vertical field of view in degrees, aspect = width / height, near and far > 0."""
     if not (0 < near < far):
-        raise ValueError(f"need 0 < near < far, got near={near}, far={far}")
+        raise ValueError(_("need 0 < near < far, got near={near}, far={far}").format(near=near, far=far))
     if not (0 < fovy_deg < 180):
-        raise ValueError(f"field of view must be in (0, 180) degrees, got {fovy_deg}")
+        raise ValueError(_("field of view must be in (0, 180) degrees, got {fovy_deg}").format(fovy_deg=fovy_deg))
     f = 1.0 / np.tan(np.radians(fovy_deg) / 2)
     m = np.zeros((4, 4))
     m[0, 0] = f / aspect
@@ -128,11 +136,11 @@ def look_at(eye, target, up=(0.0, 1.0, 0.0)) -> np.ndarray:
     e, t, u = vector(eye, "eye", 3), vector(target, "target", 3), vector(up, "up", 3)
     f = t - e
     if np.linalg.norm(f) == 0:
-        raise ValueError("eye and target must differ")
+        raise ValueError(_("eye and target must differ"))
     f /= np.linalg.norm(f)
     s = np.cross(f, u)
     if np.linalg.norm(s) < 1e-12:
-        raise ValueError("up must not be parallel to the viewing direction")
+        raise ValueError(_("up must not be parallel to the viewing direction"))
     s /= np.linalg.norm(s)
     u2 = np.cross(s, f)
     m = np.eye(4)
@@ -165,7 +173,7 @@ def plane(normal, point=(0.0, 0.0, 0.0)) -> np.ndarray:
     n = vector(normal, "normal", 3)
     length = np.linalg.norm(n)
     if length == 0:
-        raise ValueError("a plane's normal must not be the zero vector")
+        raise ValueError(_("a plane's normal must not be the zero vector"))
     n = n / length
     return np.array([*n, -float(n @ vector(point, "point", 3))])
 

@@ -24,6 +24,7 @@ from . import flipbook, gpu, transforms as T
 from . import viewport as _vp
 from .encode import encode_jpeg, encode_png  # noqa: F401 (viewer.encode_jpeg / encode_png stay importable)
 from .scene import Camera
+from .i18n import _
 
 CONTROL_TYPES = ("float", "int", "choice", "toggle", "color")
 ROUTES = ("viewport", "image", "rfb")
@@ -67,7 +68,7 @@ def hex_to_rgb(value: str) -> tuple:
     if len(v) == 3:
         v = "".join(c * 2 for c in v)
     if len(v) != 6 or any(c not in "0123456789abcdefABCDEF" for c in v):
-        raise ValueError(f"a colour must be '#rrggbb', got {value!r}")
+        raise ValueError(_("a colour must be '#rrggbb', got {value!r}").format(value=value))
     return tuple(int(v[i:i + 2], 16) / 255 for i in (0, 2, 4))
 
 
@@ -78,28 +79,33 @@ def _finite_number(name, v):
 def check_spec(spec) -> dict:
     """Validate one control spec; ValueError naming what is wrong and what is valid."""
     if not isinstance(spec, dict):
-        raise ValueError(f"a control spec is a dict (see glfx.viewer.slider, choice, toggle, color), got {spec!r}")
+        raise ValueError(_("a control spec is a dict (see glfx.viewer.slider, choice, toggle, color), got {spec!r}").format(
+                             spec=spec))
     kind = spec.get("type")
     if kind not in CONTROL_TYPES:
-        raise ValueError(f"unknown control type {kind!r}; valid types: {', '.join(CONTROL_TYPES)}")
+        raise ValueError(_("unknown control type {kind!r}; valid types: {value}").format(
+                             kind=kind, value=', '.join(CONTROL_TYPES)))
     name = spec.get("name")
     if not isinstance(name, str) or not name.isidentifier():
-        raise ValueError(f"a control needs a name that is a Python identifier, got {name!r}")
+        raise ValueError(_("a control needs a name that is a Python identifier, got {name!r}").format(name=name))
     spec = dict(spec)
     if kind in ("float", "int"):
         for key in ("min", "max", "value"):
             if key not in spec:
-                raise ValueError(f"{kind} control {name!r} needs {key!r}")
+                raise ValueError(_("{kind} control {name!r} needs {key!r}").format(kind=kind, name=name, key=key))
             _finite_number(f"{name}.{key}", spec[key])
         if not spec["min"] < spec["max"]:
-            raise ValueError(f"control {name!r} needs min < max, got {spec['min']} and {spec['max']}")
+            raise ValueError(_("control {name!r} needs min < max, got {min} and {max}").format(
+                                 name=name, min=spec['min'], max=spec['max']))
         if not spec["min"] <= spec["value"] <= spec["max"]:
-            raise ValueError(f"control {name!r}: value {spec['value']} is outside [{spec['min']}, {spec['max']}]")
+            raise ValueError(_("control {name!r}: value {value} is outside [{min}, {max}]").format(
+                                 name=name, value=spec['value'], min=spec['min'], max=spec['max']))
     elif kind == "choice":
         if not spec.get("options"):
-            raise ValueError(f"choice control {name!r} needs a non-empty list of options")
+            raise ValueError(_("choice control {name!r} needs a non-empty list of options").format(name=name))
         if spec.get("value") not in spec["options"]:
-            raise ValueError(f"choice control {name!r}: {spec.get('value')!r} is not one of {spec['options']}")
+            raise ValueError(_("choice control {name!r}: {value!r} is not one of {options}").format(
+                                 name=name, value=spec.get('value'), options=spec['options']))
     elif kind == "color":
         hex_to_rgb(spec.get("value"))
     return spec
@@ -110,18 +116,20 @@ def _check_value(spec, v):
     if kind in ("float", "int"):
         _finite_number(name, v)
         if kind == "int" and not float(v).is_integer():
-            raise ValueError(f"control {name!r} refused {v!r}: it takes whole numbers "
-                             f"from {spec['min']} to {spec['max']}")
+            raise ValueError(_("control {name!r} refused {v!r}: it takes whole numbers from {min} to {max}").format(
+                                 name=name, v=v, min=spec['min'], max=spec['max']))
         if not spec["min"] <= v <= spec["max"]:
-            raise ValueError(f"control {name!r} refused {v!r}: valid range is [{spec['min']}, {spec['max']}]")
+            raise ValueError(_("control {name!r} refused {v!r}: valid range is [{min}, {max}]").format(
+                                 name=name, v=v, min=spec['min'], max=spec['max']))
         return int(v) if kind == "int" else float(v)
     if kind == "choice":
         if v not in spec["options"]:
-            raise ValueError(f"control {name!r} refused {v!r}; valid options: {spec['options']}")
+            raise ValueError(_("control {name!r} refused {v!r}; valid options: {options}").format(
+                                 name=name, v=v, options=spec['options']))
         return v
     if kind == "toggle":
         if not isinstance(v, (bool, np.bool_)):
-            raise ValueError(f"toggle {name!r} needs True or False, got {v!r}")
+            raise ValueError(_("toggle {name!r} needs True or False, got {v!r}").format(name=name, v=v))
         return bool(v)
     hex_to_rgb(v)
     return v
@@ -210,10 +218,15 @@ def _finite_slider(kind):
     return _SLIDERS[kind]
 
 
+def display_text(text: str) -> str:
+    """A control's label, an option's label or a figure's title as the student reads it (the catalogue's language)."""
+    return _(text)
+
+
 def _widget(spec, on_refuse=None):
     import ipywidgets as W
 
-    label = spec.get("label") or spec["name"].replace("_", " ")
+    label = display_text(spec.get("label") or spec["name"].replace("_", " "))
     kind = spec["type"]
     style = {"description_width": "initial"}
     layout = {"width": "360px"}    # a dict: ipywidgets makes the Layout widget only for the widget that takes it
@@ -227,7 +240,8 @@ def _widget(spec, on_refuse=None):
                                      step=spec.get("step") or 1, description=label, continuous_update=True,
                                      style=style, layout=layout, on_refuse=on_refuse)
     if kind == "choice":
-        return W.Dropdown(options=spec["options"], value=spec["value"], description=label, style=style,
+        return W.Dropdown(options=[(display_text(str(o)), o) for o in spec["options"]], value=spec["value"],
+                          description=label, style=style,
                           layout=layout)
     if kind == "toggle":
         return W.Checkbox(value=spec["value"], description=label, indent=False)
@@ -240,7 +254,8 @@ def _widget(spec, on_refuse=None):
 def _check_frame(frame) -> np.ndarray:
     f = np.asarray(frame)
     if f.dtype != np.uint8 or f.ndim != 3 or f.shape[2] not in (3, 4):
-        raise ValueError(f"a render function must return an (H, W, 3 or 4) uint8 image, got {f.dtype} {f.shape}")
+        raise ValueError(_("a render function must return an (H, W, 3 or 4) uint8 image, got {dtype} {shape}").format(
+                             dtype=f.dtype, shape=f.shape))
     if f.shape[2] == 3:
         f = np.dstack([f, np.full(f.shape[:2], 255, np.uint8)])
     return f
@@ -262,7 +277,7 @@ class Custom:
 
     def __init__(self, render, controls, *, camera=None, title: str | None = None, main: str | None = None):
         if not callable(render):
-            raise ValueError("render must be a function that returns an image")
+            raise ValueError(_("render must be a function that returns an image"))
         self._render, self._controls = render, list(controls)
         self.camera, self.title, self.main = camera, title, main
 
@@ -284,9 +299,9 @@ def figure_object(figure, controls=None, *, camera=None, title=None, main=None):
         return Custom(figure, controls, camera=camera, title=title, main=main)
     if not (callable(getattr(figure, "render", None)) and callable(getattr(figure, "controls", None))):
         if callable(figure):
-            raise ValueError("Figure(render, controls): a render function needs its list of control specs")
-        raise ValueError("Figure takes a figure object (with controls() and render(**values)) "
-                         f"or a render function and its controls, got {figure!r}")
+            raise ValueError(_("Figure(render, controls): a render function needs its list of control specs"))
+        raise ValueError(_("Figure takes a figure object (with controls() and render(**values)) or a render "
+                           "function and its controls, got {figure!r}").format(figure=figure))
     return figure
 
 
@@ -295,7 +310,7 @@ def _specs(controls) -> dict:
     for spec in controls:
         spec = check_spec(spec)
         if spec["name"] in specs:
-            raise ValueError(f"two controls are named {spec['name']!r}")
+            raise ValueError(_("two controls are named {name!r}").format(name=spec['name']))
         specs[spec["name"]] = spec
     return specs
 
@@ -304,9 +319,9 @@ def _check_gl_thread(what: str) -> None:
     owner = gpu.owner_thread()
     if owner is not None and owner is not threading.current_thread():
         raise RuntimeError(
-            f"{what} must be made on the thread that owns the OpenGL context ({owner.name}), not on "
-            f"{threading.current_thread().name}: make figures in a notebook cell; set()/orbit() may then be called "
-            "from any thread")
+            _("{what} must be made on the thread that owns the OpenGL context ({name}), not on {name2}: make "
+              "figures in a notebook cell; set()/orbit() may then be called from any thread").format(
+                what=what, name=owner.name, name2=threading.current_thread().name))
 
 
 def _close_tree(w) -> None:
@@ -398,14 +413,16 @@ class Figure:
     def __init__(self, figure, controls=None, *, camera=None, route: str = "viewport", quality: int = 85,
                  settle: float = 0.3, title: str | None = None, main: str | None = None, cache: bool = True):
         if route not in ROUTES:
-            raise ValueError(f"unknown viewer route {route!r}; valid routes: {', '.join(ROUTES)}")
+            raise ValueError(_("unknown viewer route {route!r}; valid routes: {value}").format(
+                                 route=route, value=', '.join(ROUTES)))
         _check_gl_thread("a glfx figure")
         self.source = figure_object(figure, controls, camera=camera, title=title, main=main)
         self._owns_source = controls is None
         self.specs = _specs(self.source.controls())
         main = main if main is not None else getattr(self.source, "main", None)
         if main is not None and main not in self.specs:
-            raise ValueError(f"main={main!r} is not a control; controls: {', '.join(self.specs)}")
+            raise ValueError(_("main={main!r} is not a control; controls: {value}").format(
+                                 main=main, value=', '.join(self.specs)))
         sweepable = [n for n, sp in self.specs.items() if sp["type"] in ("float", "int")] or list(self.specs)
         self.main = main or (sweepable[0] if sweepable else None)
         self.title = title if title is not None else getattr(self.source, "title", None)
@@ -456,7 +473,7 @@ class Figure:
         self._good = (dict(self.values), self.camera)
         self.frame = self._render_now()
         if self.frame is None:
-            raise ValueError(f"the figure's first frame failed: {self.error}")
+            raise ValueError(_("the figure's first frame failed: {error}").format(error=self.error))
         if self.route == "viewport":
             self.view = self._make_viewport()
         elif self.route == "image":
@@ -467,7 +484,7 @@ class Figure:
                 self._attach_mouse()
         else:
             self.view = _make_rfb(self)
-        header = [W.HTML(f"<b>{self.title}</b>")] if self.title else []
+        header = [W.HTML(f"<b>{display_text(self.title)}</b>")] if self.title else []
         extra = [self.caption] if self.caption is not None else []
         panel = W.VBox(list(self.controls.values()) + [self.status] + extra, layout=W.Layout(padding="0 0 0 12px"))
         self.widget = W.VBox(header + [W.HBox([self.view, panel])])
@@ -480,7 +497,8 @@ class Figure:
         checked = {}
         for name, v in values.items():
             if name not in self.specs:
-                raise ValueError(f"no control named {name!r}; controls: {', '.join(self.specs)}")
+                raise ValueError(_("no control named {name!r}; controls: {value}").format(
+                                     name=name, value=', '.join(self.specs)))
             checked[name] = _check_value(self.specs[name], v)
         return self._from_any_thread(self._apply_values, checked)
 
@@ -488,7 +506,7 @@ class Figure:
         """Turn the camera about its target by some degrees, as a mouse drag does."""
         self._check_open()
         if self._orbit is None:
-            raise ValueError("this figure has no camera to orbit (pass camera=... to Figure)")
+            raise ValueError(_("this figure has no camera to orbit (pass camera=... to Figure)"))
         da = float(_finite_number("d_azimuth", d_azimuth))
         de = float(_finite_number("d_elevation", d_elevation))
         return self._from_any_thread(self._turn, da, de, False)
@@ -550,8 +568,8 @@ class Figure:
     # -- internals ------------------------------------------------------------------
     def _check_open(self):
         if self.closed:
-            raise ValueError("this figure was closed (a newer figure replaced it, or close() was called); "
-                             "run its cell again to get a live one")
+            raise ValueError(_("this figure was closed (a newer figure replaced it, or close() was called); run its "
+                               "cell again to get a live one"))
 
     def _on_gl_thread(self) -> bool:
         return threading.current_thread() is self._gl_thread
@@ -578,16 +596,17 @@ class Figure:
             self._gl_loop.call_soon_threadsafe(job)
             if not done.wait(self.timeout):
                 raise TimeoutError(
-                    f"the OpenGL thread ({self._gl_thread.name}) did not render within {self.timeout:g} s: it is busy "
-                    "(a cell still running, or waiting for this thread?). Let the cell finish, or raise Figure.timeout")
+                    _("the OpenGL thread ({name}) did not render within {timeout:g} s: it is busy (a cell still "
+                      "running, or waiting for this thread?). Let the cell finish, or raise Figure.timeout").format(
+                        name=self._gl_thread.name, timeout=self.timeout))
             if "exc" in box:
                 raise box["exc"]
         else:
             raise RuntimeError(
-                f"glfx renders on the thread that owns the OpenGL context ({self._gl_thread.name}); this is "
-                f"{threading.current_thread().name}, and no running event loop on the OpenGL thread can take the "
-                "render. Call set/orbit from the OpenGL thread, or run the figure under a running event loop "
-                "(a Jupyter kernel has one).")
+                _("glfx renders on the thread that owns the OpenGL context ({name}); this is {name2}, and no "
+                  "running event loop on the OpenGL thread can take the render. Call set/orbit from the OpenGL "
+                  "thread, or run the figure under a running event loop (a Jupyter kernel has one).").format(
+                    name=self._gl_thread.name, name2=threading.current_thread().name))
         if self.error:
             raise ValueError(self.error)
         return self.frame
@@ -658,7 +677,8 @@ class Figure:
 
     def _refuse(self, message: str) -> None:
         self.error = message
-        self.status.value = f"<span style='color:#b00'>&#9888; {_html(message)} (previous frame kept)</span>"
+        kept = _("{message} (previous frame kept)").format(message=_html(message))
+        self.status.value = f"<span style='color:#b00'>&#9888; {kept}</span>"
 
     def _on_change(self, change):
         if self._reverting or self._holding or self.closed:
