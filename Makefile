@@ -10,7 +10,7 @@ LAB_FLAGS := --notebook-dir=notebooks --port=$(PORT) $(if $(NO_BROWSER),--no-bro
 # containers and class images often run as root, where JupyterLab refuses to start without --allow-root
 LAB_FLAGS += $(if $(filter 0,$(shell id -u 2>/dev/null)),--allow-root,)
 
-.PHONY: lab test test-lib test-notebooks bench venv clean
+.PHONY: lab test test-lib test-notebooks bench venv clean po sync-fr
 
 venv: $(STAMP)
 
@@ -23,8 +23,25 @@ $(STAMP): pyproject.toml $(shell find jupyter-config -name '*.json' 2>/dev/null)
 	$(BIN)/python -m pip install --quiet -e '.[test,slides,grading]'
 	@touch $(STAMP)
 
+# make lab LANG=fr   the French edition (notebooks/fr/) with JupyterLab's interface in French. Only a LANG given on
+# make's command line counts: the LANG of the environment (en_US.UTF-8, fr_FR.UTF-8, ...) leaves `make lab` English.
+# The French interface is a user setting ("locale": "fr_FR") in a settings folder of its own, build/lab-fr/ (made
+# from jupyter-config/lab/user-settings-fr/ once, then JupyterLab keeps the French session's choices there).
+LAB_LANG := $(if $(filter command line,$(origin LANG)),$(LANG),en)
+LAB_FR_SETTINGS := build/lab-fr/user-settings
+LAB_FLAGS_FR := $(subst --notebook-dir=notebooks,--notebook-dir=notebooks/fr,$(LAB_FLAGS)) \
+                --LabApp.user_settings_dir=$(LAB_FR_SETTINGS)
+
 lab: $(STAMP)
+ifeq ($(LAB_LANG),fr)
+	@test -d notebooks/fr || { echo "notebooks/fr/ is missing: the French edition is not in this checkout"; exit 1; }
+	mkdir -p $(LAB_FR_SETTINGS) && cp -rn jupyter-config/lab/user-settings-fr/. $(LAB_FR_SETTINGS)/
+	GLFX_LANG=fr LANG=fr_FR.UTF-8 $(BIN)/jupyter lab $(LAB_FLAGS_FR)
+else ifeq ($(LAB_LANG),en)
 	$(BIN)/jupyter lab $(LAB_FLAGS)
+else
+	@echo "make lab LANG=$(LAB_LANG): valid languages are LANG=en (the default) and LANG=fr"; exit 2
+endif
 
 test: test-lib test-notebooks
 
@@ -33,6 +50,16 @@ test-lib: $(STAMP)
 
 test-notebooks: $(STAMP)
 	$(BIN)/python -m pytest --nbval-lax --nbval-current-env -p no:cacheprovider notebooks
+
+# the French message catalogue: re-extract the library's messages into lib/glfx/locale/fr/LC_MESSAGES/glfx.po
+# (new ones untranslated, tests/test_i18n.py fails until they are translated) and compile glfx.mo
+po: $(STAMP)
+	$(BIN)/python tools/po.py
+
+# the French edition follows the English one: code cells and metadata copied by cell id, new cells inserted
+# (marked untranslated), removed ones dropped, stale translations listed with the English diff (README)
+sync-fr: $(STAMP)
+	$(BIN)/python tools/sync_fr.py notebooks notebooks/fr
 
 bench: $(STAMP)
 	$(BIN)/python bench/run.py
