@@ -69,11 +69,17 @@ clean:
 
 # Instructor editions: offline reveal.js decks (build/slides/index.html) and student notebooks (build/student/)
 .PHONY: slides student present
+# both editions: the French decks in build/slides/fr/ (built first, so the English index links to them), French
+# student notebooks in build/student/fr/
+FR_EDITION := $(wildcard notebooks/fr/*.ipynb)
+NO_FR = echo "notebooks/fr/ has no notebooks: the French edition is not built"
 slides: $(STAMP)
+	$(if $(FR_EDITION),$(BIN)/python tools/slides.py notebooks/fr --out build/slides/fr,@$(NO_FR))
 	$(BIN)/python tools/slides.py notebooks --out build/slides
 
 student: $(STAMP)
 	$(BIN)/python tools/student.py notebooks --out build/student
+	$(if $(FR_EDITION),$(BIN)/python tools/student.py notebooks/fr --out build/student/fr,@$(NO_FR))
 
 # the decks on 127.0.0.1 for reveal's speaker view (S), which browsers refuse to file:// pages.
 # make present PORT=8001 picks another port (8000 by default: `make lab`'s PORT default, 8888, is not used here)

@@ -173,6 +173,8 @@ def prepare(nb):
                     continue  # a bare widget with no static form: nothing to show offline
                 out["data"] = bundle
             outputs.append(out)
+        if md.get("glfx", {}).get("language_cell"):
+            show["slide_type"] = "skip"       # the French edition's glfx.set_language("fr"): not a slide
         if "setup" in tags(cell):
             md.setdefault("transient", {})["remove_source"] = True
             outputs = [o for o in outputs if o.get("output_type") in SHOWN]
@@ -507,11 +509,48 @@ def exporter():
     return ex
 
 
-def export(nb, name: str) -> str:
-    """The deck's HTML for a prepared notebook."""
+# The decks' own words (index page, key help), per edition: English (notebooks/) and French (notebooks/fr/). The
+# speaker notes are the edition's instructor-note cells, already in its language.
+CHROME = {
+    "en": {"title": "glfx: OpenGL special effects, slide decks", "heading": "OpenGL special effects: slide decks",
+           "meta": "{slides} slides, {flipbooks} flipbooks, {mb:.1f} MB",
+           "notes_key": "Notes on the slide (speaker view: make present)",
+           "offline": "Every deck works from this folder with no network: keep <code>{static}/</code> beside the decks "
+                      "when you copy them. <kbd>F</kbd> full screen, <kbd>Esc</kbd> the overview. The figures are "
+                      "flipbooks: drag their slider to flip through the precomputed frames.",
+           "speaker": "Speaker view (notes, next slide, timer): run <code>make present</code> (it serves this folder "
+                      "on 127.0.0.1, still with no network), open the address it prints and press <kbd>S</kbd>. "
+                      "Browsers do not let the speaker view window talk to a deck opened straight from disk, so "
+                      "there <kbd>S</kbd> shows the notes on the slide instead.",
+           "other": '<p lang="fr"><a href="fr/index.html">Version française des diapositives</a></p>'},
+    "fr": {"title": "glfx : effets spéciaux OpenGL, diapositives", "heading": "Effets spéciaux OpenGL : diapositives",
+           "meta": "{slides} diapositives, {flipbooks} animations, {mb:.1f} Mo",
+           "notes_key": "Notes sur la diapositive (mode présentateur : make present)",
+           "offline": "Chaque présentation fonctionne depuis ce dossier, sans réseau : gardez <code>{static}/</code> "
+                      "à côté des fichiers quand vous les copiez. <kbd>F</kbd> plein écran, <kbd>Échap</kbd> la vue "
+                      "d'ensemble. Les figures sont des animations précalculées : faites glisser leur curseur pour "
+                      "passer d'une image à l'autre.",
+           "speaker": "Mode présentateur (notes, diapositive suivante, chronomètre) : lancez <code>make present</code> "
+                      "(il sert ce dossier sur 127.0.0.1, toujours sans réseau), ouvrez l'adresse affichée et appuyez "
+                      "sur <kbd>S</kbd>. Les navigateurs empêchent la fenêtre du présentateur de communiquer avec une "
+                      "présentation ouverte directement depuis le disque : là, <kbd>S</kbd> affiche les notes sur la "
+                      "diapositive.",
+           "other": '<p lang="en"><a href="../index.html">English slide decks</a></p>'},
+}
+
+
+def language_of(nb) -> str:
+    """The edition a notebook belongs to: "fr" when it starts with the French language cell, else "en"."""
+    first = nb.cells[0] if nb.cells else {}
+    return "fr" if first.get("metadata", {}).get("glfx", {}).get("language_cell") else "en"
+
+
+def export(nb, name: str, lang: str = "en") -> str:
+    """The deck's HTML for a prepared notebook, with the edition's words (CHROME[lang])."""
     ex = exporter()
     body, _ = ex.from_notebook_node(nb, resources={"metadata": {"name": name},
-                                                   "glfx": {"mathjax": f"{MATHJAX_DIR}/MathJax.js",
+                                                   "glfx": {"lang": lang, "notes_key": CHROME[lang]["notes_key"],
+                                                            "mathjax": f"{MATHJAX_DIR}/MathJax.js",
                                                             "width": DESIGN[0], "height": DESIGN[1],
                                                             "max_image": MAX_IMAGE, "max_flipbook": MAX_FLIPBOOK}})
     return body
@@ -699,7 +738,8 @@ def build_deck(nb_path: Path, out_dir: Path, *, run: bool = True, timeout: int =
         if keep_executed is not None:
             Path(keep_executed).mkdir(parents=True, exist_ok=True)
             nbformat.write(nb, Path(keep_executed) / nb_path.name)
-    text = export(fit_slides(wide_tables_as_html(prepare(nb))), name)
+    lang = language_of(nb)
+    text = export(fit_slides(wide_tables_as_html(prepare(nb))), name, lang)
     if len(text.encode()) > MAX_DECK_BYTES:
         text = shrink(text)
     size = len(text.encode())
@@ -712,33 +752,32 @@ def build_deck(nb_path: Path, out_dir: Path, *, run: bool = True, timeout: int =
     if problems:
         raise RuntimeError(f"{name}: the deck would not work offline: " + "; ".join(problems[:5]))
     slides = count_slides(text)
-    info = {"name": name, "title": title_of(nb, name), "path": out, "bytes": size, "slides": slides,
+    info = {"name": name, "title": title_of(nb, name), "path": out, "bytes": size, "slides": slides, "lang": lang,
             "flipbooks": text.count('class="glfx-flipbook"')}
     if progress:
         progress.finish(f"-> {out.name} {size / 2**20:.1f} MB")
     return info
 
 
-def write_index(out_dir: Path, decks: list) -> Path:
-    """build/slides/index.html: one link per chapter deck, and how to present."""
+def write_index(out_dir: Path, decks: list, lang: str | None = None) -> Path:
+    """build/slides/index.html (or build/slides/fr/index.html): one link per chapter deck, and how to present."""
+    lang = lang or (decks[0].get("lang", "en") if decks else "en")
+    words = CHROME[lang]
     rows = "\n".join(
-        f'<li><a href="{_html.escape(d["path"].name)}">{_html.escape(d["title"])}</a> '
-        f'<span class="meta">{d["slides"]} slides, {d["flipbooks"]} flipbooks, {d["bytes"] / 2**20:.1f} MB</span></li>'
+        f'<li><a href="{_html.escape(d["path"].name)}">{_html.escape(d["title"])}</a> <span class="meta">'
+        + words["meta"].format(slides=d["slides"], flipbooks=d["flipbooks"], mb=d["bytes"] / 2**20) + '</span></li>'
         for d in decks)
     page = f"""<!DOCTYPE html>
-<html lang="en"><head><meta charset="utf-8"><title>glfx: OpenGL special effects, slide decks</title>
+<html lang="{lang}"><head><meta charset="utf-8"><title>{words["title"]}</title>
 <style>body{{font-family:sans-serif;max-width:44em;margin:2em auto;line-height:1.5}}.meta{{color:#777;font-size:90%}}
 kbd{{border:1px solid #aaa;border-radius:3px;padding:0 .3em}}</style></head>
-<body><h1>OpenGL special effects: slide decks</h1>
+<body><h1>{words["heading"]}</h1>
 <ol>
 {rows}
 </ol>
-<p>Every deck works from this folder with no network: keep <code>{STATIC}/</code> beside the decks when you copy them.
-<kbd>F</kbd> full screen, <kbd>Esc</kbd> the overview. The figures are flipbooks: drag their slider to flip through
-the precomputed frames.</p>
-<p>Speaker view (notes, next slide, timer): run <code>make present</code> (it serves this folder on 127.0.0.1, still
-with no network), open the address it prints and press <kbd>S</kbd>. Browsers do not let the speaker view window
-talk to a deck opened straight from disk, so there <kbd>S</kbd> shows the notes on the slide instead.</p>
+<p>{words["offline"].format(static=STATIC)}</p>
+<p>{words["speaker"]}</p>
+{words["other"] if lang == "fr" or (Path(out_dir) / "fr" / "index.html").is_file() else ""}
 </body></html>
 """
     path = Path(out_dir) / "index.html"
