@@ -334,3 +334,24 @@ def test_a_figure_run_again_while_its_cache_fills_shows_the_new_figure_exactly(o
     r = _assert_final(nb, fig, None, "after its cell ran again during the fill")
     assert math.isclose(r["value"], 0.3)
     lab.wait_cache_full(nb, fig)
+
+
+FRENCH_CHAPTER = lab.ROOT / "notebooks" / "fr" / "01_fog.ipynb"
+
+
+def test_a_french_chapter_shows_french_labels(server, opened):
+    """notebooks/fr/01_fog.ipynb run in the shared server: its fog figure's title and control labels are French
+    (the viewer translates them through glfx's catalogue after the notebook's glfx.set_language("fr"))."""
+    if not FRENCH_CHAPTER.exists():
+        pytest.fail(f"{FRENCH_CHAPTER.relative_to(lab.ROOT)} is missing: the French edition is part of the course")
+    (server.root / "fr").mkdir(exist_ok=True)
+    (server.root / "fr" / FRENCH_CHAPTER.name).write_bytes(FRENCH_CHAPTER.read_bytes())
+    nb = opened(f"fr/{FRENCH_CHAPTER.name}")
+    assert nb.errors() == [], f"fr/{FRENCH_CHAPTER.name}: cells show errors: {nb.errors()}"
+    text = nb.page.evaluate("() => Array.from(document.querySelectorAll('.glfx-figure'))"
+                            ".map(f => f.innerText).join('\\n')")
+    for french in ("Brouillard : paramètres de glFog et courbes f(z)", "coordonnée de brouillard",
+                   "brouillard de hauteur : sommet"):
+        assert french in text, f"{french!r} is not on the French chapter's figure:\n{text[:2000]}"
+    for english in ("fog coordinate", "height fog: top", "Fog: glFog parameters"):
+        assert english not in text, f"{english!r} (English) is on the French chapter's figure"
