@@ -76,7 +76,9 @@ def refreshed() -> tuple[bytes, bytes]:
     catalog.revision_date = STAMP
     catalog.msgid_bugs_address, catalog.last_translator, catalog.language_team = "", "glfx course team", "fr"
     po, mo = io.BytesIO(), io.BytesIO()
-    write_po(po, catalog, width=116, omit_header=False, sort_output=True, include_previous=False)
+    # no line numbers: an edit elsewhere in a module does not make the catalogue stale (file names only)
+    write_po(po, catalog, width=116, omit_header=False, sort_output=True, include_previous=False,
+             include_lineno=False)
     write_mo(mo, catalog, use_fuzzy=False)
     return po.getvalue(), mo.getvalue()
 

@@ -244,7 +244,8 @@ def _widget(spec, on_refuse=None):
                           description=label, style=style,
                           layout=layout)
     if kind == "toggle":
-        return W.Checkbox(value=spec["value"], description=label, indent=False)
+        # width from the label (a French label is longer than the English one; the default width cuts it)
+        return W.Checkbox(value=spec["value"], description=label, indent=False, layout={"width": "auto"})
     return W.ColorPicker(value=spec["value"], description=label, concise=False, style=style)
 
 
