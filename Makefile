@@ -27,7 +27,8 @@ $(STAMP): pyproject.toml $(shell find jupyter-config -name '*.json' 2>/dev/null)
 # make's command line counts: the LANG of the environment (en_US.UTF-8, fr_FR.UTF-8, ...) leaves `make lab` English.
 # The French interface is a user setting ("locale": "fr_FR") in a settings folder of its own, build/lab-fr/ (made
 # from jupyter-config/lab/user-settings-fr/ once, then JupyterLab keeps the French session's choices there).
-LAB_LANG := $(if $(filter command line,$(origin LANG)),$(LANG),en)
+# (LANG=fr_FR.UTF-8 on the command line counts as fr: the language before any _ or .)
+LAB_LANG := $(if $(filter command line,$(origin LANG)),$(firstword $(subst _, ,$(subst ., ,$(LANG)))),en)
 LAB_FR_SETTINGS := build/lab-fr/user-settings
 LAB_FLAGS_FR := $(subst --notebook-dir=notebooks,--notebook-dir=notebooks/fr,$(LAB_FLAGS)) \
                 --LabApp.user_settings_dir=$(LAB_FR_SETTINGS)

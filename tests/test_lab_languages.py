@@ -39,8 +39,9 @@ def test_make_lab_is_english_whatever_the_environment_lang(env_lang):
     assert not any("user_settings_dir" in a or a.startswith("GLFX_LANG") for a in cmd), cmd
 
 
-def test_make_lab_lang_fr_opens_the_french_edition_with_the_french_settings():
-    cmd = lab_command("LANG=fr")
+@pytest.mark.parametrize("given", ["LANG=fr", "LANG=fr_FR.UTF-8"])
+def test_make_lab_lang_fr_opens_the_french_edition_with_the_french_settings(given):
+    cmd = lab_command(given)
     assert "--notebook-dir=notebooks/fr" in cmd, cmd
     assert "GLFX_LANG=fr" in cmd, cmd
     assert "--LabApp.user_settings_dir=build/lab-fr/user-settings" in cmd, cmd
