@@ -103,6 +103,33 @@ def test_the_lint_can_fail(source, expected):
     assert len(untranslated(source)) == expected, untranslated(source)
 
 
+def _shadowing(source: str) -> list:
+    """Lines where a function of a module that imports _ binds "_" itself (for _, x in ...: then _() breaks there)."""
+    tree = ast.parse(source)
+    if not any(isinstance(n, ast.ImportFrom) and any(a.name == "_" for a in n.names) for n in tree.body):
+        return []
+    found = []
+    for fn in ast.walk(tree):
+        if isinstance(fn, (ast.FunctionDef, ast.AsyncFunctionDef)):
+            stack = list(ast.iter_child_nodes(fn))
+            while stack:
+                n = stack.pop()
+                if isinstance(n, (ast.FunctionDef, ast.AsyncFunctionDef, ast.Lambda, ast.ListComp, ast.SetComp,
+                                  ast.DictComp, ast.GeneratorExp)):
+                    continue                                    # their own scope
+                if isinstance(n, ast.Name) and n.id == "_" and isinstance(n.ctx, ast.Store):
+                    found.append(n.lineno)
+                stack.extend(ast.iter_child_nodes(n))
+    return found
+
+
+def test_no_function_rebinds_the_catalogue_function():
+    found = {p.name: _shadowing(p.read_text()) for p in sorted(LIB.glob("*.py"))}
+    found = {k: v for k, v in found.items() if v}
+    assert not found, f"these functions bind '_' (the catalogue's _()), use another throwaway name: {found}"
+    assert _shadowing("from .i18n import _\ndef f(pairs):\n    for _, x in pairs:\n        pass\n") == [3]
+
+
 def _catalog():
     with PO.open("rb") as f:
         return read_po(f, locale="fr", domain="glfx")

@@ -355,7 +355,7 @@ class Renderer(gpu.Closable):
         for entry in [*self._meshes.values(), *self._quad_vaos.values()]:
             for obj in entry[1:]:
                 obj.release()
-        for _, tex in self._textures.values():
+        for _key, tex in self._textures.values():   # not "_": that name is the catalogue's _()
             tex.release()
         self._meshes, self._textures, self._quad_vaos, self._uniform_maps = {}, {}, {}, {}
         self._u = {}
