@@ -1,5 +1,6 @@
 """GL enums as the slides spell them: "SRC_ALPHA", "GL_EQUAL", "exp2"; any case, with or without GL_."""
 from __future__ import annotations
+from .i18n import _
 
 BLEND_FACTORS = {
     "ZERO": 0x0000, "ONE": 0x0001,
@@ -53,10 +54,11 @@ def canonical(kind: str, name) -> str:
         if key in table:
             return key
         if kind == "blend factor" and key in DUAL_SOURCE_FACTORS:
-            raise ValueError(f"{name!r} is one of OpenGL 3.3's dual-source blend factors: it needs a second colour "
-                             "output of the fragment shader, which glfx does not draw; valid names: "
-                             f"{', '.join(table)}")
-    raise ValueError(f"unknown {kind} {name!r}; valid names: {', '.join(table)}")
+            raise ValueError(_("{name!r} is one of OpenGL 3.3's dual-source blend factors: it needs a second colour "
+                               "output of the fragment shader, which glfx does not draw; valid names: {value}")
+                             .format(name=name, value=', '.join(table)))
+    raise ValueError(_("unknown {kind} {name!r}; valid names: {value}").format(
+                         kind=kind, name=name, value=', '.join(table)))
 
 
 def value(kind: str, name) -> int:

@@ -14,6 +14,7 @@ import moderngl
 import numpy as np
 
 from . import enums, gpu, meshes, rawgl, target, transforms as T
+from .i18n import _
 
 MAX_LIGHTS = 4
 
@@ -23,9 +24,9 @@ def _rgba(c, name="colour"):
     if a.shape == (3,):
         a = np.r_[a, 1.0]
     if a.shape != (4,):
-        raise ValueError(f"{name} must be RGB or RGBA, got {np.shape(c)}")
+        raise ValueError(_("{name} must be RGB or RGBA, got {value}").format(name=name, value=np.shape(c)))
     if np.any(a < 0) or np.any(a > 1):
-        raise ValueError(f"{name} components must lie in [0, 1], got {a.tolist()}")
+        raise ValueError(_("{name} components must lie in [0, 1], got {value}").format(name=name, value=a.tolist()))
     return a
 
 
@@ -148,7 +149,7 @@ class Object:
     def __post_init__(self):
         self.model = np.asarray(self.model, np.float64)
         if self.model.shape != (4, 4):
-            raise ValueError(f"model matrix must be 4x4, got {self.model.shape}")
+            raise ValueError(_("model matrix must be 4x4, got {shape}").format(shape=self.model.shape))
         if not self.name:
             self.name = self.mesh.name
 
@@ -200,11 +201,12 @@ class Fog:
         for name in ("density", "start", "end", "height"):
             setattr(self, name, T.number(getattr(self, name), f"fog {name}"))
         if self.density < 0:
-            raise ValueError(f"fog density must be >= 0, got {self.density}")
+            raise ValueError(_("fog density must be >= 0, got {density}").format(density=self.density))
         if self.mode == "linear" and self.end == self.start:
-            raise ValueError(f"GL_LINEAR fog needs end != start (both are {self.start})")
+            raise ValueError(_("GL_LINEAR fog needs end != start (both are {start})").format(start=self.start))
         if self.coordinate not in FOG_COORDINATES:
-            raise ValueError(f"unknown fog coordinate {self.coordinate!r}; valid: {', '.join(FOG_COORDINATES)}")
+            raise ValueError(_("unknown fog coordinate {coordinate!r}; valid: {value}").format(
+                                 coordinate=self.coordinate, value=', '.join(FOG_COORDINATES)))
 
 
 @dataclass
@@ -235,7 +237,7 @@ class RenderState:
         if self.color_override is not None:
             self.color_override = tuple(_rgba(self.color_override, "override colour"))
         if len(self.color_mask) != 4:
-            raise ValueError("color_mask must have 4 booleans (r, g, b, a)")
+            raise ValueError(_("color_mask must have 4 booleans (r, g, b, a)"))
         self.color_mask = tuple(bool(c) for c in self.color_mask)
 
     def but(self, **changes) -> "RenderState":
@@ -399,7 +401,7 @@ class Renderer(gpu.Closable):
         for entry in [*self._meshes.values(), *self._quad_vaos.values()]:
             for obj in entry[1:]:
                 obj.release()
-        for _, tex in self._textures.values():
+        for _key, tex in self._textures.values():   # not "_": that name is the catalogue's _()
             tex.release()
         self._meshes, self._textures, self._quad_vaos, self._uniform_maps = {}, {}, {}, {}
         self._u = {}
@@ -434,7 +436,8 @@ class Renderer(gpu.Closable):
         if entry is None or entry[0] is not image:
             img = np.ascontiguousarray(np.asarray(image, np.uint8)[::-1])  # top-down image, uv (0, 0) bottom-left
             if img.ndim != 3 or img.shape[2] != 4:
-                raise ValueError(f"a texture must be an (H, W, 4) RGBA uint8 image, got shape {img.shape}")
+                raise ValueError(_("a texture must be an (H, W, 4) RGBA uint8 image, got shape {shape}").format(
+                                     shape=img.shape))
             tex = self.ctx.texture((img.shape[1], img.shape[0]), 4, img.tobytes())
             tex.filter = (moderngl.LINEAR, moderngl.LINEAR)
             tex.repeat_x = tex.repeat_y = False
@@ -474,7 +477,8 @@ class Renderer(gpu.Closable):
         state = state or RenderState()
         lights = list(lights)
         if len(lights) > MAX_LIGHTS:
-            raise ValueError(f"at most {MAX_LIGHTS} lights, got {len(lights)}")
+            raise ValueError(_("at most {MAX_LIGHTS} lights, got {value}").format(
+                                 MAX_LIGHTS=MAX_LIGHTS, value=len(lights)))
         program = program or self.program
         fb = self.target if framebuffer is None else framebuffer
         apply_state(self.ctx, fb, state)

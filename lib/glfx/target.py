@@ -10,15 +10,16 @@ from __future__ import annotations
 import numpy as np
 
 from . import gpu, rawgl
+from .i18n import _
 
 
 def _check_size(size) -> tuple[int, int]:
     try:
         w, h = (int(size[0]), int(size[1]))
     except (TypeError, ValueError, IndexError):
-        raise ValueError(f"size must be (width, height) in pixels, got {size!r}") from None
+        raise ValueError(_("size must be (width, height) in pixels, got {size!r}").format(size=size)) from None
     if w < 1 or h < 1 or w > 8192 or h > 8192:
-        raise ValueError(f"size must be between (1, 1) and (8192, 8192) pixels, got {size!r}")
+        raise ValueError(_("size must be between (1, 1) and (8192, 8192) pixels, got {size!r}").format(size=size))
     return w, h
 
 
@@ -83,7 +84,8 @@ class Target(gpu.Closable):
         gl.glFramebufferRenderbuffer(gl.GL_FRAMEBUFFER, gl.GL_DEPTH_STENCIL_ATTACHMENT, gl.GL_RENDERBUFFER, ds_id)
         status = gl.glCheckFramebufferStatus(gl.GL_FRAMEBUFFER)
         if status != gl.GL_FRAMEBUFFER_COMPLETE:
-            raise RuntimeError(f"offscreen framebuffer incomplete (status 0x{int(status):04x}, {samples} samples)")
+            raise RuntimeError(_("offscreen framebuffer incomplete (status 0x{value:04x}, {samples} samples)").format(
+                value=int(status), samples=samples))
         return color, ds_id, fbo_id
 
     def set_draft(self, on: bool) -> None:
