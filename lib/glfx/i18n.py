@@ -31,6 +31,9 @@ def _(message: str) -> str:
     return _state["translations"].gettext(message)
 
 
+tr = _   # the notebooks' name for _() (IPython keeps _ for the last output): print(tr("...").format(...))
+
+
 def language() -> str:
     """The current language code: "en" or "fr"."""
     return _state["language"]
@@ -46,6 +49,10 @@ def set_language(lang: str) -> str:
         translations = gettext.NullTranslations()
     else:
         translations = gettext.translation(DOMAIN, localedir=str(LOCALE_DIR), languages=[code])
+        for mo in sorted((LOCALE_DIR / code / "LC_MESSAGES").glob("*.mo")):   # the chapters' own catalogues
+            if mo.stem != DOMAIN:
+                with open(mo, "rb") as f:
+                    translations.add_fallback(gettext.GNUTranslations(f))
     _state.update(language=code, translations=translations)
     return code
 
