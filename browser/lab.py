@@ -784,8 +784,15 @@ def drag_fps(nb: Notebook, fig: dict, seconds: float = 5.0, hz: float = 60.0, pa
 
 def final_check(nb: Notebook, fig: dict) -> dict:
     """After the controls rest: does the viewport show exactly a direct render of the kernel's current value?"""
-    shown = nb.wait_lossless(fig)
-    k = kernel_state(nb.kernel, fig["index"])
+    t0 = time.time()
+    while True:
+        # a PNG that held still for 0.4 s may still be an intermediate one on a loaded machine (the rest frame is
+        # drawn again antialiased after a drag): the viewport must come to the direct render, within 15 s
+        shown = nb.wait_lossless(fig)
+        k = kernel_state(nb.kernel, fig["index"])
+        if rgb_hash(shown) == k["direct"] or time.time() - t0 > 15.0:
+            break
+        time.sleep(0.5)
     readout = nb.page.evaluate("(t) => glfx.readout(t)", fig["tag"])
     return dict(k, shown=rgb_hash(shown), readout=readout,
                 equal=(rgb_hash(shown) == k["direct"] == k["frame"]))
