@@ -225,3 +225,63 @@ def test_glfx_lang_is_read_at_import(value, language, warns):
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == language
     assert ("valid values: en, fr" in out.stderr) is warns, out.stderr
+
+
+# The notebooks' own messages: tr("...") in the English notebooks' code cells, one catalogue per chapter
+# (nb_<notebook stem>.po / .mo beside glfx.po), merged and compiled by tools/po.py (make po).
+NOTEBOOKS = ROOT / "notebooks"
+
+
+def _notebook_catalog(stem: str) -> dict:
+    path = PO.parent / f"nb_{stem}.po"
+    if not path.exists():
+        return {}
+    with path.open("rb") as f:
+        return {m.id: m for m in read_po(f, locale="fr") if m.id}
+
+
+def test_every_notebook_message_has_french_with_the_same_placeholders_and_a_fresh_mo():
+    problems, seen = [], 0
+    for notebook in sorted(NOTEBOOKS.glob("*.ipynb")):
+        catalog = _notebook_catalog(notebook.stem)
+        for text, cells in po_tool.notebook_messages(notebook).items():
+            seen += 1
+            m = catalog.get(text)
+            if m is None or not m.string or m.fuzzy:
+                problems.append(f"{notebook.name} (cell {cells[0]}): no French for {text!r} in nb_{notebook.stem}.po")
+            elif _fields(text) != _fields(m.string):
+                problems.append(f"{notebook.name}: placeholders differ for {text!r}: "
+                                f"{_fields(text)} vs {_fields(m.string)}")
+    assert seen >= 200, f"only {seen} tr() messages found in the notebooks: the extraction lost them"
+    assert not problems, f"{len(problems)} notebook messages (run make po, then translate):\n" + "\n".join(problems)
+    stale = [p.name for p, data in po_tool.notebook_catalogues().items() if not p.exists() or p.read_bytes() != data]
+    assert not stale, f"{stale} not what make po makes of today's notebooks (new or dropped ids, or .mo not compiled)"
+
+
+@pytest.mark.parametrize("source, found", [
+    ('print(tr("the floor covers {f:.1%}").format(f=x))', {"the floor covers {f:.1%}": ["c"]}),
+    ('%matplotlib inline\nassert ok, tr("a " "b")\ntr(order)', {"a b": ["c"]}),
+    ('print("not marked")', {}),
+])
+def test_the_notebook_extraction_finds_tr_literals_only(tmp_path, source, found):
+    nb = tmp_path / "x.ipynb"
+    nb.write_text('{"cells": [{"cell_type": "code", "id": "c", "source": %s}]}' % __import__("json").dumps(source))
+    assert po_tool.notebook_messages(nb) == found
+
+
+def test_the_notebook_extraction_refuses_an_f_string(tmp_path):
+    nb = tmp_path / "x.ipynb"
+    nb.write_text('{"cells": [{"cell_type": "code", "id": "c9", "source": "tr(f\\"n = {n}\\")"}]}')
+    with pytest.raises(ValueError, match=r"x.ipynb, cell c9, line 1: tr\(\) takes one string"):
+        po_tool.notebook_messages(nb)
+
+
+def test_a_real_notebook_message_comes_out_french(french):
+    from glfx.i18n import tr
+    message = "exercise 4: correct"
+    assert message in po_tool.notebook_messages(NOTEBOOKS / "03_shadows.ipynb")
+    assert tr(message) == "exercice 4 : correct"
+    hint = "a fraction is between 0 and 1; you gave {value}"
+    assert tr(hint).format(value=1.5) == "une fraction est comprise entre 0 et 1 ; vous avez donné 1.5"
+    glfx.set_language("en")
+    assert tr(message) == message
