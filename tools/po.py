@@ -137,6 +137,7 @@ def notebook_catalogues() -> dict:
         catalog.update(pot, no_fuzzy_matching=True)
         catalog.obsolete.clear()
         catalog.creation_date = catalog.revision_date = STAMP
+        catalog.fuzzy = False                  # the header: the catalogue is reviewed French, not a draft
         catalog.msgid_bugs_address, catalog.last_translator, catalog.language_team = "", "glfx course team", "fr"
         po, mo = io.BytesIO(), io.BytesIO()
         write_po(po, catalog, width=116, sort_output=True, include_previous=False, include_lineno=False)
