@@ -9,6 +9,7 @@ import ast
 import gettext
 import os
 import pathlib
+import re
 import string
 import subprocess
 import sys
@@ -285,3 +286,75 @@ def test_a_real_notebook_message_comes_out_french(french):
     assert tr(hint).format(value=1.5) == "une fraction est comprise entre 0 et 1 ; vous avez donné 1.5"
     glfx.set_language("en")
     assert tr(message) == message
+
+
+# English notebooks whose code cells a later round routes through tr() (the lead empties this set then; an entry no
+# longer needed fails). The lint below reads what a code cell shows: print() arguments, assertion messages, plot
+# labels and titles= / labels= keywords; a literal there with a word that is not code or a symbol needs tr().
+NOTEBOOK_LINT_PENDING = {"04_reflections", "05_stencil", "06_result"}
+CODE_WORD = re.compile(r"\b(?:\w*_\w*|gl\w+|[A-Z0-9]{2,}\w*|alpha|max|min)\b|\b\w+\(\)?")   # names, GL, symbols, calls
+
+
+def _shows_english(text: str) -> bool:
+    """True when a literal a cell shows holds a word for a person (placeholders, code names and symbols removed)."""
+    return re.search(r"[a-z]{3,}", CODE_WORD.sub(" ", re.sub(r"\{[^}]*\}", " ", text))) is not None
+
+
+def _shown_literals(tree) -> list:
+    """The argument nodes a person reads: print(...), assert's message, plot labels, title(s)= and label(s)=."""
+    shown = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Assert) and node.msg is not None:
+            shown.append(node.msg)
+        elif isinstance(node, ast.Call):
+            if isinstance(node.func, ast.Name) and node.func.id == "print":
+                shown += node.args
+            elif isinstance(node.func, ast.Attribute) and node.func.attr in LABEL_CALLS:
+                shown += node.args[:1] if node.func.attr != "text" else node.args[2:3]
+            shown += [k.value for k in node.keywords if k.arg in ("title", "titles", "label", "labels")]
+    flat = []
+    for arg in shown:
+        flat += arg.elts if isinstance(arg, (ast.Tuple, ast.List)) else arg.values if isinstance(arg, ast.Dict) else [arg]
+    return flat
+
+
+def notebook_untranslated(source: str) -> list:
+    """[(line, text)] of the English a code cell's source shows without tr() (IPython magics skipped)."""
+    lines = ["" if line.lstrip().startswith(("%", "!")) else line for line in source.splitlines()]
+    return [(node.lineno, text) for node in _shown_literals(ast.parse("\n".join(lines)))
+            if (text := _literal_text(node)) is not None and _shows_english(text)]
+
+
+def _notebook_offences():
+    import json
+    found = {}
+    for notebook in sorted(NOTEBOOKS.glob("*.ipynb")):
+        for cell in json.loads(notebook.read_text(encoding="utf-8"))["cells"]:
+            if cell["cell_type"] == "code":
+                for line, text in notebook_untranslated("".join(cell["source"])):
+                    found.setdefault(notebook.stem, []).append(f"cell {cell['id']} line {line}: {text!r}")
+    return found
+
+
+def test_no_english_shown_by_a_notebook_code_cell_outside_tr():
+    offences = {name: found for name, found in _notebook_offences().items() if name not in NOTEBOOK_LINT_PENDING}
+    assert not offences, "route these through tr() (with {name} placeholders and .format()):\n" + "\n".join(
+        f"  {name} {item}" for name, found in offences.items() for item in found)
+
+
+def test_the_notebook_lint_pending_list_is_still_needed():
+    needed = set(_notebook_offences())
+    assert NOTEBOOK_LINT_PENDING <= needed, f"no longer needed in NOTEBOOK_LINT_PENDING: {NOTEBOOK_LINT_PENDING - needed}"
+
+
+@pytest.mark.parametrize("source, expected", [
+    ('print("stencil bits:", n)', [(1, "stencil bits:")]),
+    ('assert ok, f"you gave {x}"', [(1, "you gave ")]),
+    ('%matplotlib inline\nax.set_title("depth buffer")', [(2, "depth buffer")]),
+    ('show(a, b, titles=("sun at 25 degrees", tr("point light")))', [(1, "sun at 25 degrees")]),
+    ('Figure(F(labels={"k": "stencil: only on the floor"}))', [(1, "stencil: only on the floor")]),
+    ('print(tr("stencil bits: {n}").format(n=n))', []),
+    ('print("glDisable(GL_BLEND):", "alpha =", GL_NONE, "P @ S =")', []),
+])
+def test_the_notebook_lint_can_fail(source, expected):
+    assert notebook_untranslated(source) == expected
