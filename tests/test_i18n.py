@@ -3,7 +3,9 @@
 - a lint (ast) over lib/glfx: no error message, warning, status line or plot label written as a bare literal;
 - every message id has a non-empty French translation with the same {placeholders}; glfx.mo matches glfx.po;
 - every chapter figure's control labels, option labels and titles are in the catalogue (the viewer translates them);
-- set_language("fr") makes a real error French, set_language("en") restores English; GLFX_LANG at import.
+- set_language("fr") makes a real error French, set_language("en") restores English; GLFX_LANG at import;
+- the notebooks: English a code cell shows goes through tr(), and each tr() message has French in its chapter's
+  nb_<stem>.po (same placeholders, .mo compiled).
 """
 import ast
 import gettext
