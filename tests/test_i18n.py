@@ -3,12 +3,15 @@
 - a lint (ast) over lib/glfx: no error message, warning, status line or plot label written as a bare literal;
 - every message id has a non-empty French translation with the same {placeholders}; glfx.mo matches glfx.po;
 - every chapter figure's control labels, option labels and titles are in the catalogue (the viewer translates them);
-- set_language("fr") makes a real error French, set_language("en") restores English; GLFX_LANG at import.
+- set_language("fr") makes a real error French, set_language("en") restores English; GLFX_LANG at import;
+- the notebooks: English a code cell shows goes through tr(), and each tr() message has French in its chapter's
+  nb_<stem>.po (same placeholders, .mo compiled).
 """
 import ast
 import gettext
 import os
 import pathlib
+import re
 import string
 import subprocess
 import sys
@@ -225,3 +228,135 @@ def test_glfx_lang_is_read_at_import(value, language, warns):
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == language
     assert ("valid values: en, fr" in out.stderr) is warns, out.stderr
+
+
+# The notebooks' own messages: tr("...") in the English notebooks' code cells, one catalogue per chapter
+# (nb_<notebook stem>.po / .mo beside glfx.po), merged and compiled by tools/po.py (make po).
+NOTEBOOKS = ROOT / "notebooks"
+
+
+def _notebook_catalog(stem: str) -> dict:
+    path = PO.parent / f"nb_{stem}.po"
+    if not path.exists():
+        return {}
+    with path.open("rb") as f:
+        return {m.id: m for m in read_po(f, locale="fr") if m.id}
+
+
+def test_every_notebook_message_has_french_with_the_same_placeholders_and_a_fresh_mo():
+    problems, seen = [], 0
+    for notebook in sorted(NOTEBOOKS.glob("*.ipynb")):
+        catalog = _notebook_catalog(notebook.stem)
+        for text, cells in po_tool.notebook_messages(notebook).items():
+            seen += 1
+            m = catalog.get(text)
+            if m is None or not m.string or m.fuzzy:
+                problems.append(f"{notebook.name} (cell {cells[0]}): no French for {text!r} in nb_{notebook.stem}.po")
+            elif _fields(text) != _fields(m.string):
+                problems.append(f"{notebook.name}: placeholders differ for {text!r}: "
+                                f"{_fields(text)} vs {_fields(m.string)}")
+    assert seen >= 200, f"only {seen} tr() messages found in the notebooks: the extraction lost them"
+    assert not problems, f"{len(problems)} notebook messages (run make po, then translate):\n" + "\n".join(problems)
+    stale = [p.name for p, data in po_tool.notebook_catalogues().items() if not p.exists() or p.read_bytes() != data]
+    assert not stale, f"{stale} not what make po makes of today's notebooks (new or dropped ids, or .mo not compiled)"
+
+
+@pytest.mark.parametrize("source, found", [
+    ('print(tr("the floor covers {f:.1%}").format(f=x))', {"the floor covers {f:.1%}": ["c"]}),
+    ('%matplotlib inline\nassert ok, tr("a " "b")\ntr(order)', {"a b": ["c"]}),
+    ('print("not marked")', {}),
+])
+def test_the_notebook_extraction_finds_tr_literals_only(tmp_path, source, found):
+    nb = tmp_path / "x.ipynb"
+    nb.write_text('{"cells": [{"cell_type": "code", "id": "c", "source": %s}]}' % __import__("json").dumps(source))
+    assert po_tool.notebook_messages(nb) == found
+
+
+def test_the_notebook_extraction_refuses_an_f_string(tmp_path):
+    nb = tmp_path / "x.ipynb"
+    nb.write_text('{"cells": [{"cell_type": "code", "id": "c9", "source": "tr(f\\"n = {n}\\")"}]}')
+    with pytest.raises(ValueError, match=r"x.ipynb, cell c9, line 1: tr\(\) takes one string"):
+        po_tool.notebook_messages(nb)
+
+
+def test_a_real_notebook_message_comes_out_french(french):
+    from glfx.i18n import tr
+    message = "exercise 4: correct"
+    assert message in po_tool.notebook_messages(NOTEBOOKS / "03_shadows.ipynb")
+    assert tr(message) == "exercice 4 : correct"
+    hint = "a fraction is between 0 and 1; you gave {value}"
+    assert tr(hint).format(value=1.5) == "une fraction est comprise entre 0 et 1 ; vous avez donné 1.5"
+    glfx.set_language("en")
+    assert tr(message) == message
+
+
+# English notebooks whose code cells a later round routes through tr() (the lead empties this set then; an entry no
+# longer needed fails). The lint below reads what a code cell shows: print() arguments, assertion messages, plot
+# labels and titles= / labels= keywords; a literal there with a word that is not code or a symbol needs tr().
+NOTEBOOK_LINT_PENDING = {"04_reflections", "05_stencil", "06_result"}
+CODE_WORD = re.compile(r"\b(?:\w*_\w*|gl\w+|[A-Z0-9]{2,}\w*|alpha|max|min)\b|\b\w+\(\)?")   # names, GL, symbols, calls
+
+
+def _shows_english(text: str) -> bool:
+    """True when a literal a cell shows holds a word for a person (placeholders, code names and symbols removed)."""
+    return re.search(r"[a-z]{3,}", CODE_WORD.sub(" ", re.sub(r"\{[^}]*\}", " ", text))) is not None
+
+
+def _shown_literals(tree) -> list:
+    """The argument nodes a person reads: print(...), assert's message, plot labels, title(s)= and label(s)=."""
+    shown = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Assert) and node.msg is not None:
+            shown.append(node.msg)
+        elif isinstance(node, ast.Call):
+            if isinstance(node.func, ast.Name) and node.func.id == "print":
+                shown += node.args
+            elif isinstance(node.func, ast.Attribute) and node.func.attr in LABEL_CALLS:
+                shown += node.args[:1] if node.func.attr != "text" else node.args[2:3]
+            shown += [k.value for k in node.keywords if k.arg in ("title", "titles", "label", "labels")]
+    flat = []
+    for arg in shown:
+        flat += arg.elts if isinstance(arg, (ast.Tuple, ast.List)) else arg.values if isinstance(arg, ast.Dict) else [arg]
+    return flat
+
+
+def notebook_untranslated(source: str) -> list:
+    """[(line, text)] of the English a code cell's source shows without tr() (IPython magics skipped)."""
+    lines = ["" if line.lstrip().startswith(("%", "!")) else line for line in source.splitlines()]
+    return [(node.lineno, text) for node in _shown_literals(ast.parse("\n".join(lines)))
+            if (text := _literal_text(node)) is not None and _shows_english(text)]
+
+
+def _notebook_offences():
+    import json
+    found = {}
+    for notebook in sorted(NOTEBOOKS.glob("*.ipynb")):
+        for cell in json.loads(notebook.read_text(encoding="utf-8"))["cells"]:
+            if cell["cell_type"] == "code":
+                for line, text in notebook_untranslated("".join(cell["source"])):
+                    found.setdefault(notebook.stem, []).append(f"cell {cell['id']} line {line}: {text!r}")
+    return found
+
+
+def test_no_english_shown_by_a_notebook_code_cell_outside_tr():
+    offences = {name: found for name, found in _notebook_offences().items() if name not in NOTEBOOK_LINT_PENDING}
+    assert not offences, "route these through tr() (with {name} placeholders and .format()):\n" + "\n".join(
+        f"  {name} {item}" for name, found in offences.items() for item in found)
+
+
+def test_the_notebook_lint_pending_list_is_still_needed():
+    needed = set(_notebook_offences())
+    assert NOTEBOOK_LINT_PENDING <= needed, f"no longer needed in NOTEBOOK_LINT_PENDING: {NOTEBOOK_LINT_PENDING - needed}"
+
+
+@pytest.mark.parametrize("source, expected", [
+    ('print("stencil bits:", n)', [(1, "stencil bits:")]),
+    ('assert ok, f"you gave {x}"', [(1, "you gave ")]),
+    ('%matplotlib inline\nax.set_title("depth buffer")', [(2, "depth buffer")]),
+    ('show(a, b, titles=("sun at 25 degrees", tr("point light")))', [(1, "sun at 25 degrees")]),
+    ('Figure(F(labels={"k": "stencil: only on the floor"}))', [(1, "stencil: only on the floor")]),
+    ('print(tr("stencil bits: {n}").format(n=n))', []),
+    ('print("glDisable(GL_BLEND):", "alpha =", GL_NONE, "P @ S =")', []),
+])
+def test_the_notebook_lint_can_fail(source, expected):
+    assert notebook_untranslated(source) == expected
