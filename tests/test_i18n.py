@@ -293,8 +293,9 @@ def test_a_real_notebook_message_comes_out_french(french):
 # English notebooks whose code cells a later round routes through tr() (the lead empties this set then; an entry no
 # longer needed fails). The lint below reads what a code cell shows: print() arguments, assertion messages, plot
 # labels and titles= / labels= keywords; a literal there with a word that is not code or a symbol needs tr().
-NOTEBOOK_LINT_PENDING = {"04_reflections", "05_stencil", "06_result"}
-CODE_WORD = re.compile(r"\b(?:\w*_\w*|gl\w+|[A-Z0-9]{2,}\w*|alpha|max|min)\b|\b\w+\(\)?")   # names, GL, symbols, calls
+NOTEBOOK_LINT_PENDING: set = set()   # chapters whose code cells are not yet routed through tr() (none left)
+CODE_WORD = re.compile(r"\b\w+(?:\.\w+)+\b|\b\w+=\S*|\b(?:\w*_\w*|gl\w+|[A-Z0-9]{2,}\w*|alpha|max|min)\b|\b\w+\(\)?")
+# names, dotted names, keyword=value settings, GL, symbols, calls
 
 
 def _shows_english(text: str) -> bool:
