@@ -40,6 +40,8 @@ def test_05_glosses_every_french_expression_it_uses():
     and leaves no French word outside those quotes (accented words are the give-away)."""
     unglossed, stray = [], []
     for cell in _cells("05_stencil.ipynb"):
+        if cell.id == "glossary":      # the English-French glossary is French by design, a table of glosses
+            continue
         text = cell.source
         for m in FRENCH_QUOTE.finditer(text):
             if not ENGLISH_GLOSS.match(text, m.end()):

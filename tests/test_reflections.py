@@ -436,6 +436,7 @@ def test_tilted_mirror_clip_toggle_changes_exactly_where_the_mirrored_buried_par
     part (2 px of tolerance), and there must be enough of them to see."""
     size = (160, 160)
     fig = R.TiltedFigure(size)
+    fig.renderer.target.set_samples(0)             # a pixel count against numpy: single-sample, not the shown frame
     a, b = fig.render(tilt=tilt), fig.render(tilt=tilt, clip=False)
     changed = np.abs(a[..., :3].astype(int) - b[..., :3]).max(-1) > 8
     mirror = R.standing_mirror(tilt)
