@@ -27,7 +27,7 @@ sys.path.insert(0, str(ROOT / "tools"))
 import po as po_tool  # noqa: E402  (tools/po.py: the catalogue's refresh, and the course's figure table)
 
 # Chapter modules whose strings a second round wraps (the lead empties this set then; an entry no longer needed fails)
-LINT_ALLOWED = {"fog", "blending", "shadows", "reflections", "stencil", "result"}
+LINT_ALLOWED = set()
 # matplotlib / PIL calls whose first string argument a person reads
 LABEL_CALLS = {"set_title", "set_xlabel", "set_ylabel", "set_label", "suptitle", "text", "annotate", "legend"}
 STATUS_NAMES = {"status", "caption"}      # <widget>.value = "..." on these is a status line

@@ -16,6 +16,7 @@ import numpy as np
 
 from . import enums, images, meshes, scene, target, transforms as T, viewer
 from .figures import RendererFigure
+from .i18n import N_, _
 
 FACTORS = tuple(enums.BLEND_FACTORS)        # every single-source glBlendFunc factor, in the enum's order
 DUAL_SOURCE_FACTORS = tuple(enums.DUAL_SOURCE_FACTORS)  # GL 3.3's SRC1_* factors: named here, never drawn
@@ -39,17 +40,20 @@ def _colors(values, name) -> np.ndarray:
         try:
             a = raw.astype(np.float64)
         except (TypeError, ValueError):
-            raise ValueError(f"{name} must be numbers (RGBA floats in [0, 1]), got {values!r}") from None
+            raise ValueError(_("{name} must be numbers (RGBA floats in [0, 1]), got {values!r}").format(
+                name=name, values=values)) from None
     if a.ndim == 0 or a.shape[-1] != 4:
-        raise ValueError(f"{name} must be RGBA with shape (..., 4), got shape {a.shape}")
+        raise ValueError(_("{name} must be RGBA with shape (..., 4), got shape {shape}").format(
+            name=name, shape=a.shape))
     if not np.all(np.isfinite(a)):
-        raise ValueError(f"{name} must be finite numbers, got NaN or infinity")
+        raise ValueError(_("{name} must be finite numbers, got NaN or infinity").format(name=name))
     if np.any(a[..., 3] < 0) or np.any(a[..., 3] > 1):
         bad = a[..., 3][(a[..., 3] < 0) | (a[..., 3] > 1)].ravel()[0]
-        raise ValueError(f"{name}: alpha is an opacity and must lie in [0, 1], got {bad}")
+        raise ValueError(_("{name}: alpha is an opacity and must lie in [0, 1], got {bad}").format(
+            name=name, bad=bad))
     if np.any(a < 0) or np.any(a > 1):
         bad = a[(a < 0) | (a > 1)].ravel()[0]
-        raise ValueError(f"{name}: colour components must lie in [0, 1], got {bad}")
+        raise ValueError(_("{name}: colour components must lie in [0, 1], got {bad}").format(name=name, bad=bad))
     return a
 
 
@@ -99,7 +103,7 @@ def blend(src, dst, src_factor, dst_factor, *, equation="add", constant=(0.0, 0.
     s, d = s.copy(), d.copy()
     c = _colors(constant, "constant (glBlendColor)")
     if c.shape != (4,):
-        raise ValueError(f"constant must be one RGBA colour (4 numbers), got shape {c.shape}")
+        raise ValueError(_("constant must be one RGBA colour (4 numbers), got shape {shape}").format(shape=c.shape))
     if not dst_has_alpha:
         d[..., 3] = 1.0
     eq_rgb = enums.canonical("blend equation", equation)
@@ -175,7 +179,7 @@ def _texture_image(image) -> np.ndarray:
     elif a.ndim == 2:
         a = a[None]
     if a.ndim != 3:
-        raise ValueError(f"an image must have shape (H, W, 4), (N, 4) or (4,), got {a.shape}")
+        raise ValueError(_("an image must have shape (H, W, 4), (N, 4) or (4,), got {shape}").format(shape=a.shape))
     return a
 
 
@@ -228,7 +232,8 @@ class Compositor:
         """One image: cell (i, j) holds src blended over dst with src_factors[i], dst_factors[j] (uint8, top-down)."""
         s, d = _texture_image(src), _texture_image(dst)
         if s.shape != d.shape:
-            raise ValueError(f"src and dst images must have the same shape, got {s.shape} and {d.shape}")
+            raise ValueError(_("src and dst images must have the same shape, got {shape} and {shape2}").format(
+                shape=s.shape, shape2=d.shape))
         src_factors = [enums.canonical("blend factor", n) for n in src_factors]
         dst_factors = [enums.canonical("blend factor", n) for n in dst_factors]
         h, w = s.shape[:2]
@@ -330,7 +335,8 @@ def eye_depth(obj: scene.Object, camera: scene.Camera) -> float:
 def sort_objects(objects, camera, order="back to front") -> list:
     """Objects in drawing order: "back to front" (far first), "front to back", or "as listed"."""
     if order not in ORDERS:
-        raise ValueError(f"unknown drawing order {order!r}; valid: {', '.join(ORDERS)}")
+        raise ValueError(_("unknown drawing order {order!r}; valid: {orders}").format(
+            order=order, orders=', '.join(ORDERS)))
     objects = list(objects)
     if order == "as listed":
         return objects
@@ -361,7 +367,7 @@ class GlassScene:
     def with_alpha(self, alpha: float) -> "GlassScene":
         """The same scene with every translucent material's alpha set to alpha."""
         if not 0 <= alpha <= 1:
-            raise ValueError(f"alpha is an opacity and must lie in [0, 1], got {alpha}")
+            raise ValueError(_("alpha is an opacity and must lie in [0, 1], got {alpha}").format(alpha=alpha))
         objs = [scene.Object(o.mesh, o.model, scene.Material((*o.material.color[:3], alpha), o.material.ambient,
                                                              o.material.specular, o.material.shininess),
                              o.name, o.texture, o.alpha_test) for o in self.translucent]
@@ -550,7 +556,7 @@ def forest(camera: scene.Camera, texture=None, n=7, opacity=1.0) -> list:
 
     opacity is the material's alpha: the shader multiplies the texture's alpha by it."""
     if not 0 <= opacity <= 1:
-        raise ValueError(f"opacity is an alpha and must lie in [0, 1], got {opacity}")
+        raise ValueError(_("opacity is an alpha and must lie in [0, 1], got {opacity}").format(opacity=opacity))
     texture = tree_texture() if texture is None else texture
     quad = meshes.quad(1.0, 1.0)
     out = []
@@ -567,7 +573,8 @@ def draw_billboards(renderer: scene.Renderer, floor, boards, camera, lights, *, 
                     threshold=0.5, background=(0.55, 0.7, 0.9, 1.0), blend=ALPHA_BLEND, depth_write=True) -> None:
     """Floor, then billboards: discarded below the alpha threshold, or blended (depth writes on, as a naive pass does)."""
     if mode not in BILLBOARD_MODES:
-        raise ValueError(f"unknown billboard mode {mode!r}; valid: {', '.join(BILLBOARD_MODES)}")
+        raise ValueError(_("unknown billboard mode {mode!r}; valid: {billboard_modes}").format(
+            mode=mode, billboard_modes=', '.join(BILLBOARD_MODES)))
     renderer.clear(background)
     renderer.draw([floor], camera, lights, state=scene.RenderState(cull="BACK"))
     test = threshold if mode != "blend" else 0.0
@@ -804,12 +811,13 @@ class GlassFigure(RendererFigure):
                intersecting=False, view="frame", camera=None, blending=True) -> np.ndarray:
         """The figure's render function: the frame, its error map against the sorted reference, the reference, or OIT."""
         if view not in GLASS_VIEWS:
-            raise ValueError(f"unknown view {view!r}; valid: {', '.join(GLASS_VIEWS)}")
+            raise ValueError(_("unknown view {view!r}; valid: {glass_views}").format(
+                view=view, glass_views=', '.join(GLASS_VIEWS)))
         if view == "frame":
             return self.frame(alpha, order, translucent_last, depth_write, additive, intersecting, camera, blending)
         if view == "weighted OIT":
             return self.oit(alpha, intersecting, camera)
-        _, ref = self.reference(alpha, intersecting, camera)
+        _img, ref = self.reference(alpha, intersecting, camera)
         if view == "reference":
             return to_uint8(ref)
         img = self.frame(alpha, order, translucent_last, depth_write, additive, intersecting, camera, blending)
@@ -818,7 +826,7 @@ class GlassFigure(RendererFigure):
     def wrong_pixels(self, threshold=8.0, **settings) -> int:
         """How many pixels are more than threshold/255 away from the sorted reference."""
         alpha, inter, cam = settings.get("alpha", 0.5), settings.get("intersecting", False), settings.get("camera")
-        _, ref = self.reference(alpha, inter, cam)
+        _img, ref = self.reference(alpha, inter, cam)
         if settings.pop("oit", False):
             img = self.oit(alpha, inter, cam)
         else:
@@ -913,7 +921,7 @@ class ExplorerFigure:
     def readout(self) -> dict:
         """The picked cell's centre texel in the last frame: S, D, both factors, blend()'s result and the GPU's."""
         if self._last is None:
-            raise ValueError("nothing rendered yet: call render() first")
+            raise ValueError(_("nothing rendered yet: call render() first"))
         v, grid = self._last
         src, dst = self.images(v["src_alpha"])
         k = self.cell // 2

@@ -29,7 +29,8 @@ def shown(frame) -> np.ndarray:
     """
     a = np.asarray(frame)
     if a.ndim != 3 or a.shape[2] not in (3, 4):
-        raise ValueError(f"a colour frame is an (H, W, 3) or (H, W, 4) array, got shape {a.shape}")
+        raise ValueError(_("a colour frame is an (H, W, 3) or (H, W, 4) array, got shape {shape}").format(
+            shape=a.shape))
     return np.ascontiguousarray(a[..., :3])
 
 

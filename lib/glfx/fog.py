@@ -21,6 +21,7 @@ import numpy as np
 
 from . import enums, images, meshes, scene, transforms as T, viewer as V
 from .figures import RendererFigure
+from .i18n import N_, _
 
 MODES = ("linear", "exp", "exp2")
 COORDINATES = scene.FOG_COORDINATES      # ("eye", "radial", "height")
@@ -35,8 +36,9 @@ def mode_name(mode) -> str:
     try:
         return enums.canonical("fog mode", mode).lower()
     except ValueError:
-        raise ValueError(f"unknown fog mode {mode!r}; valid modes: GL_LINEAR, GL_EXP, GL_EXP2 "
-                         f"(any case, with or without GL_)") from None
+        raise ValueError(_("unknown fog mode {mode!r}; valid modes: GL_LINEAR, GL_EXP, GL_EXP2 (any case, with or "
+                           "without GL_)").format(
+            mode=mode)) from None
 
 
 def _scalar(value, name) -> float:
@@ -47,9 +49,12 @@ def _params(mode, density, start, end):
     mode = mode_name(mode)
     density, start, end = _scalar(density, "density"), _scalar(start, "start"), _scalar(end, "end")
     if density < 0:
-        raise ValueError(f"GL_FOG_DENSITY must be >= 0 (OpenGL refuses negative densities), got {density}")
+        raise ValueError(_("GL_FOG_DENSITY must be >= 0 (OpenGL refuses negative densities), got {density}").format(
+            density=density))
     if mode == "linear" and end == start:
-        raise ValueError(f"GL_LINEAR fog divides by end - start: end must differ from start (both are {start})")
+        raise ValueError(_("GL_LINEAR fog divides by end - start: end must differ from start (both are "
+                           "{start})").format(
+            start=start))
     return mode, density, start, end
 
 
@@ -59,9 +64,9 @@ def fog_factor(distance, mode, *, density=1.0, start=0.0, end=1.0) -> np.ndarray
     try:
         z = np.asarray(distance, dtype=np.float64)
     except (TypeError, ValueError):
-        raise ValueError(f"fog distance must be numbers, got {distance!r}") from None
+        raise ValueError(_("fog distance must be numbers, got {distance!r}").format(distance=distance)) from None
     if not np.all(np.isfinite(z)):
-        raise ValueError("fog distance must be finite numbers (found NaN or infinity)")
+        raise ValueError(_("fog distance must be finite numbers (found NaN or infinity)"))
     with np.errstate(over="ignore"):     # huge arguments overflow to inf, and clamp to 0 or 1 as they should
         if mode == "linear":
             f = (end - z) / (end - start)
@@ -78,9 +83,10 @@ def fogged_color(surface, fog_color, f) -> np.ndarray:
     cf = np.asarray(fog_color, np.float64)
     f = np.asarray(f, np.float64)
     if cs.shape[-1] not in (3, 4) or cf.shape[-1] not in (3, 4):
-        raise ValueError(f"colours must be RGB or RGBA in the last axis, got {cs.shape} and {cf.shape}")
+        raise ValueError(_("colours must be RGB or RGBA in the last axis, got {shape} and {shape2}").format(
+            shape=cs.shape, shape2=cf.shape))
     if np.any(~np.isfinite(f)) or np.any(f < 0) or np.any(f > 1):
-        raise ValueError("the fog factor f must lie in [0, 1] (use fog_factor, which clamps)")
+        raise ValueError(_("the fog factor f must lie in [0, 1] (use fog_factor, which clamps)"))
     rgb = f[..., None] * cs[..., :3] + (1.0 - f[..., None]) * cf[..., :3]
     if cs.shape[-1] == 4:
         return np.concatenate([rgb, np.broadcast_to(cs[..., 3:], rgb.shape[:-1] + (1,))], axis=-1)
@@ -90,15 +96,17 @@ def fogged_color(surface, fog_color, f) -> np.ndarray:
 def fog_coordinate(eye, coordinate="eye", *, world=None, height=0.5) -> np.ndarray:
     """The distance fog is computed from: eye-plane depth |z_eye|, radial distance |p_eye|, or height below `height`."""
     if coordinate not in COORDINATES:
-        raise ValueError(f"unknown fog coordinate {coordinate!r}; valid: {', '.join(COORDINATES)}")
+        raise ValueError(_("unknown fog coordinate {coordinate!r}; valid: {coordinates}").format(
+            coordinate=coordinate, coordinates=', '.join(COORDINATES)))
     if coordinate == "height":
         if world is None:
-            raise ValueError("height fog needs the world-space positions (world=...)")
+            raise ValueError(_("height fog needs the world-space positions (world=...)"))
         w = np.asarray(world, np.float64)
         return np.maximum(float(height) - w[..., 1], 0.0)
     e = np.asarray(eye, np.float64)
     if e.shape[-1] != 3:
-        raise ValueError(f"eye-space positions need 3 components in the last axis, got shape {e.shape}")
+        raise ValueError(_("eye-space positions need 3 components in the last axis, got shape {shape}").format(
+            shape=e.shape))
     if coordinate == "radial":
         return np.sqrt(np.einsum("...i,...i->...", e, e))    # |p_eye|, without norm's slow pass over a 3-axis
     return np.abs(e[..., 2])
@@ -108,7 +116,7 @@ def eye_from_depth(depth, camera: scene.Camera) -> np.ndarray:
     """Eye-space positions (H, W, 3) of a top-down depth buffer (read_depth); NaN where nothing was drawn."""
     d = np.asarray(depth, np.float64)
     if d.ndim != 2:
-        raise ValueError(f"a depth buffer is an (H, W) array, got shape {d.shape}")
+        raise ValueError(_("a depth buffer is an (H, W) array, got shape {shape}").format(shape=d.shape))
     h, w = d.shape
     inv = np.linalg.inv(camera.projection(w / h))
     x = (np.arange(w) + 0.5) / w * 2 - 1
@@ -177,7 +185,7 @@ def cutoff_distance(mode, *, density=1.0, start=0.0, end=1.0, threshold=THRESHOL
     mode, density, start, end = _params(mode, density, start, end)
     t = _scalar(threshold, "threshold")
     if not 0 < t <= 1:
-        raise ValueError(f"the threshold must lie in (0, 1], got {t}")
+        raise ValueError(_("the threshold must lie in (0, 1], got {t}").format(t=t))
     if mode == "linear":
         if end < start:       # f grows with distance: far objects are the clear ones, nothing can be skipped
             return math.inf
@@ -226,7 +234,8 @@ def nearest_fog_coordinate(obj: scene.Object, camera: scene.Camera, coordinate="
         return max(float(np.linalg.norm(ce)) - r, 0.0)
     if coordinate == "eye":
         return max(abs(float(ce[2])) - r, 0.0)
-    raise ValueError(f"unknown fog coordinate {coordinate!r}; valid: {', '.join(COORDINATES)}")
+    raise ValueError(_("unknown fog coordinate {coordinate!r}; valid: {coordinates}").format(
+        coordinate=coordinate, coordinates=', '.join(COORDINATES)))
 
 
 @dataclass
@@ -362,7 +371,7 @@ class CurvePlot:
         ax.set_xlim(0, self.zmax)
         ax.set_ylim(-0.02, 1.05)
         ax.set_xlabel(AXES["eye"][0], fontsize=AXIS_FONT)
-        ax.set_ylabel("f (1 = no fog)", fontsize=AXIS_FONT)
+        ax.set_ylabel(_("f (1 = no fog)"), fontsize=AXIS_FONT)
         ax.tick_params(labelsize=8)
         ax.grid(alpha=0.3)
         self.z = np.linspace(0, self.zmax, 241)

@@ -331,7 +331,8 @@ def alpha_image(frame) -> np.ndarray:
     """A frame's destination alpha as its own opaque grey picture (H, W, 4) uint8: alpha 0 black, 1 white."""
     a = np.asarray(frame)
     if a.ndim != 3 or a.shape[2] != 4:
-        raise ValueError(f"destination alpha needs an RGBA frame (H, W, 4), got shape {a.shape}")
+        raise ValueError(_("destination alpha needs an RGBA frame (H, W, 4), got shape {shape}").format(
+            shape=a.shape))
     g = a[..., 3] if a.dtype == np.uint8 else (np.clip(a[..., 3], 0, 1) * 255).round().astype(np.uint8)
     return np.dstack([g, g, g, np.full(g.shape, 255, np.uint8)])
 

@@ -5,6 +5,7 @@ import numpy as np
 
 from . import scene, viewer
 from .figures import DISPLAY_SAMPLES, RendererFigure
+from .i18n import N_, _
 
 
 class IntroFigure(RendererFigure):

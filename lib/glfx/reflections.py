@@ -22,6 +22,7 @@ import numpy as np
 
 from . import meshes, scene, stencil_state, transforms as T, viewer as V
 from .figures import RendererFigure
+from .i18n import N_, _
 from .switches import Switches
 
 MAX_DEPTH = 8  # two facing mirrors: the deepest recursion drawn (a bounded loop of mirror products)
@@ -44,11 +45,11 @@ def front_face_for(matrix, front_face: str = "CCW") -> str:
     """The front-face winding to use through a matrix: flipped ("CW" for "CCW") when its determinant is negative."""
     m = np.asarray(matrix, np.float64)
     if m.shape != (4, 4) or not np.all(np.isfinite(m)):
-        raise ValueError(f"need a finite 4x4 matrix, got shape {m.shape}")
+        raise ValueError(_("need a finite 4x4 matrix, got shape {shape}").format(shape=m.shape))
     ff = scene.RenderState(front_face=front_face).front_face
     det = np.linalg.det(m[:3, :3])
     if det == 0:
-        raise ValueError("the matrix is singular (determinant 0): it flattens objects, so no winding is defined")
+        raise ValueError(_("the matrix is singular (determinant 0): it flattens objects, so no winding is defined"))
     if det > 0:
         return ff
     return "CW" if ff == "CCW" else "CCW"
@@ -87,7 +88,7 @@ class Mirror:
             self.surface = [self.surface]
         self.surface = list(self.surface)
         if not self.surface or not all(isinstance(o, scene.Object) for o in self.surface):
-            raise ValueError("a mirror's surface must be one or more glfx.scene.Object")
+            raise ValueError(_("a mirror's surface must be one or more glfx.scene.Object"))
         self.plane = tuple(T.check_plane(self.plane, "mirror plane"))
 
     @classmethod
@@ -97,7 +98,8 @@ class Mirror:
         p = T.apply(m, obj.mesh.positions[obj.mesh.indices[0]].astype(np.float64))
         n = np.cross(p[1] - p[0], p[2] - p[0])
         if np.linalg.norm(n) == 0:
-            raise ValueError(f"the first triangle of {obj.name!r} is degenerate: no plane for a mirror")
+            raise ValueError(_("the first triangle of {name!r} is degenerate: no plane for a mirror").format(
+                name=obj.name))
         if np.linalg.det(m[:3, :3]) < 0:
             n = -n
         return cls([obj], tuple(T.plane(n, p[0])))
@@ -149,7 +151,7 @@ def standing_mirror(tilt: float = 0.0, width: float = 2.6, height: float = 1.8, 
     """A mirror standing on the floor at z, facing +z, tilted by tilt degrees about its bottom edge (+ leans back)."""
     tilt = T.number(tilt, "tilt")
     if not -80 <= tilt <= 80:
-        raise ValueError(f"tilt must be in [-80, 80] degrees, got {tilt}")
+        raise ValueError(_("tilt must be in [-80, 80] degrees, got {tilt}").format(tilt=tilt))
     model = T.translate(0, 0, z) @ T.rotate(-tilt, (1, 0, 0)) @ T.translate(0, height / 2, 0)
     material = scene.Material((*color, 1.0), ambient=0.6, specular=0.8)
     quad = scene.Object(_quad(float(width), float(height)), model, material, name="mirror")
@@ -263,7 +265,8 @@ def draw_reflected_frame(renderer: scene.Renderer, objects, mirror: Mirror, came
     reflection can be seen from there) and the mirror is drawn as its opaque back, scene.UNDERSIDE.
     """
     if order not in ORDERS:
-        raise ValueError(f"unknown order {order!r}; valid: {', '.join(ORDERS)}")
+        raise ValueError(_("unknown order {order!r}; valid: {orders}").format(
+            order=order, orders=', '.join(ORDERS)))
     t = (switches or MIRROR).but(**changes)
     base = scene.RenderState(cull=cull, fog=fog)
     surface_ids = {id(o) for o in mirror.surface}
@@ -297,9 +300,10 @@ def draw_facing_mirrors(renderer: scene.Renderer, objects, mirrors, camera, ligh
     """
     mirrors = list(mirrors)
     if len(mirrors) != 2 or not all(isinstance(m, Mirror) for m in mirrors):
-        raise ValueError("draw_facing_mirrors needs a list of two glfx.reflections.Mirror")
+        raise ValueError(_("draw_facing_mirrors needs a list of two glfx.reflections.Mirror"))
     if isinstance(depth, bool) or not float(depth).is_integer() or not 0 <= depth <= MAX_DEPTH:
-        raise ValueError(f"depth must be an integer in [0, {MAX_DEPTH}], got {depth!r}")
+        raise ValueError(_("depth must be an integer in [0, {max_depth}], got {depth!r}").format(
+            max_depth=MAX_DEPTH, depth=depth))
     depth = int(depth)
     r = MIRROR.but(reflectivity=reflectivity).reflectivity
     base = scene.RenderState(cull="BACK", fog=fog)
@@ -371,7 +375,8 @@ FOG_COLOR = (0.72, 0.76, 0.82)
 
 def _fog(choice, density, color=FOG_COLOR):
     if choice not in FOG_CHOICES:
-        raise ValueError(f"unknown fog choice {choice!r}; valid: {', '.join(FOG_CHOICES)}")
+        raise ValueError(_("unknown fog choice {choice!r}; valid: {fog_choices}").format(
+            choice=choice, fog_choices=', '.join(FOG_CHOICES)))
     if choice == "off":
         return None
     return scene.Fog("exp", (*color, 1.0), density=density, coordinate="eye" if choice == "eye-plane" else "radial")
@@ -412,7 +417,8 @@ class FloorFigure(RendererFigure):
                mirror_size=3.0, fog="off", fog_density=0.12, order="scenario", camera=None) -> np.ndarray:
         """One reflected frame (the slides' scenario) with these switches."""
         if not 0.5 <= float(mirror_size) <= 8:
-            raise ValueError(f"mirror_size must be in [0.5, 8], got {mirror_size}")
+            raise ValueError(_("mirror_size must be in [0.5, 8], got {mirror_size}").format(
+                mirror_size=mirror_size))
         sc = self.scene
         sinking = sc.objects[2]   # the torus
         sinking.model = T.translate(0, -float(sink), 0) @ self._models[id(sinking)]

@@ -36,6 +36,7 @@ import numpy as np
 from . import images, transforms as T, viewer
 from . import stencil_state as stencil  # the state primitive
 from .figures import RendererFigure
+from .i18n import N_, _
 from .switches import REFLECTION_FOG, ZFIGHT_FIXES, Switches
 from .scene import Blend, Camera, DemoScene, Fog, Light, RenderState, demo_scene, facing, underside_state
 from .reflections import reflection_matrix   # pinned chapter APIs: result.py composes them through the scene
@@ -88,7 +89,8 @@ def light_from_angles(azimuth: float, elevation: float) -> Light:
     for name, v in (("azimuth", azimuth), ("elevation", elevation)):
         T.number(v, f"light {name} (degrees)")
     if not 0.0 < float(elevation) <= 90.0:
-        raise ValueError(f"light elevation must be in (0, 90] degrees (above the floor), got {elevation}")
+        raise ValueError(_("light elevation must be in (0, 90] degrees (above the floor), got {elevation}").format(
+            elevation=elevation))
     return Light.directional(T.orbit_eye(azimuth, elevation, 1.0))   # GL_POSITION w = 0: towards the light
 
 
@@ -97,8 +99,9 @@ def _as_light(light) -> Light:
         return light
     v = T.vector(light, "the light")
     if v.shape not in ((3,), (4,)):
-        raise ValueError(f"a light is a glfx.scene.Light, the direction (x, y, z) towards it or a vector (x, y, z, w); "
-                         f"got shape {v.shape}")
+        raise ValueError(_("a light is a glfx.scene.Light, the direction (x, y, z) towards it or a vector (x, y, "
+                           "z, w); got shape {shape}").format(
+            shape=v.shape))
     return Light.directional(v) if v.shape == (3,) else Light(tuple(v))
 
 
@@ -154,16 +157,17 @@ def final_frame(renderer, scene: DemoScene, *, switches: Switches | None = None,
 def _job(renderer, scene, sw, camera, light, fog_params, plane, upto) -> _Job:
     """Check final_frame's arguments (ValueError naming the bad one) and derive what the steps share."""
     if not getattr(renderer.target, "alpha", True):
-        raise ValueError("the final scene needs an RGBA colour buffer (Renderer(alpha=True)): "
-                         "the shadow count lives in the alpha channel")
+        raise ValueError(_("the final scene needs an RGBA colour buffer (Renderer(alpha=True)): "
+                         "the shadow count lives in the alpha channel"))
     if isinstance(upto, bool) or upto not in (1, 2, 3, 4, 5):
-        raise ValueError(f"upto must be a step number 1..5 of the scenario ({', '.join(STEPS)}), got {upto!r}")
+        raise ValueError(_("upto must be a step number 1..5 of the scenario ({steps}), got {upto!r}").format(
+            steps=', '.join(STEPS), upto=upto))
     plane = T.check_plane(plane)
     lights = [_as_light(light)] if light is not None else list(scene.lights)
     if not lights:
-        raise ValueError("the final scene needs a light (it casts the shadows)")
+        raise ValueError(_("the final scene needs a light (it casts the shadows)"))
     if fog_params is not None and not isinstance(fog_params, Fog):
-        raise ValueError(f"fog_params must be a glfx.scene.Fog, got {fog_params!r}")
+        raise ValueError(_("fog_params must be a glfx.scene.Fog, got {fog_params!r}").format(fog_params=fog_params))
     fog_state = (fog_params or default_fog()) if sw.fog else None
     return _Job(sw, camera or scene.camera, lights, plane / np.linalg.norm(plane[:3]), fog_state, scene.floor,
                 list(scene.objects))
@@ -371,7 +375,8 @@ def changed_pixels(a: np.ndarray, b: np.ndarray, tolerance: int = 8) -> np.ndarr
     """Pixels whose RGB differ by more than tolerance (of 255) between two frames: an artefact's footprint."""
     a, b = np.asarray(a), np.asarray(b)
     if a.shape != b.shape:
-        raise ValueError(f"frames must have the same shape, got {a.shape} and {b.shape}")
+        raise ValueError(_("frames must have the same shape, got {shape} and {shape2}").format(
+            shape=a.shape, shape2=b.shape))
     return images.diff(a, b) > tolerance
 
 
@@ -384,7 +389,7 @@ def floor_footprint(scene: DemoScene, camera: Camera, size) -> np.ndarray:
     corners = T.apply(scene.floor.model, corners)
     px, clip_w = T.to_screen(corners, camera, (w, h))                 # top-down pixel coordinates
     if np.any(clip_w <= 0):
-        raise ValueError("floor_footprint needs the whole floor in front of the camera")
+        raise ValueError(_("floor_footprint needs the whole floor in front of the camera"))
     yy, xx = np.mgrid[0:h, 0:w] + 0.5
     inside = np.ones((h, w), bool)
     for i in range(4):

@@ -18,6 +18,7 @@ import numpy as np
 
 from . import images, meshes, scene, stencil_state, transforms as T, viewer as V
 from .figures import RendererFigure
+from .i18n import N_, _
 from .switches import STYLES, ZFIGHT_FIXES, Switches
 
 _EPS = 1e-9
@@ -37,10 +38,12 @@ def _dot(plane, light):
     nl = float(plane @ light)
     if level(plane, light):
         if light[3] == 0:
-            raise ValueError(f"the light's rays {light[:3].tolist()} are parallel to the plane {plane.tolist()}: "
-                             "they never reach it, so there is no shadow to project")
-        raise ValueError(f"the point light {(light[:3] / light[3]).tolist()} lies on the plane {plane.tolist()}: "
-                         "every ray from it grazes the plane; move the light off the plane")
+            raise ValueError(_("the light's rays {direction} are parallel to the plane {plane}: they never reach "
+                               "it, so there is no shadow to project").format(
+                direction=light[:3].tolist(), plane=plane.tolist()))
+        raise ValueError(_("the point light {position} lies on the plane {plane}: every ray from it grazes the "
+                           "plane; move the light off the plane").format(
+            position=(light[:3] / light[3]).tolist(), plane=plane.tolist()))
     return nl
 
 
@@ -58,7 +61,8 @@ def slide_matrix(plane, direction) -> np.ndarray:
     if v.shape == (4,) and v[3] == 0:
         v = v[:3]
     if v.shape != (3,):
-        raise ValueError(f"the slide's matrix needs a direction (dx, dy, dz), got {direction!r}")
+        raise ValueError(_("the slide's matrix needs a direction (dx, dy, dz), got {direction!r}").format(
+            direction=direction))
     dx, dy, dz = T.check_light((*v, 0.0))[:3]
     return np.array([
         [b * dy + c * dz, -b * dx, -c * dx, -d * dx],
@@ -112,7 +116,7 @@ def ray_hits(points, plane, light) -> np.ndarray:
     h = S @ n[:3] + n[3]
     nd = D @ n[:3]
     if np.any(np.abs(nd) <= _EPS * np.linalg.norm(n[:3]) * np.linalg.norm(D, axis=1)):
-        raise ValueError("a ray through one of the points runs parallel to the plane (a point level with the light)")
+        raise ValueError(_("a ray through one of the points runs parallel to the plane (a point level with the light)"))
     alpha = -h / nd
     return S + alpha[:, None] * D
 
@@ -126,7 +130,7 @@ def light_side(plane, light) -> int:
 
 def lit(points, plane, light) -> np.ndarray:
     """True for points on the lit side, strictly between the light and the plane: those whose shadow w is > 0."""
-    _, w = transform_with_w(points, shadow_matrix(plane, light))
+    _pts, w = transform_with_w(points, shadow_matrix(plane, light))
     return w > 0
 
 
@@ -171,7 +175,8 @@ def transmittance(color) -> np.ndarray:
 def shadow_filter(color, darkness, style="opaque") -> np.ndarray:
     """What the shadow multiplies the floor colour by: 1 - darkness (opaque) or tinted by the object (translucent)."""
     if style not in STYLES:
-        raise ValueError(f"unknown shadow style {style!r}; valid: {', '.join(STYLES)}")
+        raise ValueError(_("unknown shadow style {style!r}; valid: {styles}").format(
+            style=style, styles=', '.join(STYLES)))
     if style == "opaque":
         return np.full(3, 1.0 - darkness)
     return (1.0 - darkness) + darkness * transmittance(color)
@@ -279,7 +284,7 @@ def lighting_darkness(plane, light, ambient: float = 0.2, at=None) -> float:
     """
     n, L = T.check_plane(plane), T.check_light(light)
     if L[3] != 0 and at is None:
-        raise ValueError("a point light's angle varies over the floor: give at=, the floor point to take it at")
+        raise ValueError(_("a point light's angle varies over the floor: give at=, the floor point to take it at"))
     to = L[:3] if L[3] == 0 else L[:3] / L[3] - T.vector(at, "at (a floor point)", 3)
     nn = n[:3] / np.linalg.norm(n[:3])
     cos = max(0.0, float(nn @ to) / max(float(np.linalg.norm(to)), _EPS))   # N.L, L towards the light
@@ -429,7 +434,8 @@ def steered_light(kind: str = "directional", azimuth: float = -30.0, elevation: 
                   distance: float = 4.0, target=(0.0, 0.0, 0.0)) -> scene.Light:
     """A light steered by angles: sunlight coming from (azimuth, elevation), or a point light at that spot."""
     if kind not in LIGHT_KINDS:
-        raise ValueError(f"unknown light kind {kind!r}; valid: {', '.join(LIGHT_KINDS)}")
+        raise ValueError(_("unknown light kind {kind!r}; valid: {light_kinds}").format(
+            kind=kind, light_kinds=', '.join(LIGHT_KINDS)))
     pos = T.orbit_eye(azimuth, elevation, distance, target)
     if kind == "directional":
         return scene.Light.directional((pos - np.asarray(target, np.float64)) / distance)   # unit, towards the light
@@ -511,7 +517,8 @@ class ShadowFigure(RendererFigure):
         values, labels, fixed = dict(values or {}), dict(labels or {}), dict(fixed or {})
         for name in [*(show or ()), *values, *labels, *fixed]:
             if name not in names:
-                raise ValueError(f"no shadow figure control named {name!r}; controls: {', '.join(names)}")
+                raise ValueError(_("no shadow figure control named {name!r}; controls: {names}").format(
+                    name=name, names=', '.join(names)))
         self._base = {**self.defaults(), **fixed}
         shown = names if show is None else list(show)
         by_name = {sp["name"]: sp for sp in specs}

@@ -13,6 +13,7 @@ import numpy as np
 
 from . import meshes, scene as S, transforms as T, viewer as V  # S: the classes take a scene= argument
 from .figures import RendererFigure
+from .i18n import N_, _
 from .images import depth_image, label, side_by_side, stencil_image
 from .stencil_state import (ALL_BITS, BITS, FACES, FUNCTIONS, MAX_BITS, OPERATIONS, Face, _check_int, apply, clear,
                             clear_columns, current, disabled, simulate, state, stencil_bits, stencil_op, stencil_test, two_sided)
@@ -43,9 +44,11 @@ def screen_rect(x0, y0, x1, y1, size, camera, *, z: float = 0.0, back_facing: bo
     """
     w, h = size
     if not (0 <= x0 < x1 <= w and 0 <= y0 < y1 <= h):
-        raise ValueError(f"rectangle ({x0}, {y0}, {x1}, {y1}) must lie inside the {w}x{h} window, x0 < x1, y0 < y1")
+        raise ValueError(_("rectangle ({x0}, {y0}, {x1}, {y1}) must lie inside the {w}x{h} window, x0 < x1, y0 < "
+                           "y1").format(
+            x0=x0, y0=y0, x1=x1, y1=y1, w=w, h=h))
     if not -1 < z < 1:
-        raise ValueError(f"z must lie inside the depth range (-1, 1), got {z}")
+        raise ValueError(_("z must lie inside the depth range (-1, 1), got {z}").format(z=z))
     nx0, nx1 = 2 * x0 / w - 1, 2 * x1 / w - 1
     ny0, ny1 = 1 - 2 * y1 / h, 1 - 2 * y0 / h
     ndc = T.translate((nx0 + nx1) / 2, (ny0 + ny1) / 2, z) @ T.scale((nx1 - nx0) / 2 * (-1 if back_facing else 1),
@@ -78,8 +81,9 @@ def planar_shadow_y(towards, y: float = 0.0):
     """Squash points onto the plane y = const along parallel rays from a sun in direction towards (GL_POSITION w = 0)."""
     d = T.vector(towards, "direction towards the light", 3)
     if d[1] <= 0:
-        raise ValueError(f"the light must be above the floor (direction towards it with positive y) to cast onto it, "
-                         f"got {towards}")
+        raise ValueError(_("the light must be above the floor (direction towards it with positive y) to cast onto "
+                           "it, got {towards}").format(
+            towards=towards))
     return T.planar_projection((0.0, 1.0, 0.0, -float(y)), (*d, 0.0)) / d[1]  # scaled so that w = 1
 
 
@@ -149,7 +153,7 @@ class ScenarioFigure(_StencilFigure):
         tests/test_result.py checks it). From under the floor steps 2 and 4 are skipped and step 3 draws its back.
         """
         if isinstance(upto, bool) or upto not in (0, 1, 2, 3, 4, 5):
-            raise ValueError(f"upto must be a step number from 0 to 5, got {upto!r}")
+            raise ValueError(_("upto must be a step number from 0 to 5, got {upto!r}").format(upto=upto))
         sw = (switches or Switches()).but(**changes)
         S, r, sc = self.S, self.renderer, self.scene
         cam = camera or self.camera
@@ -318,7 +322,8 @@ class ExplorerFigure(_StencilFigure):
     def write_pattern(self, pattern: str = "ramp", clear_value: int = 0, camera=None) -> None:
         """Clear (glClearStencil(clear_value)) and write a pattern into the stencil buffer only."""
         if pattern not in PATTERNS:
-            raise ValueError(f"unknown stencil pattern {pattern!r}; valid patterns: {', '.join(PATTERNS)}")
+            raise ValueError(_("unknown stencil pattern {pattern!r}; valid patterns: {patterns}").format(
+                pattern=pattern, patterns=', '.join(PATTERNS)))
         S, r, cam = self.S, self.renderer, camera or self.camera
         r.clear(self.BACKGROUND, stencil=_check_int("clear value", clear_value, 0, (1 << BITS) - 1))
         mask_only = S.RenderState(depth_test=False, depth_write=False, lighting=False, color_mask=(False,) * 4)
@@ -398,7 +403,7 @@ class ExplorerFigure(_StencilFigure):
     def readout(self) -> dict:
         """The last frame's numbers: the picked pixel's stored values and test, and the pixels each case changed."""
         if self._last is None:
-            raise ValueError("nothing rendered yet: call render() first")
+            raise ValueError(_("nothing rendered yet: call render() first"))
         v, before, after, color = self._last
         stored, now = int(before[v["y"], v["x"]]), int(after[v["y"], v["x"]])
         passed = bool(stencil_test(v["func"], v["ref"], v["mask"], stored)) if v["enabled"] else None

@@ -30,8 +30,9 @@ def _check_int(name, v, lo, hi):
                              name=name, lo=lo, hi=hi, v=v))
     v = int(v)
     if not lo <= v <= hi:
-        raise ValueError(_("stencil {name} must be in [{lo}, {hi}] for an {BITS}-bit stencil buffer, got {v}").format(
-                             name=name, lo=lo, hi=hi, BITS=BITS, v=v))
+        raise ValueError(_("stencil {name} must be in [{lo}, {hi}] for an {BITS}-bit stencil buffer, got "
+                           "{v}").format(
+                                         name=name, lo=lo, hi=hi, BITS=BITS, v=v))
     return v
 
 
@@ -143,7 +144,7 @@ def clear_columns(target, values) -> None:
     w, h = target.size
     v = _ints("column values", values, 0, (1 << BITS) - 1, BITS).ravel()
     if v.shape != (w,):
-        raise ValueError(f"clear_columns needs one value per column ({w}), got {v.size}")
+        raise ValueError(_("clear_columns needs one value per column ({w}), got {size}").format(w=w, size=v.size))
     gl = rawgl.GL()
     target.use()
     old_mask = int(gl.glGetIntegerv(gl.GL_STENCIL_WRITEMASK))

@@ -28,7 +28,8 @@ SAMPLES = (0, 2, 4)     # 0: single-sample; 2 or 4 samples per pixel (llvmpipe's
 
 def _check_samples(samples) -> int:
     if samples not in SAMPLES or isinstance(samples, bool):
-        raise ValueError(f"samples must be one of {SAMPLES} (0 = single-sample), got {samples!r}")
+        raise ValueError(_("samples must be one of {valid} (0 = single-sample), got {samples!r}").format(
+            valid=SAMPLES, samples=samples))
     return int(samples)
 
 
@@ -84,8 +85,9 @@ class Target(gpu.Closable):
         gl.glFramebufferRenderbuffer(gl.GL_FRAMEBUFFER, gl.GL_DEPTH_STENCIL_ATTACHMENT, gl.GL_RENDERBUFFER, ds_id)
         status = gl.glCheckFramebufferStatus(gl.GL_FRAMEBUFFER)
         if status != gl.GL_FRAMEBUFFER_COMPLETE:
-            raise RuntimeError(_("offscreen framebuffer incomplete (status 0x{value:04x}, {samples} samples)").format(
-                value=int(status), samples=samples))
+            raise RuntimeError(_("offscreen framebuffer incomplete (status 0x{value:04x}, {samples} "
+                                 "samples)").format(
+                                value=int(status), samples=samples))
         return color, ds_id, fbo_id
 
     def set_draft(self, on: bool) -> None:

@@ -79,8 +79,9 @@ def _finite_number(name, v):
 def check_spec(spec) -> dict:
     """Validate one control spec; ValueError naming what is wrong and what is valid."""
     if not isinstance(spec, dict):
-        raise ValueError(_("a control spec is a dict (see glfx.viewer.slider, choice, toggle, color), got {spec!r}").format(
-                             spec=spec))
+        raise ValueError(_("a control spec is a dict (see glfx.viewer.slider, choice, toggle, color), got "
+                           "{spec!r}").format(
+                                         spec=spec))
     kind = spec.get("type")
     if kind not in CONTROL_TYPES:
         raise ValueError(_("unknown control type {kind!r}; valid types: {value}").format(
@@ -255,8 +256,9 @@ def _widget(spec, on_refuse=None):
 def _check_frame(frame) -> np.ndarray:
     f = np.asarray(frame)
     if f.dtype != np.uint8 or f.ndim != 3 or f.shape[2] not in (3, 4):
-        raise ValueError(_("a render function must return an (H, W, 3 or 4) uint8 image, got {dtype} {shape}").format(
-                             dtype=f.dtype, shape=f.shape))
+        raise ValueError(_("a render function must return an (H, W, 3 or 4) uint8 image, got {dtype} "
+                           "{shape}").format(
+                                         dtype=f.dtype, shape=f.shape))
     if f.shape[2] == 3:
         f = np.dstack([f, np.full(f.shape[:2], 255, np.uint8)])
     return f
@@ -313,11 +315,13 @@ def disabled_controls(source, specs, values) -> frozenset:
         return frozenset()
     names = fn(**values)
     if not isinstance(names, (set, frozenset, list, tuple)) or not all(isinstance(n, str) for n in names):
-        raise ValueError(f"disabled(**values) must return a set of control names, got {names!r}")
+        raise ValueError(_("disabled(**values) must return a set of control names, got {names!r}").format(
+            names=names))
     unknown = sorted(set(names) - set(specs))
     if unknown:
-        raise ValueError(f"disabled(**values) named {', '.join(map(repr, unknown))}, which are not controls; "
-                         f"controls: {', '.join(specs)}")
+        raise ValueError(_("disabled(**values) named {unknown}, which are not controls; controls: "
+                           "{controls}").format(
+            unknown=', '.join(map(repr, unknown)), controls=', '.join(specs)))
     return frozenset(names)
 
 
