@@ -702,10 +702,10 @@ class WeightedOIT:
         # Accumulate: RGB += c·a·w (ONE, ONE); A *= (1 − a) (ZERO, ONE_MINUS_SRC_ALPHA); weight.r += a·w.
         r.draw(gs.translucent, camera, gs.lights, state=scene.RenderState(cull="BACK", depth_write=False,
                                                                           blend=self.ACCUMULATE),
-               program=self.program, framebuffer=self.fbo, uniforms={"u_pass": 1}, label="oit accumulate")
+               program=self.program, framebuffer=self.fbo, uniforms={"u_pass": 1}, label=_("oit accumulate"))
         # Composite over the opaque frame: C = avg·(1 − revealage) + C_opaque·revealage.
         r.quad(self.composite, state=scene.RenderState(depth_test=False, blend=self.COMPOSITE),
-               textures=[self.accum, self.weight], uniforms={"u_accum": 0, "u_weight": 1}, label="oit composite")
+               textures=[self.accum, self.weight], uniforms={"u_accum": 0, "u_weight": 1}, label=_("oit composite"))
 
 
 # ---------------------------------------------------------------------------------------------------------------
@@ -903,8 +903,8 @@ class ExplorerFigure:
         if self.cell < self.LABELS_FROM:
             return out
         names = [short_name(f) for f in self.factors]
-        return images.grid_labels(out, names, names, first=g + c / 2, step=c + g, row_title="source",
-                                  col_title="destination")
+        return images.grid_labels(out, names, names, first=g + c / 2, step=c + g, row_title=_("source"),
+                                  col_title=_("destination"))
 
     def _origin(self, src_factor, dst_factor):
         i = self.factors.index(enums.canonical("blend factor", src_factor))
@@ -938,13 +938,15 @@ class ExplorerFigure:
         r = self.readout()
         f = lambda a: "(" + ", ".join(f"{x:.3f}" for x in a) + ")"  # noqa: E731
         eq = r["equation"]
+        ignored = _("(factors ignored)")
         formula = {"ADD": "B_s·S + B_d·D", "SUBTRACT": "B_s·S − B_d·D", "REVERSE_SUBTRACT": "B_d·D − B_s·S",
-                   "MIN": "min(S, D) (factors ignored)", "MAX": "max(S, D) (factors ignored)"}[eq]
+                   "MIN": f"min(S, D) {ignored}", "MAX": f"max(S, D) {ignored}"}[eq]
         gpu = ", ".join(str(int(x)) for x in r["gpu"])
-        return (f"<b>glBlendFunc({r['src_factor']}, {r['dst_factor']})</b>, glBlendEquation({eq}); "
-                f"the cell's centre texel:<br>S = {f(r['S'])}, D = {f(r['D'])}<br>"
-                f"B_s = {f(r['Bs'])}, B_d = {f(r['Bd'])}<br>{formula} = {f(r['blend'])} "
-                f"(clamped); the GPU stored ({gpu}) / 255")
+        return _("<b>glBlendFunc({src}, {dst})</b>, glBlendEquation({equation}); the cell's centre texel:<br>"
+                 "S = {S}, D = {D}<br>B_s = {Bs}, B_d = {Bd}<br>{formula} = {blend} (clamped); "
+                 "the GPU stored ({gpu}) / 255").format(src=r["src_factor"], dst=r["dst_factor"], equation=eq,
+                                                        S=f(r["S"]), D=f(r["D"]), Bs=f(r["Bs"]), Bd=f(r["Bd"]),
+                                                        formula=formula, blend=f(r["blend"]), gpu=gpu)
 
 
 class BillboardFigure(RendererFigure):

@@ -1,6 +1,6 @@
 """GL enums as the slides spell them: "SRC_ALPHA", "GL_EQUAL", "exp2"; any case, with or without GL_."""
 from __future__ import annotations
-from .i18n import _
+from .i18n import N_, _
 
 BLEND_FACTORS = {
     "ZERO": 0x0000, "ONE": 0x0001,
@@ -33,13 +33,13 @@ FRONT_FACES = {"CCW": 0x0901, "CW": 0x0900}
 FOG_MODES = {"LINEAR": 0x2601, "EXP": 0x0800, "EXP2": 0x0801}
 
 TABLES = {
-    "blend factor": BLEND_FACTORS,
-    "blend equation": BLEND_EQUATIONS,
-    "compare function": COMPARE_FUNCS,
-    "stencil operation": STENCIL_OPS,
-    "cull face": CULL_FACES,
-    "front face": FRONT_FACES,
-    "fog mode": FOG_MODES,
+    N_("blend factor"): BLEND_FACTORS,
+    N_("blend equation"): BLEND_EQUATIONS,
+    N_("compare function"): COMPARE_FUNCS,
+    N_("stencil operation"): STENCIL_OPS,
+    N_("cull face"): CULL_FACES,
+    N_("front face"): FRONT_FACES,
+    N_("fog mode"): FOG_MODES,
 }
 
 
@@ -58,7 +58,7 @@ def canonical(kind: str, name) -> str:
                                "output of the fragment shader, which glfx does not draw; valid names: {value}")
                              .format(name=name, value=', '.join(table)))
     raise ValueError(_("unknown {kind} {name!r}; valid names: {value}").format(
-                         kind=kind, name=name, value=', '.join(table)))
+                         kind=_(kind), name=name, value=', '.join(table)))
 
 
 def value(kind: str, name) -> int:

@@ -253,9 +253,10 @@ class CullReport:
         return len(self.skipped)
 
     def __str__(self):
-        px = "" if self.pixels_saved is None else f", {self.pixels_saved} pixels not shaded"
-        cut = "never" if math.isinf(self.cutoff) else f"{self.cutoff:.2f}"
-        return f"fog cut-off {cut}: {len(self.kept)} drawn, {self.draws_skipped} skipped{px}"
+        px = "" if self.pixels_saved is None else _(", {pixels} pixels not shaded").format(pixels=self.pixels_saved)
+        cut = _("never") if math.isinf(self.cutoff) else f"{self.cutoff:.2f}"
+        return _("fog cut-off {cut}: {kept} drawn, {skipped} skipped{pixels}").format(
+            cut=cut, kept=len(self.kept), skipped=self.draws_skipped, pixels=px)
 
 
 def cull(objects, camera: scene.Camera, fog: scene.Fog | None, *, threshold=THRESHOLD, extra=None) -> CullReport:
@@ -274,7 +275,7 @@ def cull(objects, camera: scene.Camera, fog: scene.Fog | None, *, threshold=THRE
 
 
 def shaded_pixels(renderer: scene.Renderer, objects, camera: scene.Camera, *, state=None, extra=None,
-                  label="fog cull: count the fragments the skipped objects would shade") -> int:
+                  label=None) -> int:
     """Fragments these objects would write if drawn now with the pass's state (colour masked): an occlusion query."""
     objects = list(objects)
     if not objects:
@@ -285,7 +286,8 @@ def shaded_pixels(renderer: scene.Renderer, objects, camera: scene.Camera, *, st
     if query is None:                        # one occlusion query per renderer, reused every frame
         query = _QUERIES[renderer] = renderer.ctx.query(samples=True)
     with query:
-        renderer.draw(objects, camera, (), extra=extra, state=masked, label=label)
+        renderer.draw(objects, camera, (), extra=extra, state=masked,
+                      label=label or _("fog cull: count the fragments the skipped objects would shade"))
     return int(query.samples)
 
 
@@ -299,7 +301,7 @@ def render_culled(renderer: scene.Renderer, objects, camera: scene.Camera, light
     if not cull_enabled:       # report where the cut-off is, but draw everything
         rep.kept, rep.skipped = list(objects), []
     renderer.clear(bg)
-    renderer.draw([*always, *rep.kept], camera, lights, state=state, label="fogged scene")
+    renderer.draw([*always, *rep.kept], camera, lights, state=state, label=_("fogged scene"))
     if count_pixels and cull_enabled:
         rep.pixels_saved = shaded_pixels(renderer, rep.skipped, camera, state=state)
     return renderer.read(), rep
@@ -349,9 +351,9 @@ def turned_camera(turn=0.0, eye=(0.0, 1.6, 4.0), pitch=-8.0, fovy=55.0, far=120.
     return scene.Camera(eye=tuple(e), target=tuple(e + d), fovy=fovy, near=0.1, far=far)
 
 
-AXES = {"eye": ("z = |z_eye|, the eye-plane depth", 40.0),
-        "radial": ("z = |p_eye|, the radial distance", 40.0),
-        "height": ("z = h - y, the depth below the top h", 3.0)}
+AXES = {"eye": (N_("z = |z_eye|, the eye-plane depth"), 40.0),
+        "radial": (N_("z = |p_eye|, the radial distance"), 40.0),
+        "height": (N_("z = h - y, the depth below the top h"), 3.0)}
 AXIS_FONT = 9
 
 
@@ -370,7 +372,7 @@ class CurvePlot:
         ax = self.ax = self.fig.add_axes((0.17, 0.11, 0.79, 0.71))
         ax.set_xlim(0, self.zmax)
         ax.set_ylim(-0.02, 1.05)
-        ax.set_xlabel(AXES["eye"][0], fontsize=AXIS_FONT)
+        ax.set_xlabel(_(AXES["eye"][0]), fontsize=AXIS_FONT)
         ax.set_ylabel(_("f (1 = no fog)"), fontsize=AXIS_FONT)
         ax.tick_params(labelsize=8)
         ax.grid(alpha=0.3)
@@ -404,7 +406,7 @@ class CurvePlot:
             for line in self.lines.values():
                 line.set_xdata(self.z)
             self.ax.set_xlim(0, self.zmax)
-            self.ax.set_xlabel(axis[0], fontsize=AXIS_FONT)
+            self.ax.set_xlabel(_(axis[0]), fontsize=AXIS_FONT)
             self.canvas.draw()
             self.background = self.canvas.copy_from_bbox(self.fig.bbox)
         self.canvas.restore_region(self.background)
@@ -522,17 +524,19 @@ class FogFigure(RendererFigure):
         culled = [o in rep.skipped for o in self.row] if fg is not None else []
         total = len(self.row) + 1
         if fg is None:
-            text = ["glDisable(GL_FOG)", f"draws: {total} of {total}"]
+            text = ["glDisable(GL_FOG)", _("draws: {drawn} of {total}").format(drawn=total, total=total)]
         else:
             hidden = sum(n > rep.cutoff for n in marks)
-            cut = f"f < 1/255 beyond z = {rep.cutoff:.1f}" if math.isfinite(rep.cutoff) else "f never < 1/255"
+            head = _("GL_{mode}, {distance} distance").format(mode=sel.upper(), distance=_(distance))
+            cut = (_("f < 1/255 beyond z = {z:.1f}").format(z=rep.cutoff) if math.isfinite(rep.cutoff)
+                   else _("f never < 1/255"))
             if cull:
-                text = [f"GL_{sel.upper()}, {distance} distance", cut,
-                        f"draws: {total - len(rep.skipped)} of {total} ({len(rep.skipped)} skipped)",
-                        f"pixels not shaded: {rep.pixels_saved}"]
+                text = [head, cut, _("draws: {drawn} of {total} ({skipped} skipped)").format(
+                            drawn=total - len(rep.skipped), total=total, skipped=len(rep.skipped)),
+                        _("pixels not shaded: {pixels}").format(pixels=rep.pixels_saved)]
             else:
-                text = [f"GL_{sel.upper()}, {distance} distance", cut,
-                        f"draws: {total} of {total} ({hidden} could be skipped)", "culling off"]
+                text = [head, cut, _("draws: {drawn} of {total} ({hidden} could be skipped)").format(
+                            drawn=total, total=total, hidden=hidden), _("culling off")]
         plot = self.plot.image(fg, mode=sel, density=density, start=start, end=end, markers=marks,
                                culled=culled, cutoff=rep.cutoff if fg is not None else math.inf, lines=text)
         return np.concatenate([frame, plot], axis=1)
@@ -588,7 +592,7 @@ def gpu_fog_factor(renderer: scene.Renderer, objects, camera: scene.Camera, fg: 
     black = scene.Fog(fg.mode, color=(0, 0, 0, 1), density=fg.density, start=fg.start, end=fg.end,
                       coordinate=fg.coordinate, per_vertex=fg.per_vertex, height=fg.height)
     renderer.clear((0, 0, 0, 0))
-    renderer.draw(objects, camera, (), extra=extra, label=f"fog factor ({fg.coordinate})",
+    renderer.draw(objects, camera, (), extra=extra, label=_("fog factor ({coordinate})").format(coordinate=_(fg.coordinate)),
                   state=scene.RenderState(lighting=False, color_override=(1, 1, 1, 1), fog=black))
     img = renderer.read()
     f = img[..., 0] / 255.0

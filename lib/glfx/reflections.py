@@ -63,7 +63,7 @@ def transform_plane(plane, matrix) -> np.ndarray:
 
 def behind(plane, matrix=None) -> tuple:
     """The clip plane that keeps only what lies behind a mirror (its negative side), for gl_ClipDistance."""
-    p = T.check_plane(plane, "mirror plane") if matrix is None else transform_plane(plane, matrix)
+    p = T.check_plane(plane, _("mirror plane")) if matrix is None else transform_plane(plane, matrix)
     return tuple(-p)
 
 
@@ -89,7 +89,7 @@ class Mirror:
         self.surface = list(self.surface)
         if not self.surface or not all(isinstance(o, scene.Object) for o in self.surface):
             raise ValueError(_("a mirror's surface must be one or more glfx.scene.Object"))
-        self.plane = tuple(T.check_plane(self.plane, "mirror plane"))
+        self.plane = tuple(T.check_plane(self.plane, _("mirror plane")))
 
     @classmethod
     def of(cls, obj: scene.Object) -> "Mirror":
@@ -221,10 +221,10 @@ def draw_reflection(renderer: scene.Renderer, objects, mirror: Mirror, camera, l
     if t.stencil:
         with stencil_state.state("ALWAYS", 1, zpass="REPLACE"):
             renderer.draw(_stencil_surface(mirror.surface), camera, (), state=STENCIL_PASS,
-                          label="1 mirror -> stencil (ALWAYS, REPLACE 1)")
+                          label=_("1 mirror -> stencil (ALWAYS, REPLACE 1)"))
     st = mirror_state(m, base, flip_culling=t.flip_culling, clip_plane=behind(mirror.plane) if t.clip else None)
     lit = mirrored_lights(lights, m) if t.mirror_lights else list(lights)
-    label = "2 reflection through the mirror matrix" + (" (stencil EQUAL 1)" if t.stencil else "")
+    label = _("2 reflection through the mirror matrix") + (_(" (stencil EQUAL 1)") if t.stencil else "")
     if t.stencil:
         with stencil_state.state("EQUAL", 1):
             renderer.draw(objects, camera, lit, extra=m, state=st, label=label)
@@ -242,10 +242,10 @@ def _draw_mirror(renderer, mirror: Mirror, camera, lights, t: Switches, base, fr
         if front:
             renderer.draw(_surface_with_alpha(mirror.surface, 1.0 - t.reflectivity), camera, lights,
                           state=base.but(blend=scene.Blend("SRC_ALPHA", "ONE_MINUS_SRC_ALPHA")),
-                          label=f"3 mirror blended (reflectivity {t.reflectivity:.2f})")
+                          label=_("3 mirror blended (reflectivity {reflectivity:.2f})").format(reflectivity=t.reflectivity))
         else:
             renderer.draw(mirror.surface, camera, (), state=scene.underside_state(base),
-                          label="3 mirror seen from behind: its back, opaque (steps 1 and 2 skipped)")
+                          label=_("3 mirror seen from behind: its back, opaque (steps 1 and 2 skipped)"))
 
 
 def draw_reflected_frame(renderer: scene.Renderer, objects, mirror: Mirror, camera, lights,
@@ -277,7 +277,7 @@ def draw_reflected_frame(renderer: scene.Renderer, objects, mirror: Mirror, came
     front = scene.facing(mirror.plane, camera)   # behind the mirror (under the floor) no reflection can be seen
     if t.real and order == "objects first" and front:
         with stencil_state.disabled():
-            renderer.draw(rest, camera, lights, state=base.but(clip_plane=mirror.plane), label="0 real objects first")
+            renderer.draw(rest, camera, lights, state=base.but(clip_plane=mirror.plane), label=_("0 real objects first"))
     if front:
         draw_reflection(renderer, reflected, mirror, camera, lights, t,
                         state=base.but(fog=mirror_fog if mirror_fog is not None else fog))
@@ -286,7 +286,7 @@ def draw_reflected_frame(renderer: scene.Renderer, objects, mirror: Mirror, came
         between(renderer)
     if t.real and (order == "scenario" or not front):
         with stencil_state.disabled():
-            renderer.draw(rest, camera, lights, state=base, label="5 real objects")
+            renderer.draw(rest, camera, lights, state=base, label=_("5 real objects"))
     return renderer.read() if read else None
 
 
@@ -319,10 +319,10 @@ def draw_facing_mirrors(renderer: scene.Renderer, objects, mirrors, camera, ligh
         _draw_objects(renderer, objects, under, camera, lights, None, base, "real objects")
         if depth == 0:
             renderer.draw([s for m, f in zip(mirrors, seen) if f for s in m.surface], camera, (),
-                          state=base.but(color_override=end_color), label="mirrors (no reflection)")
+                          state=base.but(color_override=end_color), label=_("mirrors (no reflection)"))
         backs = [s for m, f in zip(mirrors, seen) if not f for s in m.surface]
         if backs:
-            renderer.draw(backs, camera, (), state=scene.underside_state(base), label="mirror backs (eye behind)")
+            renderer.draw(backs, camera, (), state=scene.underside_state(base), label=_("mirror backs (eye behind)"))
     return renderer.read() if read else None
 
 
@@ -332,7 +332,7 @@ def _draw_objects(renderer, objects, under, camera, lights, extra, state, label)
         renderer.draw(objects, camera, lights, extra=extra, state=state, label=label)
         return
     renderer.draw([o for o in objects if o is not under], camera, lights, extra=extra, state=state, label=label)
-    renderer.draw([under], camera, (), extra=extra, state=scene.underside_state(state), label=label + ", floor below")
+    renderer.draw([under], camera, (), extra=extra, state=scene.underside_state(state), label=label + _(", floor below"))
 
 
 def _draw_chain(renderer, objects, order, camera, lights, base, r, end_color, under) -> None:
@@ -345,17 +345,17 @@ def _draw_chain(renderer, objects, order, camera, lights, base, r, end_color, un
         # mark level k: the k-th (virtual) mirror, seen where level k-1 shows and nothing is in front of it
         mark = STENCIL_PASS.but(depth_test=True, depth_func="LEQUAL", cull="BACK", front_face=front_face_for(prev))
         with stencil_state.state("EQUAL", k - 1, zpass="INCR"):
-            renderer.draw(mir.surface, camera, (), extra=prev, state=mark, label=f"mark level {k}")
+            renderer.draw(mir.surface, camera, (), extra=prev, state=mark, label=_("mark level {k}").format(k=k))
         pk = prev @ mir.matrix
         path.append(pk)
         st = base.but(front_face=front_face_for(pk), clip_plane=behind(mir.plane, prev))
         with stencil_state.state("EQUAL", k):
-            _draw_objects(renderer, objects, under, camera, mirrored_lights(lights, pk), pk, st, f"level {k}")
+            _draw_objects(renderer, objects, under, camera, mirrored_lights(lights, pk), pk, st, _("level {k}").format(k=k))
     # the end of the recursion: the deepest virtual mirror, opaque
     with stencil_state.state("EQUAL", depth):
         renderer.draw(order[depth].surface, camera, (), extra=path[-1],
                       state=base.but(front_face=front_face_for(path[-1]), color_override=end_color),
-                      label=f"end of recursion (level {depth + 1} not drawn)")
+                      label=_("end of recursion (level {level} not drawn)").format(level=depth + 1))
     # the glass of every level, deepest first, over what it reflects
     blend = scene.Blend("SRC_ALPHA", "ONE_MINUS_SRC_ALPHA")
     for k in range(depth, 0, -1):
@@ -363,7 +363,7 @@ def _draw_chain(renderer, objects, order, camera, lights, base, r, end_color, un
             renderer.draw(_surface_with_alpha(order[k - 1].surface, 1.0 - r), camera,
                           mirrored_lights(lights, path[k - 1]), extra=path[k - 1],
                           state=base.but(front_face=front_face_for(path[k - 1]), blend=blend),
-                          label=f"glass of level {k}")
+                          label=_("glass of level {k}").format(k=k))
 
 
 # ---------------------------------------------------------------------------------------------------------------

@@ -46,7 +46,12 @@ FLOOR_PLANE = (0.0, 1.0, 0.0, 0.0)
 FLOOR_BIT = 0x01           # step 1 writes 1; the shadow guard increments it to 2
 LOW_BITS = 0x7F
 REFLECTION_BIT = 0x80      # coverage of the reflection pass, for counting
-STEPS = ("floor into stencil", "reflections", "floor", "shadows", "objects")
+STEPS = (N_("floor into stencil"), N_("reflections"), N_("floor"), N_("shadows"), N_("objects"))
+# the artefact counts as the caption shows them (Frame.counts keeps the code's keys; English: the key's words)
+COUNT_NAMES = {"floor": N_("floor"), "reflection": N_("reflection"),
+               "reflection_off_floor": N_("reflection off floor"),
+               "shadow": N_("shadow"), "shadow_off_floor": N_("shadow off floor"),
+               "shadow_twice": N_("shadow twice")}
 
 
 @dataclass
@@ -97,7 +102,7 @@ def light_from_angles(azimuth: float, elevation: float) -> Light:
 def _as_light(light) -> Light:
     if isinstance(light, Light):
         return light
-    v = T.vector(light, "the light")
+    v = T.vector(light, _("the light"))
     if v.shape not in ((3,), (4,)):
         raise ValueError(_("a light is a glfx.scene.Light, the direction (x, y, z) towards it or a vector (x, y, "
                            "z, w); got shape {shape}").format(
@@ -161,7 +166,7 @@ def _job(renderer, scene, sw, camera, light, fog_params, plane, upto) -> _Job:
                          "the shadow count lives in the alpha channel"))
     if isinstance(upto, bool) or upto not in (1, 2, 3, 4, 5):
         raise ValueError(_("upto must be a step number 1..5 of the scenario ({steps}), got {upto!r}").format(
-            steps=', '.join(STEPS), upto=upto))
+            steps=', '.join(_(step) for step in STEPS), upto=upto))
     plane = T.check_plane(plane)
     lights = [_as_light(light)] if light is not None else list(scene.lights)
     if not lights:
@@ -177,7 +182,7 @@ def _step_floor_into_stencil(renderer, job: _Job) -> str:
     """1. the floor into the stencil: ref 1, ALWAYS, REPLACE; no colour, no depth test, no lighting."""
     state1 = RenderState(depth_test=False, depth_write=False, color_mask=(False,) * 4, lighting=False)
     with stencil.state("ALWAYS", FLOOR_BIT, 0xFF, "KEEP", "KEEP", "REPLACE", writemask=LOW_BITS):
-        return _draw(renderer, job, "1 floor -> stencil", [job.floor], (), state1)
+        return _draw(renderer, job, _("1 floor -> stencil"), [job.floor], (), state1)
 
 
 def _step_reflections(renderer, job: _Job) -> str | None:
@@ -186,7 +191,7 @@ def _step_reflections(renderer, job: _Job) -> str | None:
     if not sw.reflections:
         return None
     if not job.above:
-        return "2 reflections skipped: the eye is under the floor, behind the mirror"   # listed, not drawn
+        return _("2 reflections skipped: the eye is under the floor, behind the mirror")   # listed, not drawn
     mirror = reflection_matrix(job.plane)
     mlights = [light.transformed(mirror) for light in job.lights] if sw.mirror_lights else job.lights
     if sw.reflection_fog == "none" or job.fog is None:
@@ -201,20 +206,20 @@ def _step_reflections(renderer, job: _Job) -> str | None:
     else:   # the test always passes; the top bit still records the pass's pixels, for the counts
         st = stencil.state("ALWAYS", REFLECTION_BIT, 0, "KEEP", "KEEP", "REPLACE", writemask=REFLECTION_BIT)
     with st:
-        return _draw(renderer, job, "2 reflections", job.objects, mlights, state2, extra=mirror)
+        return _draw(renderer, job, _("2 reflections"), job.objects, mlights, state2, extra=mirror)
 
 
 def _step_floor(renderer, job: _Job) -> str:
     """3. the floor itself, blended over the reflections (opaque when there are none; its back seen from below)."""
     floor, lights = job.floor, job.lights
     if not job.above:
-        title, state3, lights = "3 floor seen from below (its underside)", underside_state(job.solid), ()
+        title, state3, lights = _("3 floor seen from below (its underside)"), underside_state(job.solid), ()
     elif job.sw.reflections:
         m = job.floor.material
         floor = replace(job.floor, material=replace(m, color=(*m.color[:3], 1.0 - job.sw.reflectivity)))
-        title, state3 = "3 floor over the reflections", job.solid.but(blend=Blend("SRC_ALPHA", "ONE_MINUS_SRC_ALPHA"))
+        title, state3 = _("3 floor over the reflections"), job.solid.but(blend=Blend("SRC_ALPHA", "ONE_MINUS_SRC_ALPHA"))
     else:
-        title, state3 = "3 floor (opaque: no reflections to blend over)", job.solid
+        title, state3 = _("3 floor (opaque: no reflections to blend over)"), job.solid
     with stencil.disabled():
         return _draw(renderer, job, title, [floor], lights, state3)
 
@@ -225,9 +230,9 @@ def _step_shadows(renderer, job: _Job) -> str | None:
     if not sw.shadows:
         return None
     if not light_above(job.plane, job.lights[0]):
-        return "4 shadows skipped: the light is below the floor, its top is not lit"   # listed, not drawn
+        return _("4 shadows skipped: the light is below the floor, its top is not lit")   # listed, not drawn
     if not job.above:
-        return "4 shadows skipped: the eye is under the floor, the shadows lie on its top"
+        return _("4 shadows skipped: the eye is under the floor, the shadows lie on its top")
     fogged = job.fog is not None and sw.fog_shadows
     # RGB: the slide's ZERO, SRC_ALPHA (with fog: add back the fog the shadow must not darken);
     # alpha: ONE, ONE, so the alpha channel counts how many times a pixel was darkened.
@@ -243,14 +248,14 @@ def _step_shadows(renderer, job: _Job) -> str | None:
     else:
         st = stencil.disabled()
     with st:
-        return _draw(renderer, job, "4 shadows", job.objects, (), state4,
+        return _draw(renderer, job, _("4 shadows"), job.objects, (), state4,
                      extra=shadow_extra(job.plane, job.lights[0].vector, sw))
 
 
 def _step_objects(renderer, job: _Job) -> str:
     """5. the real objects."""
     with stencil.disabled():
-        return _draw(renderer, job, "5 objects", job.objects, job.lights, job.solid)
+        return _draw(renderer, job, _("5 objects"), job.objects, job.lights, job.solid)
 
 
 # ---------------------------------------------------------------------------------------------------------------
@@ -270,25 +275,26 @@ def describe_pass(title: str, state: RenderState, stencil_now: dict, *, extra=No
     parts = [_stencil_words(stencil_now), *_matrix_words(extra, plane), *_light_words(state, lights, scene_lights,
                                                                                        extra), *_state_words(state)]
     if state.fog is not None:
-        parts.append(f"fog {state.fog.mode.upper()} by {state.fog.coordinate} distance")
+        parts.append(_("fog {mode} by {coordinate} distance").format(mode=state.fog.mode.upper(),
+                                                                      coordinate=_(state.fog.coordinate)))
     elif scene_fog is not None:
-        parts.append("NO fog")
-    return f"{title}: " + "; ".join(p for p in parts if p)
+        parts.append(_("NO fog"))
+    return _("{title}: {parts}").format(title=title, parts="; ".join(p for p in parts if p))
 
 
 def _stencil_words(now: dict) -> str:
     if not now["enabled"]:
-        return "stencil test off"
+        return _("stencil test off")
     f = now["front"]
     mask, wm = f.mask & 0xFF, f.writemask & 0xFF
     words = f"stencil {f.func}"
     if f.func not in ("ALWAYS", "NEVER"):           # the test compares ref & mask with stencil & mask
-        words += f" {f.ref & mask}" + (f" under mask {mask:#04x}" if mask != 0xFF else "")
-    ops = [f"{name} {op}" + (f" with {f.ref & wm:#04x}" if op == "REPLACE" else "")
+        words += f" {f.ref & mask}" + (_(" under mask {mask:#04x}").format(mask=mask) if mask != 0xFF else "")
+    ops = [f"{name} {op}" + (_(" with {value:#04x}").format(value=f.ref & wm) if op == "REPLACE" else "")
            for name, op in (("fail", f.fail), ("zfail", f.zfail), ("zpass", f.zpass)) if op != "KEEP"]
     words += ", " + (", ".join(ops) if ops else "KEEP")
     if wm != 0xFF:
-        words += f" (writemask {wm:#04x})"
+        words += _(" (writemask {mask:#04x})").format(mask=wm)
     return words
 
 
@@ -300,42 +306,43 @@ def _matrix_words(extra, plane) -> list:
     det = np.linalg.det(m[:3, :3])
     if abs(np.linalg.det(m)) < 1e-9:       # flattening: every point lands at one height above the plane
         h = T.side_of(plane, T.apply(m, np.array([[0.3, 1.0, -0.2]]))[0])
-        return ["flattened onto the floor" + (f", raised by {h:.3g}" if abs(h) > 1e-9 else "")]
-    return ["through the mirror matrix (det -1)" if det < 0 else "through a matrix (det +1)"]
+        return [_("flattened onto the floor") + (_(", raised by {h:.3g}").format(h=h) if abs(h) > 1e-9 else "")]
+    return [_("through the mirror matrix (det -1)") if det < 0 else _("through a matrix (det +1)")]
 
 
 def _light_words(state: RenderState, lights, scene_lights, extra) -> list:
     if not state.lighting or state.color_override is not None:
         flat = state.color_override
         rgba = ", ".join(f"{float(c):.2f}" for c in flat) if flat is not None else ""
-        return ["no lighting" + (f", flat colour ({rgba})" if rgba else "")]
+        return [_("no lighting") + (_(", flat colour ({rgba})").format(rgba=rgba) if rgba else "")]
     vectors = [tuple(np.round(light.vector, 9)) for light in lights]
     if extra is not None and vectors == [tuple(np.round(light.transformed(extra).vector, 9)) for light in
                                          scene_lights]:
-        return ["lights mirrored"]
-    return ["lights NOT mirrored" if extra is not None else "the scene's lights"]
+        return [_("lights mirrored")]
+    return [_("lights NOT mirrored") if extra is not None else _("the scene's lights")]
 
 
 def _state_words(s: RenderState) -> list:
     words = []
     if s.cull is None:
-        words.append("no culling")
+        words.append(_("no culling"))
     else:
-        words.append(f"cull {s.cull}, front face {s.front_face}")
+        words.append(_("cull {cull}, front face {front}").format(cull=s.cull, front=s.front_face))
     if not any(s.color_mask):
-        words.append("colour mask off")
+        words.append(_("colour mask off"))
     if not s.depth_test:
-        words.append("no depth test")
+        words.append(_("no depth test"))
     elif not s.depth_write:
-        words.append("depth writes off")
+        words.append(_("depth writes off"))
     if s.blend is not None:
         b = s.blend
-        words.append(f"blend {b.src}, {b.dst}" + (f" (alpha {b.src_alpha}, {b.dst_alpha})"
+        words.append(_("blend {src}, {dst}").format(src=b.src, dst=b.dst) + (_(" (alpha {src}, {dst})").format(
+            src=b.src_alpha, dst=b.dst_alpha)
                                                   if (b.src_alpha, b.dst_alpha) != (b.src, b.dst) else ""))
     if s.polygon_offset != (0.0, 0.0):
-        words.append(f"polygon offset ({s.polygon_offset[0]:g}, {s.polygon_offset[1]:g})")
+        words.append(_("polygon offset ({factor:g}, {units:g})").format(factor=s.polygon_offset[0], units=s.polygon_offset[1]))
     if s.clip_plane is not None:
-        words.append("clipped at the floor (gl_ClipDistance)")
+        words.append(_("clipped at the floor (gl_ClipDistance)"))
     return words
 
 
@@ -454,7 +461,8 @@ class ResultFigure(RendererFigure):
         if self.last is None:
             return ""
         passes = "".join(f"<div>{html.escape(p)}</div>" for p in self.last.passes)
-        counts = " · ".join(f"{k.replace('_', ' ')}: <b>{v}</b>" for k, v in self.last.counts.items())
+        counts = " · ".join(_("{name}: <b>{count}</b>").format(name=html.escape(_(COUNT_NAMES.get(k, k))), count=v)
+                             for k, v in self.last.counts.items())
         return f"<div style='font-family:monospace;font-size:11px'>{passes}</div><div>{counts}</div>"
 
 

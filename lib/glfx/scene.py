@@ -74,12 +74,12 @@ class Light:
         if v[3] not in (0.0, 1.0):
             v = v / v[3]
         self.vector = tuple(v)
-        self.color = tuple(T.vector(self.color, "light colour", 3))
+        self.color = tuple(T.vector(self.color, _("light colour"), 3))
 
     @classmethod
     def directional(cls, towards, color=(1.0, 1.0, 1.0)) -> "Light":
         """The sun: parallel rays coming from the direction towards (scene -> light); they travel along -towards."""
-        return cls((*T.vector(towards, "direction towards the light", 3), 0.0), color)
+        return cls((*T.vector(towards, _("direction towards the light"), 3), 0.0), color)
 
     @classmethod
     def point(cls, position, color=(1.0, 1.0, 1.0)) -> "Light":
@@ -106,7 +106,7 @@ class Material:
     shininess: float = 32.0
 
     def __post_init__(self):
-        self.color = tuple(_rgba(self.color, "material colour"))
+        self.color = tuple(_rgba(self.color, _("material colour")))
 
 
 def phong(base, world, normal, eye, lights, material: Material | None = None) -> np.ndarray:
@@ -176,7 +176,7 @@ class Blend:
         self.src_alpha = enums.canonical("blend factor", self.src_alpha or self.src)
         self.dst_alpha = enums.canonical("blend factor", self.dst_alpha or self.dst)
         self.equation_alpha = enums.canonical("blend equation", self.equation_alpha or self.equation)
-        self.color = tuple(_rgba(self.color, "blend colour"))
+        self.color = tuple(_rgba(self.color, _("blend colour")))
 
 
 FOG_COORDINATES = ("eye", "radial", "height")
@@ -197,7 +197,7 @@ class Fog:
 
     def __post_init__(self):
         self.mode = enums.canonical("fog mode", self.mode).lower()
-        self.color = tuple(_rgba(self.color, "fog colour"))
+        self.color = tuple(_rgba(self.color, _("fog colour")))
         for name in ("density", "start", "end", "height"):
             setattr(self, name, T.number(getattr(self, name), f"fog {name}"))
         if self.density < 0:
@@ -231,11 +231,11 @@ class RenderState:
         self.front_face = enums.canonical("front face", self.front_face)
         if self.cull is not None:
             self.cull = enums.canonical("cull face", self.cull)
-        self.polygon_offset = tuple(T.vector(self.polygon_offset, "polygon offset (factor, units)", 2))
+        self.polygon_offset = tuple(T.vector(self.polygon_offset, _("polygon offset (factor, units)"), 2))
         if self.clip_plane is not None:
             self.clip_plane = tuple(T.check_plane(self.clip_plane))
         if self.color_override is not None:
-            self.color_override = tuple(_rgba(self.color_override, "override colour"))
+            self.color_override = tuple(_rgba(self.color_override, _("override colour")))
         if len(self.color_mask) != 4:
             raise ValueError(_("color_mask must have 4 booleans (r, g, b, a)"))
         self.color_mask = tuple(bool(c) for c in self.color_mask)

@@ -220,11 +220,11 @@ def draw_shadows(renderer: scene.Renderer, objects, camera: scene.Camera, plane,
     extra = shadow_extra(plane, light, s)
     with _stencil_for(s, floor_ref):
         if s.style == "opaque":
-            renderer.draw(objects, camera, (), extra=extra, state=shadow_state(s, base), label="shadows")
+            renderer.draw(objects, camera, (), extra=extra, state=shadow_state(s, base), label=_("shadows"))
         else:
             for obj in objects:  # one draw per object: each has its own tint
                 renderer.draw([obj], camera, (), extra=extra, state=shadow_state(s, base, obj.material.color),
-                              label=f"shadow of {obj.name}")
+                              label=_("shadow of {name}").format(name=obj.name))
     return True
 
 
@@ -239,7 +239,7 @@ def draw_floor(renderer: scene.Renderer, floor: scene.Object, camera: scene.Came
     under = T.side_of(plane, camera.eye) < 0
     with stencil_state.state("ALWAYS", ref, zpass="REPLACE"):
         renderer.draw([floor], camera, lights, state=base, extra=T.mirror(plane) if under else None,
-                      label="floor underside -> stencil 1" if under else "floor -> stencil 1")
+                      label=_("floor underside -> stencil 1") if under else _("floor -> stencil 1"))
 
 
 def _as_light(light) -> scene.Light:
@@ -262,11 +262,11 @@ def draw_frame(renderer: scene.Renderer, floor: scene.Object, objects, camera: s
     renderer.clear(background, stencil=0)
     if draw_floor_pass:
         draw_floor(renderer, floor, camera, lights, base=base)
-    why = ("the eye is below the floor" if T.side_of(plane, camera.eye) < 0 else
-           "the light is level with the floor" if level(plane, light) else None)
+    why = (_("the eye is below the floor") if T.side_of(plane, camera.eye) < 0 else
+           _("the light is level with the floor") if level(plane, light) else None)
     drawn = why is None and draw_shadows(renderer, objects, camera, plane, light, s, base=base)
     if draw_objects:
-        renderer.draw(objects, camera, lights, state=base, label="objects")
+        renderer.draw(objects, camera, lights, state=base, label=_("objects"))
     return {"shadows": drawn, "plane": plane, "passes": list(renderer.log), "why": why}
 
 
@@ -285,7 +285,7 @@ def lighting_darkness(plane, light, ambient: float = 0.2, at=None) -> float:
     n, L = T.check_plane(plane), T.check_light(light)
     if L[3] != 0 and at is None:
         raise ValueError(_("a point light's angle varies over the floor: give at=, the floor point to take it at"))
-    to = L[:3] if L[3] == 0 else L[:3] / L[3] - T.vector(at, "at (a floor point)", 3)
+    to = L[:3] if L[3] == 0 else L[:3] / L[3] - T.vector(at, _("at (a floor point)"), 3)
     nn = n[:3] / np.linalg.norm(n[:3])
     cos = max(0.0, float(nn @ to) / max(float(np.linalg.norm(to)), _EPS))   # N.L, L towards the light
     return cos / (ambient + cos) if ambient + cos > 0 else 0.0
@@ -414,13 +414,14 @@ def count_artefacts(renderer: scene.Renderer, floor: scene.Object, objects, came
         # darker than floor * (1 - darkness) by more than rounding: blended a second time
         once_value = ref[..., :3].astype(np.float64) * (1.0 - s.darkness)
         once = dk & np.all(img[..., :3] < once_value - 3, axis=-1)
+    # the keys are the code's (tests and notebooks index them) and catalogue messages: show them through _()
     return {
-        "shadow pixels": int(dk.sum()),
-        "expected": int(expected.sum()),
-        "spill off the floor": int((dk & ~on_floor).sum()),
-        "darkened twice": int(once.sum()),
-        "holes (z-fight, w<0)": int((expected & ~dk).sum()),
-        "anti-shadow": int(dk.sum()) if not front else 0,
+        N_("shadow pixels"): int(dk.sum()),
+        N_("expected"): int(expected.sum()),
+        N_("spill off the floor"): int((dk & ~on_floor).sum()),
+        N_("darkened twice"): int(once.sum()),
+        N_("holes (z-fight, w<0)"): int((expected & ~dk).sum()),
+        N_("anti-shadow"): int(dk.sum()) if not front else 0,
     }
 
 
@@ -495,7 +496,7 @@ def ignored_controls(values: dict) -> set:
 
 
 def _why_caption(why) -> str:
-    return f"<b>No shadow pass</b>: {why}." if why else ""
+    return _("<b>No shadow pass</b>: {why}.").format(why=why) if why else ""
 
 
 class ShadowFigure(RendererFigure):

@@ -79,7 +79,7 @@ def mirror_y():
 
 def planar_shadow_y(towards, y: float = 0.0):
     """Squash points onto the plane y = const along parallel rays from a sun in direction towards (GL_POSITION w = 0)."""
-    d = T.vector(towards, "direction towards the light", 3)
+    d = T.vector(towards, _("direction towards the light"), 3)
     if d[1] <= 0:
         raise ValueError(_("the light must be above the floor (direction towards it with positive y) to cast onto "
                            "it, got {towards}").format(
@@ -99,11 +99,11 @@ def chapter_scene(floor_size: float = 3.0):
 
 FLOOR_PLANE = (0.0, 1.0, 0.0, 0.0)
 STEPS = (
-    "1. the floor into the stencil: ALWAYS, ref 1, REPLACE (colour masked off, no depth, no lighting)",
-    "2. the reflections, where the stencil is EQUAL to 1, KEEP",
-    "3. the floor itself, blended over its reflections",
-    "4. the shadows, where the stencil is EQUAL to 1 (INCR on pass: each pixel darkened once)",
-    "5. the real objects",
+    N_("1. the floor into the stencil: ALWAYS, ref 1, REPLACE (colour masked off, no depth, no lighting)"),
+    N_("2. the reflections, where the stencil is EQUAL to 1, KEEP"),
+    N_("3. the floor itself, blended over its reflections"),
+    N_("4. the shadows, where the stencil is EQUAL to 1 (INCR on pass: each pixel darkened once)"),
+    N_("5. the real objects"),
 )
 
 
@@ -165,11 +165,11 @@ class ScenarioFigure(_StencilFigure):
                  lambda: above and self._step2(cam, sw.stencil),
                  lambda: self._step3(cam, sw.reflectivity, above),
                  lambda: above and self._step4(cam, sw.stencil, sw.stencil_once, sw.shadow_alpha),
-                 lambda: r.draw(sc.objects, cam, sc.lights, state=S.RenderState(cull="BACK"), label="5 objects")]
+                 lambda: r.draw(sc.objects, cam, sc.lights, state=S.RenderState(cull="BACK"), label=_("5 objects"))]
         for i in range(1, upto + 1):
             steps[i]()
             if snapshots:
-                shots.append({"step": i, "label": STEPS[i - 1], **snapshot(r), "log": list(r.log)})
+                shots.append({"step": i, "label": _(STEPS[i - 1]), **snapshot(r), "log": list(r.log)})
         return shots
 
     def _step1(self, cam, color_mask, plain):
@@ -179,22 +179,22 @@ class ScenarioFigure(_StencilFigure):
         if color_mask:
             st = st.but(color_mask=(False, False, False, False))
         with state("ALWAYS", 1, 0xFF, "KEEP", "KEEP", "REPLACE"):
-            self.renderer.draw([self.scene.floor], cam, self.scene.lights, state=st, label="1 floor -> stencil")
+            self.renderer.draw([self.scene.floor], cam, self.scene.lights, state=st, label=_("1 floor -> stencil"))
 
     def _step2(self, cam, stencil_on):
         S = self.S
         st = S.RenderState(cull="BACK", front_face="CW", clip_plane=(0.0, -1.0, 0.0, 0.0))
         with state("EQUAL", 1, 0xFF, "KEEP", "KEEP", "KEEP", enabled=stencil_on):
             self.renderer.draw(self.scene.objects, cam, self._mirror_lights, extra=mirror_y(), state=st,
-                               label="2 reflections")
+                               label=_("2 reflections"))
 
     def _step3(self, cam, reflectivity, above):
         S, r = self.S, self.renderer
         if not above:   # seen from below: the floor's back, opaque (steps 2 and 4 were skipped)
-            r.draw([self.scene.floor], cam, (), state=S.underside_state(), label="3 floor seen from below")
+            r.draw([self.scene.floor], cam, (), state=S.underside_state(), label=_("3 floor seen from below"))
             return
         blend = S.Blend("SRC_ALPHA", "ONE_MINUS_SRC_ALPHA", src_alpha="ONE")
-        r.draw([self._floor(1 - reflectivity)], cam, self.scene.lights, label="3 floor",
+        r.draw([self._floor(1 - reflectivity)], cam, self.scene.lights, label=_("3 floor"),
                state=S.RenderState(cull="BACK", blend=blend))
 
     def _step4(self, cam, stencil_on, once, alpha):
@@ -204,7 +204,7 @@ class ScenarioFigure(_StencilFigure):
                            blend=S.Blend("ZERO", "SRC_ALPHA", src_alpha="ZERO", dst_alpha="ONE"))
         with state("EQUAL", 1, 0xFF, "KEEP", "KEEP", "INCR" if once else "KEEP", enabled=stencil_on):
             self.renderer.draw(self.scene.objects, cam, (), extra=planar_shadow_y(d, 0.0), state=st,
-                               label="4 shadows")
+                               label=_("4 shadows"))
 
     def floor_coverage(self, camera=None) -> np.ndarray:
         """The floor's footprint on screen, from its colour alone (drawn white on black, no stencil)."""
@@ -259,8 +259,8 @@ def ramp_values(width: int) -> np.ndarray:
     return (np.arange(int(width)) * 256) // int(width)
 
 
-_CASES = {"fail": "the stencil test failed", "zfail": "the stencil test passed, the depth test failed",
-          "zpass": "both tests passed"}
+_CASES = {"fail": N_("the stencil test failed"), "zfail": N_("the stencil test passed, the depth test failed"),
+          "zpass": N_("both tests passed")}
 
 
 def explorer_disabled(func="LEQUAL", fail="KEEP", zfail="KEEP", zpass="KEEP", writemask=255, enabled=True,
@@ -325,14 +325,14 @@ class ExplorerFigure(_StencilFigure):
             raise ValueError(_("unknown stencil pattern {pattern!r}; valid patterns: {patterns}").format(
                 pattern=pattern, patterns=', '.join(PATTERNS)))
         S, r, cam = self.S, self.renderer, camera or self.camera
-        r.clear(self.BACKGROUND, stencil=_check_int("clear value", clear_value, 0, (1 << BITS) - 1))
+        r.clear(self.BACKGROUND, stencil=_check_int(_("clear value"), clear_value, 0, (1 << BITS) - 1))
         mask_only = S.RenderState(depth_test=False, depth_write=False, lighting=False, color_mask=(False,) * 4)
         if pattern == "floor":
             with state("ALWAYS", 1, zpass="REPLACE"):
-                r.draw([self.scene.floor], cam, (), state=mask_only, label="floor -> stencil")
+                r.draw([self.scene.floor], cam, (), state=mask_only, label=_("floor -> stencil"))
         elif pattern == "overdraw":
             with state("ALWAYS", 0, zpass="INCR"):
-                r.draw(self.scene.everything, cam, (), state=mask_only, label="overdraw count")
+                r.draw(self.scene.everything, cam, (), state=mask_only, label=_("overdraw count"))
         elif pattern == "ramp":   # column x holds 256 x / width: one scissored glClear per value
             clear_columns(r.target, ramp_values(r.size[0]))
         elif pattern == "bars":
@@ -380,8 +380,9 @@ class ExplorerFigure(_StencilFigure):
         small = (slice(None, None, 2), slice(None, None, 2))
         top = _cross(stencil_image(after[small], vmax=vmax), px // 2, py // 2)
         bottom = _cross(stencil_image(before[0][small], vmax=vmax), px // 2, py // 2)
-        column = np.vstack([label(top, f"stencil after (0..{vmax})"), label(bottom, "before: the pattern")])
-        return side_by_side(label(_cross(color, px, py), "colour"), column[: color.shape[0]])
+        column = np.vstack([label(top, _("stencil after (0..{vmax})").format(vmax=vmax)),
+                            label(bottom, _("before: the pattern"))])
+        return side_by_side(label(_cross(color, px, py), _("colour")), column[: color.shape[0]])
 
     def _pick(self, pick_x, pick_y):
         w, h = self.renderer.size
@@ -418,16 +419,22 @@ class ExplorerFigure(_StencilFigure):
         """The picked pixel's test with the numbers filled in, and how many stencil values the pass changed (HTML)."""
         r = self.readout()
         v = r["values"]
-        head = f"pixel ({r['x']}, {r['y']}): stored {r['before']} before the pass, {r['after']} after it"
+        head = _("pixel ({x}, {y}): stored {before} before the pass, {after} after it").format(
+            x=r["x"], y=r["y"], before=r["before"], after=r["after"])
         if r["passed"] is None:
-            return f"{head}<br>GL_STENCIL_TEST disabled: no test, nothing written ({r['changed']} values changed)"
-        verdict = "passes" if r["passed"] else "fails"
-        test = (f"({v['ref']} &amp; {v['mask']:#04x}) {v['func']} ({r['before']} &amp; {v['mask']:#04x}) = "
-                f"{r['left']} {v['func']} {r['right']}: the stencil test {verdict}")
+            return _("{head}<br>GL_STENCIL_TEST disabled: no test, nothing written ({changed} values changed)"
+                     ).format(head=head, changed=r["changed"])
+        verdict = _("passes") if r["passed"] else _("fails")
+        test = _("({ref} &amp; {mask:#04x}) {func} ({stored} &amp; {mask:#04x}) = {left} {func} {right}: "
+                 "the stencil test {verdict}").format(ref=v["ref"], mask=v["mask"], func=v["func"],
+                                                      stored=r["before"], left=r["left"], right=r["right"],
+                                                      verdict=verdict)
         cases = ["fail"] if not r["passed"] else ["zfail", "zpass"]
-        ops = "; ".join(f"{c} ({_CASES[c]}): {v[c]} gives {r['candidates'][c]}" for c in cases)
-        return (f"{head}<br>{test}<br>{ops} (the first fragment here; the floor behind an object is a second one)"
-                f"<br>the pass changed {r['changed']} stencil values")
+        ops = "; ".join(_("{case} ({when}): {op} gives {value}").format(case=c, when=_(_CASES[c]), op=v[c],
+                                                                          value=r["candidates"][c]) for c in cases)
+        return _("{head}<br>{test}<br>{ops} (the first fragment here; the floor behind an object is a second one)"
+                 "<br>the pass changed {changed} stencil values").format(head=head, test=test, ops=ops,
+                                                                          changed=r["changed"])
 
 
 def _cross(image, x: int, y: int, arm: int = 6) -> np.ndarray:

@@ -53,9 +53,9 @@ class Face:
         for op in ("fail", "zfail", "zpass"):
             object.__setattr__(self, op, enums.canonical("stencil operation", getattr(self, op)))
         top = (1 << BITS) - 1
-        object.__setattr__(self, "ref", _check_int("reference", self.ref, 0, top))
+        object.__setattr__(self, "ref", _check_int(_("reference"), self.ref, 0, top))
         object.__setattr__(self, "mask", _check_int("mask", self.mask, 0, 0xFFFFFFFF) & 0xFFFFFFFF)
-        object.__setattr__(self, "writemask", _check_int("write mask", self.writemask, 0, 0xFFFFFFFF) & 0xFFFFFFFF)
+        object.__setattr__(self, "writemask", _check_int(_("write mask"), self.writemask, 0, 0xFFFFFFFF) & 0xFFFFFFFF)
 
 
 _INT = None
@@ -112,7 +112,7 @@ def apply(enabled: bool, front: Face, back: Face | None = None, clear: int | Non
     _apply_face(gl, gl.GL_FRONT, front)
     _apply_face(gl, gl.GL_BACK, back or front)
     if clear is not None:
-        gl.glClearStencil(_check_int("clear value", clear, 0, (1 << BITS) - 1))
+        gl.glClearStencil(_check_int(_("clear value"), clear, 0, (1 << BITS) - 1))
 
 
 @contextmanager
@@ -135,14 +135,14 @@ def disabled():
 
 def clear(target, value: int = 0) -> None:
     """glClearStencil(value); glClear(GL_STENCIL_BUFFER_BIT) on a Target."""
-    target.clear_stencil(_check_int("clear value", value, 0, (1 << BITS) - 1))
+    target.clear_stencil(_check_int(_("clear value"), value, 0, (1 << BITS) - 1))
 
 
 def clear_columns(target, values) -> None:
     """Column x of the target's stencil buffer cleared to values[x]: glScissor round each run of equal values, then
     glClearStencil + glClear(GL_STENCIL_BUFFER_BIT) (a clear obeys the scissor box; the write mask is set to all)."""
     w, h = target.size
-    v = _ints("column values", values, 0, (1 << BITS) - 1, BITS).ravel()
+    v = _ints(_("column values"), values, 0, (1 << BITS) - 1, BITS).ravel()
     if v.shape != (w,):
         raise ValueError(_("clear_columns needs one value per column ({w}), got {size}").format(w=w, size=v.size))
     gl = rawgl.GL()
@@ -218,7 +218,7 @@ def stencil_test(func, ref, mask, value, *, bits: int = BITS) -> np.ndarray:
     func = enums.canonical("compare function", func)
     bits = _check_bits(bits)
     top = (1 << bits) - 1
-    r = _ints("reference", ref, 0, top, bits)
+    r = _ints(_("reference"), ref, 0, top, bits)
     m = _ints("mask", mask, 0, 0xFFFFFFFF)
     v = _ints("value", value, 0, top, bits)
     return np.asarray(_COMPARE[func](r & m, v & m), dtype=bool)
@@ -235,7 +235,7 @@ def stencil_op(op, value, ref, *, bits: int = BITS, writemask=ALL_BITS) -> np.nd
     bits = _check_bits(bits)
     top = (1 << bits) - 1
     v = _ints("value", value, 0, top, bits)
-    r = _ints("reference", ref, 0, top, bits)
+    r = _ints(_("reference"), ref, 0, top, bits)
     wm = top if writemask is ALL_BITS else _ints("write mask", writemask, 0, 0xFFFFFFFF)
     if op == "KEEP":
         res = v

@@ -181,13 +181,13 @@ def plane(normal, point=(0.0, 0.0, 0.0)) -> np.ndarray:
 def side_of(plane, point) -> float:
     """Which side of the plane a point is on: the signed a*x + b*y + c*z + d (> 0 the normal's side, 0 on it)."""
     p = check_plane(plane)
-    x = vector(point, "point (x, y, z)", 3)
+    x = vector(point, _("point (x, y, z)"), 3)
     return float(p[:3] @ x + p[3])
 
 
 def mirror(plane) -> np.ndarray:
     """The 4x4 symmetry across the plane ax + by + cz + d = 0 (any plane, normalised or not)."""
-    p = check_plane(plane, "mirror plane")
+    p = check_plane(plane, _("mirror plane"))
     n, d = p[:3], p[3]
     k = 2.0 / float(n @ n)
     m = np.eye(4)
