@@ -179,14 +179,6 @@ def test_the_compiled_catalogue_is_what_gettext_loads():
     assert t.gettext("eye and target must differ") == "l'œil et la cible doivent être distincts"
 
 
-@pytest.fixture
-def french():
-    before = glfx.language()
-    glfx.set_language("fr")
-    yield
-    glfx.set_language(before)
-
-
 def test_set_language_makes_a_real_error_french_and_english_again(french):
     from glfx import transforms
     with pytest.raises(ValueError, match=r"il faut 0 < near < far ; reçu near=-1, far=10"):
@@ -201,7 +193,7 @@ def test_the_viewer_shows_french_labels_and_titles(french):
     fig = viewer.Figure(fog.FogFigure(size=(64, 64)), route="image")
     try:
         labels = {w.description for w in fig.controls.values()}
-        assert {"coordonnée de brouillard", "brouillard de hauteur : sommet"} <= labels, labels
+        assert {"coordonnée de brouillard", "brouillard de hauteur : sommet h"} <= labels, labels
         options = dict(fig.controls["distance"].options)
         assert options["œil"] == "eye", options          # the label is French, the value stays the code's
         assert "Brouillard" in fig.widget.children[0].value
