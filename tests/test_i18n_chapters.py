@@ -115,3 +115,17 @@ def test_the_fog_curves_axis_is_labelled_in_french(french):
     finally:
         fig.close()
     assert labels == ("z = |z_eye|, la profondeur dans le plan de l'œil", "f (1 = pas de brouillard)"), labels
+
+
+def test_a_slider_refuses_nan_in_french(french):
+    from traitlets import TraitError
+    from glfx import viewer
+    fig = viewer.Figure(fog.FogFigure(size=(64, 64)), route="image")
+    try:
+        with pytest.raises(TraitError, match="la valeur doit être un nombre fini"):
+            fig.controls["density"].value = float("nan")
+        assert "la valeur doit être un nombre fini" in fig.status.value, fig.status.value
+        assert "le contrôle &#x27;GL_FOG_DENSITY&#x27; a refusé nan" in fig.status.value
+        assert "(image précédente conservée)" in fig.status.value
+    finally:
+        fig.close()

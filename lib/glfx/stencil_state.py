@@ -202,7 +202,7 @@ def _ints(name, v, lo, hi, bits=None) -> np.ndarray:
         raise ValueError(_("stencil {name} must be whole numbers in [{lo}, {hi}], got {v!r}").format(
                              name=name, lo=lo, hi=hi, v=v))
     if a.size and (np.min(a) < lo or np.max(a) > hi):
-        where = f" for a stencil buffer of {bits} bits" if bits else ""
+        where = _(" for a stencil buffer of {bits} bits").format(bits=bits) if bits else ""
         bad = a[(a < lo) | (a > hi)].reshape(-1)[0]
         raise ValueError(_("stencil {name} must be in [{lo}, {hi}]{where}, got {bad!r}").format(
                              name=name, lo=lo, hi=hi, where=where, bad=bad))
@@ -236,7 +236,7 @@ def stencil_op(op, value, ref, *, bits: int = BITS, writemask=ALL_BITS) -> np.nd
     top = (1 << bits) - 1
     v = _ints("value", value, 0, top, bits)
     r = _ints(_("reference"), ref, 0, top, bits)
-    wm = top if writemask is ALL_BITS else _ints("write mask", writemask, 0, 0xFFFFFFFF)
+    wm = top if writemask is ALL_BITS else _ints(_("write mask"), writemask, 0, 0xFFFFFFFF)
     if op == "KEEP":
         res = v
     elif op == "ZERO":

@@ -177,9 +177,10 @@ class _EchoGuard:
 def _refusal(description, kind, v) -> str | None:
     """Why a slider refuses v (NaN and infinities; non-integers on an integer slider), or None."""
     if not math.isfinite(float(v)):
-        return f"control {description!r} refused {v!r}: the value must be a finite number"
+        return _("control {description!r} refused {value!r}: the value must be a finite number").format(
+            description=description, value=v)
     if kind == "int" and not float(v).is_integer():
-        return f"control {description!r} refused {v!r}: it takes whole numbers"
+        return _("control {description!r} refused {value!r}: it takes whole numbers").format(description=description, value=v)
     return None
 
 
@@ -437,7 +438,7 @@ class Figure:
         if route not in ROUTES:
             raise ValueError(_("unknown viewer route {route!r}; valid routes: {value}").format(
                                  route=route, value=', '.join(ROUTES)))
-        _check_gl_thread("a glfx figure")
+        _check_gl_thread(_("a glfx figure"))
         self.source = figure_object(figure, controls, camera=camera, title=title, main=main)
         self._owns_source = controls is None
         self.specs = _specs(self.source.controls())
