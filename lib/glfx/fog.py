@@ -600,6 +600,7 @@ def gpu_fog_factor(renderer: scene.Renderer, objects, camera: scene.Camera, fg: 
     return f
 
 
-def heat_image(values, vmax, *, cmap="magma", legend=True, label="f(eye)\n-f(radial)") -> np.ndarray:
+def heat_image(values, vmax, *, cmap="magma", legend=True, label=None) -> np.ndarray:
     """The chapter's heat map of eye-plane minus radial fog: values in [0, vmax] (NaN grey), with its colour bar."""
-    return images.heat(values, vmax, cmap=cmap, legend=legend, label=label)
+    return images.heat(values, vmax, cmap=cmap, legend=legend,
+                       label=_("f(eye)\n-f(radial)") if label is None else label)
