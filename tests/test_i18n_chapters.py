@@ -25,6 +25,7 @@ def test_the_final_scenes_pass_log_and_caption_are_french_and_its_keys_stay_engl
     assert en.passes[0].startswith("1 floor -> stencil: stencil ALWAYS")
     assert fr.passes[0].startswith("1 sol -> stencil : stencil ALWAYS"), fr.passes[0]
     assert "pas de test de profondeur" in fr.passes[0] and "no depth test" not in fr.passes[0]
+    assert " ; pas d'éclairage ; " in fr.passes[0], fr.passes[0]      # French spaces its semicolons
     assert [p.split(" ")[0] for p in fr.passes] == [p.split(" ")[0] for p in en.passes] == list("12345")
     assert fr.counts == en.counts and "shadow_off_floor" in fr.counts       # the code's keys, not translated
     fig = result.ResultFigure(size=(96, 96))

@@ -279,7 +279,8 @@ def describe_pass(title: str, state: RenderState, stencil_now: dict, *, extra=No
                                                                       coordinate=_(state.fog.coordinate)))
     elif scene_fog is not None:
         parts.append(_("NO fog"))
-    return _("{title}: {parts}").format(title=title, parts="; ".join(p for p in parts if p))
+    sep = _("; ")     # between the phrases of a pass log line (French: a space before the semicolon)
+    return _("{title}: {parts}").format(title=title, parts=sep.join(p for p in parts if p))
 
 
 def _stencil_words(now: dict) -> str:

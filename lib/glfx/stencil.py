@@ -430,7 +430,7 @@ class ExplorerFigure(_StencilFigure):
                                                       stored=r["before"], left=r["left"], right=r["right"],
                                                       verdict=verdict)
         cases = ["fail"] if not r["passed"] else ["zfail", "zpass"]
-        ops = "; ".join(_("{case} ({when}): {op} gives {value}").format(case=c, when=_(_CASES[c]), op=v[c],
+        ops = _("; ").join(_("{case} ({when}): {op} gives {value}").format(case=c, when=_(_CASES[c]), op=v[c],
                                                                           value=r["candidates"][c]) for c in cases)
         return _("{head}<br>{test}<br>{ops} (the first fragment here; the floor behind an object is a second one)"
                  "<br>the pass changed {changed} stencil values").format(head=head, test=test, ops=ops,
