@@ -37,8 +37,7 @@ def mode_name(mode) -> str:
         return enums.canonical("fog mode", mode).lower()
     except ValueError:
         raise ValueError(_("unknown fog mode {mode!r}; valid modes: GL_LINEAR, GL_EXP, GL_EXP2 (any case, with or "
-                           "without GL_)").format(
-            mode=mode)) from None
+                           "without GL_)").format(mode=mode)) from None
 
 
 def _scalar(value, name) -> float:
@@ -53,8 +52,7 @@ def _params(mode, density, start, end):
             density=density))
     if mode == "linear" and end == start:
         raise ValueError(_("GL_LINEAR fog divides by end - start: end must differ from start (both are "
-                           "{start})").format(
-            start=start))
+                           "{start})").format(start=start))
     return mode, density, start, end
 
 
@@ -592,7 +590,8 @@ def gpu_fog_factor(renderer: scene.Renderer, objects, camera: scene.Camera, fg: 
     black = scene.Fog(fg.mode, color=(0, 0, 0, 1), density=fg.density, start=fg.start, end=fg.end,
                       coordinate=fg.coordinate, per_vertex=fg.per_vertex, height=fg.height)
     renderer.clear((0, 0, 0, 0))
-    renderer.draw(objects, camera, (), extra=extra, label=_("fog factor ({coordinate})").format(coordinate=_(fg.coordinate)),
+    renderer.draw(objects, camera, (), extra=extra,
+                  label=_("fog factor ({coordinate})").format(coordinate=_(fg.coordinate)),
                   state=scene.RenderState(lighting=False, color_override=(1, 1, 1, 1), fog=black))
     img = renderer.read()
     f = img[..., 0] / 255.0

@@ -242,7 +242,7 @@ def _draw_mirror(renderer, mirror: Mirror, camera, lights, t: Switches, base, fr
         if front:
             renderer.draw(_surface_with_alpha(mirror.surface, 1.0 - t.reflectivity), camera, lights,
                           state=base.but(blend=scene.Blend("SRC_ALPHA", "ONE_MINUS_SRC_ALPHA")),
-                          label=_("3 mirror blended (reflectivity {reflectivity:.2f})").format(reflectivity=t.reflectivity))
+                          label=_("3 mirror blended (reflectivity {r:.2f})").format(r=t.reflectivity))
         else:
             renderer.draw(mirror.surface, camera, (), state=scene.underside_state(base),
                           label=_("3 mirror seen from behind: its back, opaque (steps 1 and 2 skipped)"))
@@ -277,7 +277,8 @@ def draw_reflected_frame(renderer: scene.Renderer, objects, mirror: Mirror, came
     front = scene.facing(mirror.plane, camera)   # behind the mirror (under the floor) no reflection can be seen
     if t.real and order == "objects first" and front:
         with stencil_state.disabled():
-            renderer.draw(rest, camera, lights, state=base.but(clip_plane=mirror.plane), label=_("0 real objects first"))
+            renderer.draw(rest, camera, lights, state=base.but(clip_plane=mirror.plane),
+                          label=_("0 real objects first"))
     if front:
         draw_reflection(renderer, reflected, mirror, camera, lights, t,
                         state=base.but(fog=mirror_fog if mirror_fog is not None else fog))
@@ -332,7 +333,8 @@ def _draw_objects(renderer, objects, under, camera, lights, extra, state, label)
         renderer.draw(objects, camera, lights, extra=extra, state=state, label=label)
         return
     renderer.draw([o for o in objects if o is not under], camera, lights, extra=extra, state=state, label=label)
-    renderer.draw([under], camera, (), extra=extra, state=scene.underside_state(state), label=label + _(", floor below"))
+    renderer.draw([under], camera, (), extra=extra, state=scene.underside_state(state),
+                  label=label + _(", floor below"))
 
 
 def _draw_chain(renderer, objects, order, camera, lights, base, r, end_color, under) -> None:
@@ -350,7 +352,8 @@ def _draw_chain(renderer, objects, order, camera, lights, base, r, end_color, un
         path.append(pk)
         st = base.but(front_face=front_face_for(pk), clip_plane=behind(mir.plane, prev))
         with stencil_state.state("EQUAL", k):
-            _draw_objects(renderer, objects, under, camera, mirrored_lights(lights, pk), pk, st, _("level {k}").format(k=k))
+            _draw_objects(renderer, objects, under, camera, mirrored_lights(lights, pk), pk, st,
+                          _("level {k}").format(k=k))
     # the end of the recursion: the deepest virtual mirror, opaque
     with stencil_state.state("EQUAL", depth):
         renderer.draw(order[depth].surface, camera, (), extra=path[-1],

@@ -217,7 +217,8 @@ def _step_floor(renderer, job: _Job) -> str:
     elif job.sw.reflections:
         m = job.floor.material
         floor = replace(job.floor, material=replace(m, color=(*m.color[:3], 1.0 - job.sw.reflectivity)))
-        title, state3 = _("3 floor over the reflections"), job.solid.but(blend=Blend("SRC_ALPHA", "ONE_MINUS_SRC_ALPHA"))
+        title = _("3 floor over the reflections")
+        state3 = job.solid.but(blend=Blend("SRC_ALPHA", "ONE_MINUS_SRC_ALPHA"))
     else:
         title, state3 = _("3 floor (opaque: no reflections to blend over)"), job.solid
     with stencil.disabled():
@@ -341,7 +342,8 @@ def _state_words(s: RenderState) -> list:
             src=b.src_alpha, dst=b.dst_alpha)
                                                   if (b.src_alpha, b.dst_alpha) != (b.src, b.dst) else ""))
     if s.polygon_offset != (0.0, 0.0):
-        words.append(_("polygon offset ({factor:g}, {units:g})").format(factor=s.polygon_offset[0], units=s.polygon_offset[1]))
+        factor, units = s.polygon_offset
+        words.append(_("polygon offset ({factor:g}, {units:g})").format(factor=factor, units=units))
     if s.clip_plane is not None:
         words.append(_("clipped at the floor (gl_ClipDistance)"))
     return words

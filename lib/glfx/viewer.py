@@ -180,7 +180,8 @@ def _refusal(description, kind, v) -> str | None:
         return _("control {description!r} refused {value!r}: the value must be a finite number").format(
             description=description, value=v)
     if kind == "int" and not float(v).is_integer():
-        return _("control {description!r} refused {value!r}: it takes whole numbers").format(description=description, value=v)
+        return _("control {description!r} refused {value!r}: it takes whole numbers").format(
+            description=description, value=v)
     return None
 
 
