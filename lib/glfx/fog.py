@@ -21,6 +21,7 @@ import numpy as np
 
 from . import enums, images, meshes, scene, transforms as T, viewer as V
 from .figures import RendererFigure
+from .i18n import N_, _
 
 MODES = ("linear", "exp", "exp2")
 COORDINATES = scene.FOG_COORDINATES      # ("eye", "radial", "height")
@@ -35,8 +36,8 @@ def mode_name(mode) -> str:
     try:
         return enums.canonical("fog mode", mode).lower()
     except ValueError:
-        raise ValueError(f"unknown fog mode {mode!r}; valid modes: GL_LINEAR, GL_EXP, GL_EXP2 "
-                         f"(any case, with or without GL_)") from None
+        raise ValueError(_("unknown fog mode {mode!r}; valid modes: GL_LINEAR, GL_EXP, GL_EXP2 (any case, with or "
+                           "without GL_)").format(mode=mode)) from None
 
 
 def _scalar(value, name) -> float:
@@ -47,9 +48,11 @@ def _params(mode, density, start, end):
     mode = mode_name(mode)
     density, start, end = _scalar(density, "density"), _scalar(start, "start"), _scalar(end, "end")
     if density < 0:
-        raise ValueError(f"GL_FOG_DENSITY must be >= 0 (OpenGL refuses negative densities), got {density}")
+        raise ValueError(_("GL_FOG_DENSITY must be >= 0 (OpenGL refuses negative densities), got {density}").format(
+            density=density))
     if mode == "linear" and end == start:
-        raise ValueError(f"GL_LINEAR fog divides by end - start: end must differ from start (both are {start})")
+        raise ValueError(_("GL_LINEAR fog divides by end - start: end must differ from start (both are "
+                           "{start})").format(start=start))
     return mode, density, start, end
 
 
@@ -59,9 +62,9 @@ def fog_factor(distance, mode, *, density=1.0, start=0.0, end=1.0) -> np.ndarray
     try:
         z = np.asarray(distance, dtype=np.float64)
     except (TypeError, ValueError):
-        raise ValueError(f"fog distance must be numbers, got {distance!r}") from None
+        raise ValueError(_("fog distance must be numbers, got {distance!r}").format(distance=distance)) from None
     if not np.all(np.isfinite(z)):
-        raise ValueError("fog distance must be finite numbers (found NaN or infinity)")
+        raise ValueError(_("fog distance must be finite numbers (found NaN or infinity)"))
     with np.errstate(over="ignore"):     # huge arguments overflow to inf, and clamp to 0 or 1 as they should
         if mode == "linear":
             f = (end - z) / (end - start)
@@ -78,9 +81,10 @@ def fogged_color(surface, fog_color, f) -> np.ndarray:
     cf = np.asarray(fog_color, np.float64)
     f = np.asarray(f, np.float64)
     if cs.shape[-1] not in (3, 4) or cf.shape[-1] not in (3, 4):
-        raise ValueError(f"colours must be RGB or RGBA in the last axis, got {cs.shape} and {cf.shape}")
+        raise ValueError(_("colours must be RGB or RGBA in the last axis, got {shape} and {shape2}").format(
+            shape=cs.shape, shape2=cf.shape))
     if np.any(~np.isfinite(f)) or np.any(f < 0) or np.any(f > 1):
-        raise ValueError("the fog factor f must lie in [0, 1] (use fog_factor, which clamps)")
+        raise ValueError(_("the fog factor f must lie in [0, 1] (use fog_factor, which clamps)"))
     rgb = f[..., None] * cs[..., :3] + (1.0 - f[..., None]) * cf[..., :3]
     if cs.shape[-1] == 4:
         return np.concatenate([rgb, np.broadcast_to(cs[..., 3:], rgb.shape[:-1] + (1,))], axis=-1)
@@ -90,15 +94,17 @@ def fogged_color(surface, fog_color, f) -> np.ndarray:
 def fog_coordinate(eye, coordinate="eye", *, world=None, height=0.5) -> np.ndarray:
     """The distance fog is computed from: eye-plane depth |z_eye|, radial distance |p_eye|, or height below `height`."""
     if coordinate not in COORDINATES:
-        raise ValueError(f"unknown fog coordinate {coordinate!r}; valid: {', '.join(COORDINATES)}")
+        raise ValueError(_("unknown fog coordinate {coordinate!r}; valid: {coordinates}").format(
+            coordinate=coordinate, coordinates=', '.join(COORDINATES)))
     if coordinate == "height":
         if world is None:
-            raise ValueError("height fog needs the world-space positions (world=...)")
+            raise ValueError(_("height fog needs the world-space positions (world=...)"))
         w = np.asarray(world, np.float64)
         return np.maximum(float(height) - w[..., 1], 0.0)
     e = np.asarray(eye, np.float64)
     if e.shape[-1] != 3:
-        raise ValueError(f"eye-space positions need 3 components in the last axis, got shape {e.shape}")
+        raise ValueError(_("eye-space positions need 3 components in the last axis, got shape {shape}").format(
+            shape=e.shape))
     if coordinate == "radial":
         return np.sqrt(np.einsum("...i,...i->...", e, e))    # |p_eye|, without norm's slow pass over a 3-axis
     return np.abs(e[..., 2])
@@ -108,7 +114,7 @@ def eye_from_depth(depth, camera: scene.Camera) -> np.ndarray:
     """Eye-space positions (H, W, 3) of a top-down depth buffer (read_depth); NaN where nothing was drawn."""
     d = np.asarray(depth, np.float64)
     if d.ndim != 2:
-        raise ValueError(f"a depth buffer is an (H, W) array, got shape {d.shape}")
+        raise ValueError(_("a depth buffer is an (H, W) array, got shape {shape}").format(shape=d.shape))
     h, w = d.shape
     inv = np.linalg.inv(camera.projection(w / h))
     x = (np.arange(w) + 0.5) / w * 2 - 1
@@ -177,7 +183,7 @@ def cutoff_distance(mode, *, density=1.0, start=0.0, end=1.0, threshold=THRESHOL
     mode, density, start, end = _params(mode, density, start, end)
     t = _scalar(threshold, "threshold")
     if not 0 < t <= 1:
-        raise ValueError(f"the threshold must lie in (0, 1], got {t}")
+        raise ValueError(_("the threshold must lie in (0, 1], got {t}").format(t=t))
     if mode == "linear":
         if end < start:       # f grows with distance: far objects are the clear ones, nothing can be skipped
             return math.inf
@@ -226,7 +232,8 @@ def nearest_fog_coordinate(obj: scene.Object, camera: scene.Camera, coordinate="
         return max(float(np.linalg.norm(ce)) - r, 0.0)
     if coordinate == "eye":
         return max(abs(float(ce[2])) - r, 0.0)
-    raise ValueError(f"unknown fog coordinate {coordinate!r}; valid: {', '.join(COORDINATES)}")
+    raise ValueError(_("unknown fog coordinate {coordinate!r}; valid: {coordinates}").format(
+        coordinate=coordinate, coordinates=', '.join(COORDINATES)))
 
 
 @dataclass
@@ -244,9 +251,10 @@ class CullReport:
         return len(self.skipped)
 
     def __str__(self):
-        px = "" if self.pixels_saved is None else f", {self.pixels_saved} pixels not shaded"
-        cut = "never" if math.isinf(self.cutoff) else f"{self.cutoff:.2f}"
-        return f"fog cut-off {cut}: {len(self.kept)} drawn, {self.draws_skipped} skipped{px}"
+        px = "" if self.pixels_saved is None else _(", {pixels} pixels not shaded").format(pixels=self.pixels_saved)
+        cut = _("never") if math.isinf(self.cutoff) else f"{self.cutoff:.2f}"
+        return _("fog cut-off {cut}: {kept} drawn, {skipped} skipped{pixels}").format(
+            cut=cut, kept=len(self.kept), skipped=self.draws_skipped, pixels=px)
 
 
 def cull(objects, camera: scene.Camera, fog: scene.Fog | None, *, threshold=THRESHOLD, extra=None) -> CullReport:
@@ -265,7 +273,7 @@ def cull(objects, camera: scene.Camera, fog: scene.Fog | None, *, threshold=THRE
 
 
 def shaded_pixels(renderer: scene.Renderer, objects, camera: scene.Camera, *, state=None, extra=None,
-                  label="fog cull: count the fragments the skipped objects would shade") -> int:
+                  label=None) -> int:
     """Fragments these objects would write if drawn now with the pass's state (colour masked): an occlusion query."""
     objects = list(objects)
     if not objects:
@@ -276,7 +284,8 @@ def shaded_pixels(renderer: scene.Renderer, objects, camera: scene.Camera, *, st
     if query is None:                        # one occlusion query per renderer, reused every frame
         query = _QUERIES[renderer] = renderer.ctx.query(samples=True)
     with query:
-        renderer.draw(objects, camera, (), extra=extra, state=masked, label=label)
+        renderer.draw(objects, camera, (), extra=extra, state=masked,
+                      label=label or _("fog cull: count the fragments the skipped objects would shade"))
     return int(query.samples)
 
 
@@ -290,7 +299,7 @@ def render_culled(renderer: scene.Renderer, objects, camera: scene.Camera, light
     if not cull_enabled:       # report where the cut-off is, but draw everything
         rep.kept, rep.skipped = list(objects), []
     renderer.clear(bg)
-    renderer.draw([*always, *rep.kept], camera, lights, state=state, label="fogged scene")
+    renderer.draw([*always, *rep.kept], camera, lights, state=state, label=_("fogged scene"))
     if count_pixels and cull_enabled:
         rep.pixels_saved = shaded_pixels(renderer, rep.skipped, camera, state=state)
     return renderer.read(), rep
@@ -340,9 +349,9 @@ def turned_camera(turn=0.0, eye=(0.0, 1.6, 4.0), pitch=-8.0, fovy=55.0, far=120.
     return scene.Camera(eye=tuple(e), target=tuple(e + d), fovy=fovy, near=0.1, far=far)
 
 
-AXES = {"eye": ("z = |z_eye|, the eye-plane depth", 40.0),
-        "radial": ("z = |p_eye|, the radial distance", 40.0),
-        "height": ("z = h - y, the depth below the top h", 3.0)}
+AXES = {"eye": (N_("z = |z_eye|, the eye-plane depth"), 40.0),
+        "radial": (N_("z = |p_eye|, the radial distance"), 40.0),
+        "height": (N_("z = h - y, the depth below the top h"), 3.0)}
 AXIS_FONT = 9
 
 
@@ -361,8 +370,8 @@ class CurvePlot:
         ax = self.ax = self.fig.add_axes((0.17, 0.11, 0.79, 0.71))
         ax.set_xlim(0, self.zmax)
         ax.set_ylim(-0.02, 1.05)
-        ax.set_xlabel(AXES["eye"][0], fontsize=AXIS_FONT)
-        ax.set_ylabel("f (1 = no fog)", fontsize=AXIS_FONT)
+        ax.set_xlabel(_(AXES["eye"][0]), fontsize=AXIS_FONT)
+        ax.set_ylabel(_("f (1 = no fog)"), fontsize=AXIS_FONT)
         ax.tick_params(labelsize=8)
         ax.grid(alpha=0.3)
         self.z = np.linspace(0, self.zmax, 241)
@@ -395,7 +404,7 @@ class CurvePlot:
             for line in self.lines.values():
                 line.set_xdata(self.z)
             self.ax.set_xlim(0, self.zmax)
-            self.ax.set_xlabel(axis[0], fontsize=AXIS_FONT)
+            self.ax.set_xlabel(_(axis[0]), fontsize=AXIS_FONT)
             self.canvas.draw()
             self.background = self.canvas.copy_from_bbox(self.fig.bbox)
         self.canvas.restore_region(self.background)
@@ -513,17 +522,19 @@ class FogFigure(RendererFigure):
         culled = [o in rep.skipped for o in self.row] if fg is not None else []
         total = len(self.row) + 1
         if fg is None:
-            text = ["glDisable(GL_FOG)", f"draws: {total} of {total}"]
+            text = ["glDisable(GL_FOG)", _("draws: {drawn} of {total}").format(drawn=total, total=total)]
         else:
             hidden = sum(n > rep.cutoff for n in marks)
-            cut = f"f < 1/255 beyond z = {rep.cutoff:.1f}" if math.isfinite(rep.cutoff) else "f never < 1/255"
+            head = _("GL_{mode}, {distance} distance").format(mode=sel.upper(), distance=_(distance))
+            cut = (_("f < 1/255 beyond z = {z:.1f}").format(z=rep.cutoff) if math.isfinite(rep.cutoff)
+                   else _("f never < 1/255"))
             if cull:
-                text = [f"GL_{sel.upper()}, {distance} distance", cut,
-                        f"draws: {total - len(rep.skipped)} of {total} ({len(rep.skipped)} skipped)",
-                        f"pixels not shaded: {rep.pixels_saved}"]
+                text = [head, cut, _("draws: {drawn} of {total} ({skipped} skipped)").format(
+                            drawn=total - len(rep.skipped), total=total, skipped=len(rep.skipped)),
+                        _("pixels not shaded: {pixels}").format(pixels=rep.pixels_saved)]
             else:
-                text = [f"GL_{sel.upper()}, {distance} distance", cut,
-                        f"draws: {total} of {total} ({hidden} could be skipped)", "culling off"]
+                text = [head, cut, _("draws: {drawn} of {total} ({hidden} could be skipped)").format(
+                            drawn=total, total=total, hidden=hidden), _("culling off")]
         plot = self.plot.image(fg, mode=sel, density=density, start=start, end=end, markers=marks,
                                culled=culled, cutoff=rep.cutoff if fg is not None else math.inf, lines=text)
         return np.concatenate([frame, plot], axis=1)
@@ -579,7 +590,8 @@ def gpu_fog_factor(renderer: scene.Renderer, objects, camera: scene.Camera, fg: 
     black = scene.Fog(fg.mode, color=(0, 0, 0, 1), density=fg.density, start=fg.start, end=fg.end,
                       coordinate=fg.coordinate, per_vertex=fg.per_vertex, height=fg.height)
     renderer.clear((0, 0, 0, 0))
-    renderer.draw(objects, camera, (), extra=extra, label=f"fog factor ({fg.coordinate})",
+    renderer.draw(objects, camera, (), extra=extra,
+                  label=_("fog factor ({coordinate})").format(coordinate=_(fg.coordinate)),
                   state=scene.RenderState(lighting=False, color_override=(1, 1, 1, 1), fog=black))
     img = renderer.read()
     f = img[..., 0] / 255.0
@@ -587,6 +599,7 @@ def gpu_fog_factor(renderer: scene.Renderer, objects, camera: scene.Camera, fg: 
     return f
 
 
-def heat_image(values, vmax, *, cmap="magma", legend=True, label="f(eye)\n-f(radial)") -> np.ndarray:
+def heat_image(values, vmax, *, cmap="magma", legend=True, label=None) -> np.ndarray:
     """The chapter's heat map of eye-plane minus radial fog: values in [0, vmax] (NaN grey), with its colour bar."""
-    return images.heat(values, vmax, cmap=cmap, legend=legend, label=label)
+    return images.heat(values, vmax, cmap=cmap, legend=legend,
+                       label=_("f(eye)\n-f(radial)") if label is None else label)

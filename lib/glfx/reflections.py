@@ -22,6 +22,7 @@ import numpy as np
 
 from . import meshes, scene, stencil_state, transforms as T, viewer as V
 from .figures import RendererFigure
+from .i18n import N_, _
 from .switches import Switches
 
 MAX_DEPTH = 8  # two facing mirrors: the deepest recursion drawn (a bounded loop of mirror products)
@@ -44,11 +45,11 @@ def front_face_for(matrix, front_face: str = "CCW") -> str:
     """The front-face winding to use through a matrix: flipped ("CW" for "CCW") when its determinant is negative."""
     m = np.asarray(matrix, np.float64)
     if m.shape != (4, 4) or not np.all(np.isfinite(m)):
-        raise ValueError(f"need a finite 4x4 matrix, got shape {m.shape}")
+        raise ValueError(_("need a finite 4x4 matrix, got shape {shape}").format(shape=m.shape))
     ff = scene.RenderState(front_face=front_face).front_face
     det = np.linalg.det(m[:3, :3])
     if det == 0:
-        raise ValueError("the matrix is singular (determinant 0): it flattens objects, so no winding is defined")
+        raise ValueError(_("the matrix is singular (determinant 0): it flattens objects, so no winding is defined"))
     if det > 0:
         return ff
     return "CW" if ff == "CCW" else "CCW"
@@ -62,7 +63,7 @@ def transform_plane(plane, matrix) -> np.ndarray:
 
 def behind(plane, matrix=None) -> tuple:
     """The clip plane that keeps only what lies behind a mirror (its negative side), for gl_ClipDistance."""
-    p = T.check_plane(plane, "mirror plane") if matrix is None else transform_plane(plane, matrix)
+    p = T.check_plane(plane, _("mirror plane")) if matrix is None else transform_plane(plane, matrix)
     return tuple(-p)
 
 
@@ -87,8 +88,8 @@ class Mirror:
             self.surface = [self.surface]
         self.surface = list(self.surface)
         if not self.surface or not all(isinstance(o, scene.Object) for o in self.surface):
-            raise ValueError("a mirror's surface must be one or more glfx.scene.Object")
-        self.plane = tuple(T.check_plane(self.plane, "mirror plane"))
+            raise ValueError(_("a mirror's surface must be one or more glfx.scene.Object"))
+        self.plane = tuple(T.check_plane(self.plane, _("mirror plane")))
 
     @classmethod
     def of(cls, obj: scene.Object) -> "Mirror":
@@ -97,7 +98,8 @@ class Mirror:
         p = T.apply(m, obj.mesh.positions[obj.mesh.indices[0]].astype(np.float64))
         n = np.cross(p[1] - p[0], p[2] - p[0])
         if np.linalg.norm(n) == 0:
-            raise ValueError(f"the first triangle of {obj.name!r} is degenerate: no plane for a mirror")
+            raise ValueError(_("the first triangle of {name!r} is degenerate: no plane for a mirror").format(
+                name=obj.name))
         if np.linalg.det(m[:3, :3]) < 0:
             n = -n
         return cls([obj], tuple(T.plane(n, p[0])))
@@ -149,7 +151,7 @@ def standing_mirror(tilt: float = 0.0, width: float = 2.6, height: float = 1.8, 
     """A mirror standing on the floor at z, facing +z, tilted by tilt degrees about its bottom edge (+ leans back)."""
     tilt = T.number(tilt, "tilt")
     if not -80 <= tilt <= 80:
-        raise ValueError(f"tilt must be in [-80, 80] degrees, got {tilt}")
+        raise ValueError(_("tilt must be in [-80, 80] degrees, got {tilt}").format(tilt=tilt))
     model = T.translate(0, 0, z) @ T.rotate(-tilt, (1, 0, 0)) @ T.translate(0, height / 2, 0)
     material = scene.Material((*color, 1.0), ambient=0.6, specular=0.8)
     quad = scene.Object(_quad(float(width), float(height)), model, material, name="mirror")
@@ -219,10 +221,10 @@ def draw_reflection(renderer: scene.Renderer, objects, mirror: Mirror, camera, l
     if t.stencil:
         with stencil_state.state("ALWAYS", 1, zpass="REPLACE"):
             renderer.draw(_stencil_surface(mirror.surface), camera, (), state=STENCIL_PASS,
-                          label="1 mirror -> stencil (ALWAYS, REPLACE 1)")
+                          label=_("1 mirror -> stencil (ALWAYS, REPLACE 1)"))
     st = mirror_state(m, base, flip_culling=t.flip_culling, clip_plane=behind(mirror.plane) if t.clip else None)
     lit = mirrored_lights(lights, m) if t.mirror_lights else list(lights)
-    label = "2 reflection through the mirror matrix" + (" (stencil EQUAL 1)" if t.stencil else "")
+    label = _("2 reflection through the mirror matrix") + (_(" (stencil EQUAL 1)") if t.stencil else "")
     if t.stencil:
         with stencil_state.state("EQUAL", 1):
             renderer.draw(objects, camera, lit, extra=m, state=st, label=label)
@@ -240,10 +242,10 @@ def _draw_mirror(renderer, mirror: Mirror, camera, lights, t: Switches, base, fr
         if front:
             renderer.draw(_surface_with_alpha(mirror.surface, 1.0 - t.reflectivity), camera, lights,
                           state=base.but(blend=scene.Blend("SRC_ALPHA", "ONE_MINUS_SRC_ALPHA")),
-                          label=f"3 mirror blended (reflectivity {t.reflectivity:.2f})")
+                          label=_("3 mirror blended (reflectivity {r:.2f})").format(r=t.reflectivity))
         else:
             renderer.draw(mirror.surface, camera, (), state=scene.underside_state(base),
-                          label="3 mirror seen from behind: its back, opaque (steps 1 and 2 skipped)")
+                          label=_("3 mirror seen from behind: its back, opaque (steps 1 and 2 skipped)"))
 
 
 def draw_reflected_frame(renderer: scene.Renderer, objects, mirror: Mirror, camera, lights,
@@ -263,7 +265,8 @@ def draw_reflected_frame(renderer: scene.Renderer, objects, mirror: Mirror, came
     reflection can be seen from there) and the mirror is drawn as its opaque back, scene.UNDERSIDE.
     """
     if order not in ORDERS:
-        raise ValueError(f"unknown order {order!r}; valid: {', '.join(ORDERS)}")
+        raise ValueError(_("unknown order {order!r}; valid: {orders}").format(
+            order=order, orders=', '.join(ORDERS)))
     t = (switches or MIRROR).but(**changes)
     base = scene.RenderState(cull=cull, fog=fog)
     surface_ids = {id(o) for o in mirror.surface}
@@ -274,7 +277,8 @@ def draw_reflected_frame(renderer: scene.Renderer, objects, mirror: Mirror, came
     front = scene.facing(mirror.plane, camera)   # behind the mirror (under the floor) no reflection can be seen
     if t.real and order == "objects first" and front:
         with stencil_state.disabled():
-            renderer.draw(rest, camera, lights, state=base.but(clip_plane=mirror.plane), label="0 real objects first")
+            renderer.draw(rest, camera, lights, state=base.but(clip_plane=mirror.plane),
+                          label=_("0 real objects first"))
     if front:
         draw_reflection(renderer, reflected, mirror, camera, lights, t,
                         state=base.but(fog=mirror_fog if mirror_fog is not None else fog))
@@ -283,7 +287,7 @@ def draw_reflected_frame(renderer: scene.Renderer, objects, mirror: Mirror, came
         between(renderer)
     if t.real and (order == "scenario" or not front):
         with stencil_state.disabled():
-            renderer.draw(rest, camera, lights, state=base, label="5 real objects")
+            renderer.draw(rest, camera, lights, state=base, label=_("5 real objects"))
     return renderer.read() if read else None
 
 
@@ -297,9 +301,10 @@ def draw_facing_mirrors(renderer: scene.Renderer, objects, mirrors, camera, ligh
     """
     mirrors = list(mirrors)
     if len(mirrors) != 2 or not all(isinstance(m, Mirror) for m in mirrors):
-        raise ValueError("draw_facing_mirrors needs a list of two glfx.reflections.Mirror")
+        raise ValueError(_("draw_facing_mirrors needs a list of two glfx.reflections.Mirror"))
     if isinstance(depth, bool) or not float(depth).is_integer() or not 0 <= depth <= MAX_DEPTH:
-        raise ValueError(f"depth must be an integer in [0, {MAX_DEPTH}], got {depth!r}")
+        raise ValueError(_("depth must be an integer in [0, {max_depth}], got {depth!r}").format(
+            max_depth=MAX_DEPTH, depth=depth))
     depth = int(depth)
     r = MIRROR.but(reflectivity=reflectivity).reflectivity
     base = scene.RenderState(cull="BACK", fog=fog)
@@ -315,10 +320,10 @@ def draw_facing_mirrors(renderer: scene.Renderer, objects, mirrors, camera, ligh
         _draw_objects(renderer, objects, under, camera, lights, None, base, "real objects")
         if depth == 0:
             renderer.draw([s for m, f in zip(mirrors, seen) if f for s in m.surface], camera, (),
-                          state=base.but(color_override=end_color), label="mirrors (no reflection)")
+                          state=base.but(color_override=end_color), label=_("mirrors (no reflection)"))
         backs = [s for m, f in zip(mirrors, seen) if not f for s in m.surface]
         if backs:
-            renderer.draw(backs, camera, (), state=scene.underside_state(base), label="mirror backs (eye behind)")
+            renderer.draw(backs, camera, (), state=scene.underside_state(base), label=_("mirror backs (eye behind)"))
     return renderer.read() if read else None
 
 
@@ -328,7 +333,8 @@ def _draw_objects(renderer, objects, under, camera, lights, extra, state, label)
         renderer.draw(objects, camera, lights, extra=extra, state=state, label=label)
         return
     renderer.draw([o for o in objects if o is not under], camera, lights, extra=extra, state=state, label=label)
-    renderer.draw([under], camera, (), extra=extra, state=scene.underside_state(state), label=label + ", floor below")
+    renderer.draw([under], camera, (), extra=extra, state=scene.underside_state(state),
+                  label=label + _(", floor below"))
 
 
 def _draw_chain(renderer, objects, order, camera, lights, base, r, end_color, under) -> None:
@@ -341,17 +347,18 @@ def _draw_chain(renderer, objects, order, camera, lights, base, r, end_color, un
         # mark level k: the k-th (virtual) mirror, seen where level k-1 shows and nothing is in front of it
         mark = STENCIL_PASS.but(depth_test=True, depth_func="LEQUAL", cull="BACK", front_face=front_face_for(prev))
         with stencil_state.state("EQUAL", k - 1, zpass="INCR"):
-            renderer.draw(mir.surface, camera, (), extra=prev, state=mark, label=f"mark level {k}")
+            renderer.draw(mir.surface, camera, (), extra=prev, state=mark, label=_("mark level {k}").format(k=k))
         pk = prev @ mir.matrix
         path.append(pk)
         st = base.but(front_face=front_face_for(pk), clip_plane=behind(mir.plane, prev))
         with stencil_state.state("EQUAL", k):
-            _draw_objects(renderer, objects, under, camera, mirrored_lights(lights, pk), pk, st, f"level {k}")
+            _draw_objects(renderer, objects, under, camera, mirrored_lights(lights, pk), pk, st,
+                          _("level {k}").format(k=k))
     # the end of the recursion: the deepest virtual mirror, opaque
     with stencil_state.state("EQUAL", depth):
         renderer.draw(order[depth].surface, camera, (), extra=path[-1],
                       state=base.but(front_face=front_face_for(path[-1]), color_override=end_color),
-                      label=f"end of recursion (level {depth + 1} not drawn)")
+                      label=_("end of recursion (level {level} not drawn)").format(level=depth + 1))
     # the glass of every level, deepest first, over what it reflects
     blend = scene.Blend("SRC_ALPHA", "ONE_MINUS_SRC_ALPHA")
     for k in range(depth, 0, -1):
@@ -359,7 +366,7 @@ def _draw_chain(renderer, objects, order, camera, lights, base, r, end_color, un
             renderer.draw(_surface_with_alpha(order[k - 1].surface, 1.0 - r), camera,
                           mirrored_lights(lights, path[k - 1]), extra=path[k - 1],
                           state=base.but(front_face=front_face_for(path[k - 1]), blend=blend),
-                          label=f"glass of level {k}")
+                          label=_("glass of level {k}").format(k=k))
 
 
 # ---------------------------------------------------------------------------------------------------------------
@@ -371,7 +378,8 @@ FOG_COLOR = (0.72, 0.76, 0.82)
 
 def _fog(choice, density, color=FOG_COLOR):
     if choice not in FOG_CHOICES:
-        raise ValueError(f"unknown fog choice {choice!r}; valid: {', '.join(FOG_CHOICES)}")
+        raise ValueError(_("unknown fog choice {choice!r}; valid: {fog_choices}").format(
+            choice=choice, fog_choices=', '.join(FOG_CHOICES)))
     if choice == "off":
         return None
     return scene.Fog("exp", (*color, 1.0), density=density, coordinate="eye" if choice == "eye-plane" else "radial")
@@ -412,7 +420,8 @@ class FloorFigure(RendererFigure):
                mirror_size=3.0, fog="off", fog_density=0.12, order="scenario", camera=None) -> np.ndarray:
         """One reflected frame (the slides' scenario) with these switches."""
         if not 0.5 <= float(mirror_size) <= 8:
-            raise ValueError(f"mirror_size must be in [0.5, 8], got {mirror_size}")
+            raise ValueError(_("mirror_size must be in [0.5, 8], got {mirror_size}").format(
+                mirror_size=mirror_size))
         sc = self.scene
         sinking = sc.objects[2]   # the torus
         sinking.model = T.translate(0, -float(sink), 0) @ self._models[id(sinking)]

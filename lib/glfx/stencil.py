@@ -13,6 +13,7 @@ import numpy as np
 
 from . import meshes, scene as S, transforms as T, viewer as V  # S: the classes take a scene= argument
 from .figures import RendererFigure
+from .i18n import N_, _
 from .images import depth_image, label, side_by_side, stencil_image
 from .stencil_state import (ALL_BITS, BITS, FACES, FUNCTIONS, MAX_BITS, OPERATIONS, Face, _check_int, apply, clear,
                             clear_columns, current, disabled, simulate, state, stencil_bits, stencil_op, stencil_test, two_sided)
@@ -43,9 +44,11 @@ def screen_rect(x0, y0, x1, y1, size, camera, *, z: float = 0.0, back_facing: bo
     """
     w, h = size
     if not (0 <= x0 < x1 <= w and 0 <= y0 < y1 <= h):
-        raise ValueError(f"rectangle ({x0}, {y0}, {x1}, {y1}) must lie inside the {w}x{h} window, x0 < x1, y0 < y1")
+        raise ValueError(_("rectangle ({x0}, {y0}, {x1}, {y1}) must lie inside the {w}x{h} window, x0 < x1, y0 < "
+                           "y1").format(
+            x0=x0, y0=y0, x1=x1, y1=y1, w=w, h=h))
     if not -1 < z < 1:
-        raise ValueError(f"z must lie inside the depth range (-1, 1), got {z}")
+        raise ValueError(_("z must lie inside the depth range (-1, 1), got {z}").format(z=z))
     nx0, nx1 = 2 * x0 / w - 1, 2 * x1 / w - 1
     ny0, ny1 = 1 - 2 * y1 / h, 1 - 2 * y0 / h
     ndc = T.translate((nx0 + nx1) / 2, (ny0 + ny1) / 2, z) @ T.scale((nx1 - nx0) / 2 * (-1 if back_facing else 1),
@@ -76,10 +79,11 @@ def mirror_y():
 
 def planar_shadow_y(towards, y: float = 0.0):
     """Squash points onto the plane y = const along parallel rays from a sun in direction towards (GL_POSITION w = 0)."""
-    d = T.vector(towards, "direction towards the light", 3)
+    d = T.vector(towards, _("direction towards the light"), 3)
     if d[1] <= 0:
-        raise ValueError(f"the light must be above the floor (direction towards it with positive y) to cast onto it, "
-                         f"got {towards}")
+        raise ValueError(_("the light must be above the floor (direction towards it with positive y) to cast onto "
+                           "it, got {towards}").format(
+            towards=towards))
     return T.planar_projection((0.0, 1.0, 0.0, -float(y)), (*d, 0.0)) / d[1]  # scaled so that w = 1
 
 
@@ -95,11 +99,11 @@ def chapter_scene(floor_size: float = 3.0):
 
 FLOOR_PLANE = (0.0, 1.0, 0.0, 0.0)
 STEPS = (
-    "1. the floor into the stencil: ALWAYS, ref 1, REPLACE (colour masked off, no depth, no lighting)",
-    "2. the reflections, where the stencil is EQUAL to 1, KEEP",
-    "3. the floor itself, blended over its reflections",
-    "4. the shadows, where the stencil is EQUAL to 1 (INCR on pass: each pixel darkened once)",
-    "5. the real objects",
+    N_("1. the floor into the stencil: ALWAYS, ref 1, REPLACE (colour masked off, no depth, no lighting)"),
+    N_("2. the reflections, where the stencil is EQUAL to 1, KEEP"),
+    N_("3. the floor itself, blended over its reflections"),
+    N_("4. the shadows, where the stencil is EQUAL to 1 (INCR on pass: each pixel darkened once)"),
+    N_("5. the real objects"),
 )
 
 
@@ -149,7 +153,7 @@ class ScenarioFigure(_StencilFigure):
         tests/test_result.py checks it). From under the floor steps 2 and 4 are skipped and step 3 draws its back.
         """
         if isinstance(upto, bool) or upto not in (0, 1, 2, 3, 4, 5):
-            raise ValueError(f"upto must be a step number from 0 to 5, got {upto!r}")
+            raise ValueError(_("upto must be a step number from 0 to 5, got {upto!r}").format(upto=upto))
         sw = (switches or Switches()).but(**changes)
         S, r, sc = self.S, self.renderer, self.scene
         cam = camera or self.camera
@@ -161,11 +165,11 @@ class ScenarioFigure(_StencilFigure):
                  lambda: above and self._step2(cam, sw.stencil),
                  lambda: self._step3(cam, sw.reflectivity, above),
                  lambda: above and self._step4(cam, sw.stencil, sw.stencil_once, sw.shadow_alpha),
-                 lambda: r.draw(sc.objects, cam, sc.lights, state=S.RenderState(cull="BACK"), label="5 objects")]
+                 lambda: r.draw(sc.objects, cam, sc.lights, state=S.RenderState(cull="BACK"), label=_("5 objects"))]
         for i in range(1, upto + 1):
             steps[i]()
             if snapshots:
-                shots.append({"step": i, "label": STEPS[i - 1], **snapshot(r), "log": list(r.log)})
+                shots.append({"step": i, "label": _(STEPS[i - 1]), **snapshot(r), "log": list(r.log)})
         return shots
 
     def _step1(self, cam, color_mask, plain):
@@ -175,22 +179,22 @@ class ScenarioFigure(_StencilFigure):
         if color_mask:
             st = st.but(color_mask=(False, False, False, False))
         with state("ALWAYS", 1, 0xFF, "KEEP", "KEEP", "REPLACE"):
-            self.renderer.draw([self.scene.floor], cam, self.scene.lights, state=st, label="1 floor -> stencil")
+            self.renderer.draw([self.scene.floor], cam, self.scene.lights, state=st, label=_("1 floor -> stencil"))
 
     def _step2(self, cam, stencil_on):
         S = self.S
         st = S.RenderState(cull="BACK", front_face="CW", clip_plane=(0.0, -1.0, 0.0, 0.0))
         with state("EQUAL", 1, 0xFF, "KEEP", "KEEP", "KEEP", enabled=stencil_on):
             self.renderer.draw(self.scene.objects, cam, self._mirror_lights, extra=mirror_y(), state=st,
-                               label="2 reflections")
+                               label=_("2 reflections"))
 
     def _step3(self, cam, reflectivity, above):
         S, r = self.S, self.renderer
         if not above:   # seen from below: the floor's back, opaque (steps 2 and 4 were skipped)
-            r.draw([self.scene.floor], cam, (), state=S.underside_state(), label="3 floor seen from below")
+            r.draw([self.scene.floor], cam, (), state=S.underside_state(), label=_("3 floor seen from below"))
             return
         blend = S.Blend("SRC_ALPHA", "ONE_MINUS_SRC_ALPHA", src_alpha="ONE")
-        r.draw([self._floor(1 - reflectivity)], cam, self.scene.lights, label="3 floor",
+        r.draw([self._floor(1 - reflectivity)], cam, self.scene.lights, label=_("3 floor"),
                state=S.RenderState(cull="BACK", blend=blend))
 
     def _step4(self, cam, stencil_on, once, alpha):
@@ -200,7 +204,7 @@ class ScenarioFigure(_StencilFigure):
                            blend=S.Blend("ZERO", "SRC_ALPHA", src_alpha="ZERO", dst_alpha="ONE"))
         with state("EQUAL", 1, 0xFF, "KEEP", "KEEP", "INCR" if once else "KEEP", enabled=stencil_on):
             self.renderer.draw(self.scene.objects, cam, (), extra=planar_shadow_y(d, 0.0), state=st,
-                               label="4 shadows")
+                               label=_("4 shadows"))
 
     def floor_coverage(self, camera=None) -> np.ndarray:
         """The floor's footprint on screen, from its colour alone (drawn white on black, no stencil)."""
@@ -255,8 +259,8 @@ def ramp_values(width: int) -> np.ndarray:
     return (np.arange(int(width)) * 256) // int(width)
 
 
-_CASES = {"fail": "the stencil test failed", "zfail": "the stencil test passed, the depth test failed",
-          "zpass": "both tests passed"}
+_CASES = {"fail": N_("the stencil test failed"), "zfail": N_("the stencil test passed, the depth test failed"),
+          "zpass": N_("both tests passed")}
 
 
 def explorer_disabled(func="LEQUAL", fail="KEEP", zfail="KEEP", zpass="KEEP", writemask=255, enabled=True,
@@ -318,16 +322,17 @@ class ExplorerFigure(_StencilFigure):
     def write_pattern(self, pattern: str = "ramp", clear_value: int = 0, camera=None) -> None:
         """Clear (glClearStencil(clear_value)) and write a pattern into the stencil buffer only."""
         if pattern not in PATTERNS:
-            raise ValueError(f"unknown stencil pattern {pattern!r}; valid patterns: {', '.join(PATTERNS)}")
+            raise ValueError(_("unknown stencil pattern {pattern!r}; valid patterns: {patterns}").format(
+                pattern=pattern, patterns=', '.join(PATTERNS)))
         S, r, cam = self.S, self.renderer, camera or self.camera
-        r.clear(self.BACKGROUND, stencil=_check_int("clear value", clear_value, 0, (1 << BITS) - 1))
+        r.clear(self.BACKGROUND, stencil=_check_int(_("clear value"), clear_value, 0, (1 << BITS) - 1))
         mask_only = S.RenderState(depth_test=False, depth_write=False, lighting=False, color_mask=(False,) * 4)
         if pattern == "floor":
             with state("ALWAYS", 1, zpass="REPLACE"):
-                r.draw([self.scene.floor], cam, (), state=mask_only, label="floor -> stencil")
+                r.draw([self.scene.floor], cam, (), state=mask_only, label=_("floor -> stencil"))
         elif pattern == "overdraw":
             with state("ALWAYS", 0, zpass="INCR"):
-                r.draw(self.scene.everything, cam, (), state=mask_only, label="overdraw count")
+                r.draw(self.scene.everything, cam, (), state=mask_only, label=_("overdraw count"))
         elif pattern == "ramp":   # column x holds 256 x / width: one scissored glClear per value
             clear_columns(r.target, ramp_values(r.size[0]))
         elif pattern == "bars":
@@ -375,8 +380,9 @@ class ExplorerFigure(_StencilFigure):
         small = (slice(None, None, 2), slice(None, None, 2))
         top = _cross(stencil_image(after[small], vmax=vmax), px // 2, py // 2)
         bottom = _cross(stencil_image(before[0][small], vmax=vmax), px // 2, py // 2)
-        column = np.vstack([label(top, f"stencil after (0..{vmax})"), label(bottom, "before: the pattern")])
-        return side_by_side(label(_cross(color, px, py), "colour"), column[: color.shape[0]])
+        column = np.vstack([label(top, _("stencil after (0..{vmax})").format(vmax=vmax)),
+                            label(bottom, _("before: the pattern"))])
+        return side_by_side(label(_cross(color, px, py), _("colour")), column[: color.shape[0]])
 
     def _pick(self, pick_x, pick_y):
         w, h = self.renderer.size
@@ -398,7 +404,7 @@ class ExplorerFigure(_StencilFigure):
     def readout(self) -> dict:
         """The last frame's numbers: the picked pixel's stored values and test, and the pixels each case changed."""
         if self._last is None:
-            raise ValueError("nothing rendered yet: call render() first")
+            raise ValueError(_("nothing rendered yet: call render() first"))
         v, before, after, color = self._last
         stored, now = int(before[v["y"], v["x"]]), int(after[v["y"], v["x"]])
         passed = bool(stencil_test(v["func"], v["ref"], v["mask"], stored)) if v["enabled"] else None
@@ -413,16 +419,22 @@ class ExplorerFigure(_StencilFigure):
         """The picked pixel's test with the numbers filled in, and how many stencil values the pass changed (HTML)."""
         r = self.readout()
         v = r["values"]
-        head = f"pixel ({r['x']}, {r['y']}): stored {r['before']} before the pass, {r['after']} after it"
+        head = _("pixel ({x}, {y}): stored {before} before the pass, {after} after it").format(
+            x=r["x"], y=r["y"], before=r["before"], after=r["after"])
         if r["passed"] is None:
-            return f"{head}<br>GL_STENCIL_TEST disabled: no test, nothing written ({r['changed']} values changed)"
-        verdict = "passes" if r["passed"] else "fails"
-        test = (f"({v['ref']} &amp; {v['mask']:#04x}) {v['func']} ({r['before']} &amp; {v['mask']:#04x}) = "
-                f"{r['left']} {v['func']} {r['right']}: the stencil test {verdict}")
+            return _("{head}<br>GL_STENCIL_TEST disabled: no test, nothing written ({changed} values changed)"
+                     ).format(head=head, changed=r["changed"])
+        verdict = _("passes") if r["passed"] else _("fails")
+        test = _("({ref} &amp; {mask:#04x}) {func} ({stored} &amp; {mask:#04x}) = {left} {func} {right}: "
+                 "the stencil test {verdict}").format(ref=v["ref"], mask=v["mask"], func=v["func"],
+                                                      stored=r["before"], left=r["left"], right=r["right"],
+                                                      verdict=verdict)
         cases = ["fail"] if not r["passed"] else ["zfail", "zpass"]
-        ops = "; ".join(f"{c} ({_CASES[c]}): {v[c]} gives {r['candidates'][c]}" for c in cases)
-        return (f"{head}<br>{test}<br>{ops} (the first fragment here; the floor behind an object is a second one)"
-                f"<br>the pass changed {r['changed']} stencil values")
+        ops = _("; ").join(_("{case} ({when}): {op} gives {value}").format(case=c, when=_(_CASES[c]), op=v[c],
+                                                                          value=r["candidates"][c]) for c in cases)
+        return _("{head}<br>{test}<br>{ops} (the first fragment here; the floor behind an object is a second one)"
+                 "<br>the pass changed {changed} stencil values").format(head=head, test=test, ops=ops,
+                                                                          changed=r["changed"])
 
 
 def _cross(image, x: int, y: int, arm: int = 6) -> np.ndarray:

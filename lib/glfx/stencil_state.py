@@ -30,8 +30,9 @@ def _check_int(name, v, lo, hi):
                              name=name, lo=lo, hi=hi, v=v))
     v = int(v)
     if not lo <= v <= hi:
-        raise ValueError(_("stencil {name} must be in [{lo}, {hi}] for an {BITS}-bit stencil buffer, got {v}").format(
-                             name=name, lo=lo, hi=hi, BITS=BITS, v=v))
+        raise ValueError(_("stencil {name} must be in [{lo}, {hi}] for an {BITS}-bit stencil buffer, got "
+                           "{v}").format(
+                                         name=name, lo=lo, hi=hi, BITS=BITS, v=v))
     return v
 
 
@@ -52,9 +53,9 @@ class Face:
         for op in ("fail", "zfail", "zpass"):
             object.__setattr__(self, op, enums.canonical("stencil operation", getattr(self, op)))
         top = (1 << BITS) - 1
-        object.__setattr__(self, "ref", _check_int("reference", self.ref, 0, top))
+        object.__setattr__(self, "ref", _check_int(_("reference"), self.ref, 0, top))
         object.__setattr__(self, "mask", _check_int("mask", self.mask, 0, 0xFFFFFFFF) & 0xFFFFFFFF)
-        object.__setattr__(self, "writemask", _check_int("write mask", self.writemask, 0, 0xFFFFFFFF) & 0xFFFFFFFF)
+        object.__setattr__(self, "writemask", _check_int(_("write mask"), self.writemask, 0, 0xFFFFFFFF) & 0xFFFFFFFF)
 
 
 _INT = None
@@ -111,7 +112,7 @@ def apply(enabled: bool, front: Face, back: Face | None = None, clear: int | Non
     _apply_face(gl, gl.GL_FRONT, front)
     _apply_face(gl, gl.GL_BACK, back or front)
     if clear is not None:
-        gl.glClearStencil(_check_int("clear value", clear, 0, (1 << BITS) - 1))
+        gl.glClearStencil(_check_int(_("clear value"), clear, 0, (1 << BITS) - 1))
 
 
 @contextmanager
@@ -134,16 +135,16 @@ def disabled():
 
 def clear(target, value: int = 0) -> None:
     """glClearStencil(value); glClear(GL_STENCIL_BUFFER_BIT) on a Target."""
-    target.clear_stencil(_check_int("clear value", value, 0, (1 << BITS) - 1))
+    target.clear_stencil(_check_int(_("clear value"), value, 0, (1 << BITS) - 1))
 
 
 def clear_columns(target, values) -> None:
     """Column x of the target's stencil buffer cleared to values[x]: glScissor round each run of equal values, then
     glClearStencil + glClear(GL_STENCIL_BUFFER_BIT) (a clear obeys the scissor box; the write mask is set to all)."""
     w, h = target.size
-    v = _ints("column values", values, 0, (1 << BITS) - 1, BITS).ravel()
+    v = _ints(_("column values"), values, 0, (1 << BITS) - 1, BITS).ravel()
     if v.shape != (w,):
-        raise ValueError(f"clear_columns needs one value per column ({w}), got {v.size}")
+        raise ValueError(_("clear_columns needs one value per column ({w}), got {size}").format(w=w, size=v.size))
     gl = rawgl.GL()
     target.use()
     old_mask = int(gl.glGetIntegerv(gl.GL_STENCIL_WRITEMASK))
@@ -201,7 +202,7 @@ def _ints(name, v, lo, hi, bits=None) -> np.ndarray:
         raise ValueError(_("stencil {name} must be whole numbers in [{lo}, {hi}], got {v!r}").format(
                              name=name, lo=lo, hi=hi, v=v))
     if a.size and (np.min(a) < lo or np.max(a) > hi):
-        where = f" for a stencil buffer of {bits} bits" if bits else ""
+        where = _(" for a stencil buffer of {bits} bits").format(bits=bits) if bits else ""
         bad = a[(a < lo) | (a > hi)].reshape(-1)[0]
         raise ValueError(_("stencil {name} must be in [{lo}, {hi}]{where}, got {bad!r}").format(
                              name=name, lo=lo, hi=hi, where=where, bad=bad))
@@ -217,7 +218,7 @@ def stencil_test(func, ref, mask, value, *, bits: int = BITS) -> np.ndarray:
     func = enums.canonical("compare function", func)
     bits = _check_bits(bits)
     top = (1 << bits) - 1
-    r = _ints("reference", ref, 0, top, bits)
+    r = _ints(_("reference"), ref, 0, top, bits)
     m = _ints("mask", mask, 0, 0xFFFFFFFF)
     v = _ints("value", value, 0, top, bits)
     return np.asarray(_COMPARE[func](r & m, v & m), dtype=bool)
@@ -234,8 +235,8 @@ def stencil_op(op, value, ref, *, bits: int = BITS, writemask=ALL_BITS) -> np.nd
     bits = _check_bits(bits)
     top = (1 << bits) - 1
     v = _ints("value", value, 0, top, bits)
-    r = _ints("reference", ref, 0, top, bits)
-    wm = top if writemask is ALL_BITS else _ints("write mask", writemask, 0, 0xFFFFFFFF)
+    r = _ints(_("reference"), ref, 0, top, bits)
+    wm = top if writemask is ALL_BITS else _ints(_("write mask"), writemask, 0, 0xFFFFFFFF)
     if op == "KEEP":
         res = v
     elif op == "ZERO":

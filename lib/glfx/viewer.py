@@ -79,8 +79,9 @@ def _finite_number(name, v):
 def check_spec(spec) -> dict:
     """Validate one control spec; ValueError naming what is wrong and what is valid."""
     if not isinstance(spec, dict):
-        raise ValueError(_("a control spec is a dict (see glfx.viewer.slider, choice, toggle, color), got {spec!r}").format(
-                             spec=spec))
+        raise ValueError(_("a control spec is a dict (see glfx.viewer.slider, choice, toggle, color), got "
+                           "{spec!r}").format(
+                                         spec=spec))
     kind = spec.get("type")
     if kind not in CONTROL_TYPES:
         raise ValueError(_("unknown control type {kind!r}; valid types: {value}").format(
@@ -176,9 +177,11 @@ class _EchoGuard:
 def _refusal(description, kind, v) -> str | None:
     """Why a slider refuses v (NaN and infinities; non-integers on an integer slider), or None."""
     if not math.isfinite(float(v)):
-        return f"control {description!r} refused {v!r}: the value must be a finite number"
+        return _("control {description!r} refused {value!r}: the value must be a finite number").format(
+            description=description, value=v)
     if kind == "int" and not float(v).is_integer():
-        return f"control {description!r} refused {v!r}: it takes whole numbers"
+        return _("control {description!r} refused {value!r}: it takes whole numbers").format(
+            description=description, value=v)
     return None
 
 
@@ -255,8 +258,9 @@ def _widget(spec, on_refuse=None):
 def _check_frame(frame) -> np.ndarray:
     f = np.asarray(frame)
     if f.dtype != np.uint8 or f.ndim != 3 or f.shape[2] not in (3, 4):
-        raise ValueError(_("a render function must return an (H, W, 3 or 4) uint8 image, got {dtype} {shape}").format(
-                             dtype=f.dtype, shape=f.shape))
+        raise ValueError(_("a render function must return an (H, W, 3 or 4) uint8 image, got {dtype} "
+                           "{shape}").format(
+                                         dtype=f.dtype, shape=f.shape))
     if f.shape[2] == 3:
         f = np.dstack([f, np.full(f.shape[:2], 255, np.uint8)])
     return f
@@ -313,11 +317,13 @@ def disabled_controls(source, specs, values) -> frozenset:
         return frozenset()
     names = fn(**values)
     if not isinstance(names, (set, frozenset, list, tuple)) or not all(isinstance(n, str) for n in names):
-        raise ValueError(f"disabled(**values) must return a set of control names, got {names!r}")
+        raise ValueError(_("disabled(**values) must return a set of control names, got {names!r}").format(
+            names=names))
     unknown = sorted(set(names) - set(specs))
     if unknown:
-        raise ValueError(f"disabled(**values) named {', '.join(map(repr, unknown))}, which are not controls; "
-                         f"controls: {', '.join(specs)}")
+        raise ValueError(_("disabled(**values) named {unknown}, which are not controls; controls: "
+                           "{controls}").format(
+            unknown=', '.join(map(repr, unknown)), controls=', '.join(specs)))
     return frozenset(names)
 
 
@@ -433,7 +439,7 @@ class Figure:
         if route not in ROUTES:
             raise ValueError(_("unknown viewer route {route!r}; valid routes: {value}").format(
                                  route=route, value=', '.join(ROUTES)))
-        _check_gl_thread("a glfx figure")
+        _check_gl_thread(_("a glfx figure"))
         self.source = figure_object(figure, controls, camera=camera, title=title, main=main)
         self._owns_source = controls is None
         self.specs = _specs(self.source.controls())
