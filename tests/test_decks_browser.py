@@ -1,4 +1,4 @@
-"""Every chapter deck on a 1280x720 projector, opened from disk with no network, walked slide by slide in Chromium.
+"""Every chapter deck of both editions on a 1280x720 projector, opened from disk with no network, walked slide by slide.
 
 For every slide and sub-slide of every deck (tests/deck_walk.js measures them in the page): the slide fits the
 deck's design height without scrolling and the screen's width; each flipbook shows its picture and its slider
@@ -7,7 +7,7 @@ and superscripts are smaller by design); rendered math shows no literal backslas
 numbers in tables and printed text tables do not wrap; the notes that S shows from disk leave the slide's left
 edge on screen; and index.html counts every slide reveal counts, vertical ones included.
 
-The decks are those of ``make slides`` in build/slides/ when they are newer than the notebooks and the code that
+The decks are those of ``make slides`` in build/slides/ and build/slides/fr/ when they are newer than the notebooks and the code that
 makes them; otherwise this builds them there first (several minutes: it runs every notebook). GLFX_DECKS=<folder>
 walks decks built elsewhere (for instance from another commit, to see what this test finds there).
 Debian's /usr/bin/chromium through Playwright (GLFX_CHROMIUM to point elsewhere); never ``playwright install``.
@@ -53,10 +53,13 @@ def deck_dir():
         out = Path(os.environ["GLFX_DECKS"])
         assert (out / "index.html").is_file(), f"GLFX_DECKS={out} holds no index.html (build it with make slides)"
         return out
-    notebooks = slides.find_notebooks([str(ROOT / "notebooks")])
     out = ROOT / "build" / "slides"
-    if not _fresh(out, notebooks):
-        slides.build(notebooks, out, stream=io.StringIO())
+    # both editions, as make slides builds them: the French decks in build/slides/fr/ (French prose is longer,
+    # so it must fit the projector too)
+    for source, target in ((ROOT / "notebooks" / "fr", out / "fr"), (ROOT / "notebooks", out)):
+        notebooks = slides.find_notebooks([str(source)])
+        if not _fresh(target, notebooks):
+            slides.build(notebooks, target, stream=io.StringIO())
     return out
 
 
@@ -68,7 +71,7 @@ def walked(deck_dir):
     if not os.path.exists(CHROMIUM):
         pytest.fail(f"{CHROMIUM} is missing: apt-get install chromium (or set GLFX_CHROMIUM); "
                     "never `playwright install`")
-    decks = sorted(p for p in deck_dir.glob("*.html") if p.name != "index.html")
+    decks = [p for d in (deck_dir, deck_dir / "fr") for p in sorted(d.glob("*.html")) if p.name != "index.html"]
     assert decks, f"no decks in {deck_dir}"
     remote = []
     results = {}
@@ -82,8 +85,9 @@ def walked(deck_dir):
                 page.goto(deck.as_uri())
                 page.wait_for_function("document.body.getAttribute('data-glfx-reveal') === 'ready' && "
                                        "document.body.hasAttribute('data-glfx-mathjax')", timeout=90_000)
-                results[deck.stem] = page.evaluate(WALK)
-                results[deck.stem]["errors"] = page.evaluate(
+                name = deck.stem if deck.parent == deck_dir else f"{deck.parent.name}/{deck.stem}"
+                results[name] = page.evaluate(WALK)
+                results[name]["errors"] = page.evaluate(
                     "[document.body.getAttribute('data-glfx-errors'), document.body.getAttribute('data-glfx-mathjax-errors')]")
         finally:
             browser.close()
@@ -157,9 +161,13 @@ def test_notes_shown_from_disk_keep_the_slide_on_screen(walked):
 
 
 def test_index_counts_every_slide_reveal_counts(walked, deck_dir):
-    index = (deck_dir / "index.html").read_text(encoding="utf-8")
+    indexes = {"": (deck_dir / "index.html").read_text(encoding="utf-8")}
+    if (deck_dir / "fr" / "index.html").is_file():
+        indexes["fr/"] = (deck_dir / "fr" / "index.html").read_text(encoding="utf-8")
     for deck, res in walked.items():
-        m = re.search(rf'href="{re.escape(deck)}\.html">.*?</a>\s*<span class="meta">(\d+) slides', index, re.S)
+        edition, stem = ("fr/", deck[3:]) if deck.startswith("fr/") else ("", deck)
+        m = re.search(rf'href="{re.escape(stem)}\.html">.*?</a>\s*<span class="meta">(\d+) (?:slides|diapositives)',
+                      indexes[edition], re.S)
         assert m, f"index.html has no entry for {deck}"
         assert len(res["slides"]) == res["total"], f"{deck}: walked {len(res['slides'])} of {res['total']} slides"
         assert int(m.group(1)) == res["total"], \
