@@ -33,7 +33,8 @@ CHROMIUM = os.environ.get("GLFX_CHROMIUM", "/usr/bin/chromium")
 WALK = (Path(__file__).with_name("deck_walk.js")).read_text(encoding="utf-8")
 # what a deck is made from: a deck older than any of these is stale
 SOURCES = [ROOT / "tools" / "slides.py", ROOT / "lib" / "glfx" / "flipbook.py",
-           *sorted((ROOT / "tools" / "templates").rglob("*"))]
+           *sorted((ROOT / "tools" / "templates").rglob("*")),
+           *sorted((ROOT / "lib" / "glfx" / "locale").rglob("*.mo"))]      # the words a French deck prints
 
 
 def _fresh(out: Path, notebooks) -> bool:
