@@ -88,8 +88,8 @@ def test_artefact_counts_are_catalogue_messages():
         shown = [glfx.i18n.tr(k) for k in keys]
     finally:
         glfx.set_language("en")
-    assert shown == ["pixels d'ombre", "attendus", "débordement hors du sol", "assombri deux fois",
-                     "trous (z-fighting, w<0)", "anti-ombre"]
+    assert shown == ["pixels d'ombre", "attendus", "déborde du sol", "assombri deux fois",
+                     "trous (z-fight, w<0)", "anti-ombre"]
 
 
 @pytest.mark.parametrize("call, french_message, english_message", [
