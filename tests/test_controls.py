@@ -106,12 +106,17 @@ def verdict(main, values, flags) -> str:
             f"{' ...' if len(still) > 12 else ''}")
 
 
-@pytest.fixture(params=FIGURES, ids=[n for n, _ in FIGURES])
-def figure(request):
+def _built(request):
+    """The figure of a (module.Class, keywords) parameter, closed after its test."""
     name, kwargs = request.param
     obj = make(name, kwargs)
     yield obj
     obj.close()
+
+
+@pytest.fixture(params=FIGURES, ids=[n for n, _ in FIGURES])
+def figure(request):
+    yield from _built(request)
 
 
 def test_the_main_control_changes_the_frame_over_its_whole_range(figure):
@@ -164,10 +169,7 @@ GREYING = [(n, kw) for n, kw in FIGURES if _greys(n)]     # the figures with a d
 
 @pytest.fixture(params=GREYING, ids=[n for n, _ in GREYING])
 def greying(request):
-    name, kwargs = request.param
-    obj = make(name, kwargs)
-    yield obj
-    obj.close()
+    yield from _built(request)
 
 
 def test_every_name_disabled_returns_is_a_control(greying):
