@@ -17,12 +17,13 @@ MODULES = sorted(p.stem for p in LIB.glob("*.py") if p.stem != "__init__")
 LAYERS = {
     -1: {"i18n"},                    # the message catalogue (gettext): imports no glfx, every module may use its _()
     0: {"enums", "transforms", "meshes", "gpu", "encode", "switches", "jupyter", "viewport"},  # no glfx below
-    1: {"rawgl", "flipbook"},                      # the few raw GL calls; the deck twin (encode, the viewport's player)
+    1: {"rawgl", "flipbook", "raster"},            # the few raw GL calls; the deck twin; the numpy rasteriser (07)
     2: {"target", "stencil_state"},                              # the framebuffer; the stencil state primitive
     3: {"scene", "images"},                                      # the one renderer; pictures of buffers
     4: {"viewer", "figures"},                      # the figure: takes objects, imports no chapter; their base
-    5: {"intro", "fog", "blending", "shadows", "reflections", "stencil"},  # chapters: not each other
-    6: {"result"},                                               # the lab scene: composes the chapters
+    5: {"intro", "fog", "blending", "shadows", "reflections", "stencil",  # chapters: not each other
+        "volumes", "shadowmaps"},                                # chapter 07's two techniques
+    6: {"result", "beyond"},                     # the lab scene and chapter 07's figures: they compose chapters
 }
 LAYER_OF = {m: k for k, names in LAYERS.items() for m in names}
 

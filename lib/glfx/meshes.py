@@ -127,3 +127,50 @@ def torus(major=0.5, minor=0.2, rings: int = 48, sides: int = 24) -> Mesh:
     pos = centre + minor * nrm
     uv = np.c_[(uu / (2 * np.pi)).ravel(), (vv / (2 * np.pi)).ravel()]
     return Mesh(pos, nrm, _orient(pos, nrm, _grid(rings, sides)), uv, name="torus")
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# Adjacency: which triangles share an edge (shadow volumes find silhouettes with it)
+# ---------------------------------------------------------------------------------------------------------------
+def weld(mesh: Mesh, decimals: int = 5) -> np.ndarray:
+    """For each vertex, the index of the first vertex at the same position (to `decimals` places): seams, poles
+    and a flat-shaded cube's corners, which carry one vertex per face, become one corner shared by every triangle."""
+    key = np.round(mesh.positions.astype(np.float64), decimals) + 0.0    # + 0.0: -0.0 and 0.0 are one corner
+    _, first, inverse = np.unique(key, axis=0, return_index=True, return_inverse=True)
+    return first[inverse.reshape(-1)].astype(np.int64)
+
+
+def welded_triangles(mesh: Mesh, decimals: int = 5) -> np.ndarray:
+    """The mesh's triangles (M, 3) over welded corners (see weld), in their order; none is degenerate after welding
+    for the course's meshes (a triangle with two corners welded together would raise)."""
+    tris = weld(mesh, decimals)[mesh.indices.astype(np.int64)]
+    bad = (tris[:, 0] == tris[:, 1]) | (tris[:, 1] == tris[:, 2]) | (tris[:, 2] == tris[:, 0])
+    if bad.any():
+        raise ValueError(_("{count} triangles of {name} collapse when their corners are welded").format(
+            count=int(bad.sum()), name=mesh.name))
+    return tris
+
+
+def edge_twins(triangles) -> np.ndarray:
+    """(M, 3): for edge k of triangle t (corner k to corner k + 1), the index 3 t' + k' of the same edge run the other
+    way in its neighbour t', or -1 where it has none (an open border). Raises if an edge is used twice one way."""
+    tris = np.asarray(triangles, np.int64).reshape(-1, 3)
+    a, b = tris.reshape(-1), np.roll(tris, -1, axis=1).reshape(-1)
+    n = int(tris.max(initial=0)) + 1
+    key, twin_key = a * n + b, b * n + a
+    order = np.argsort(key, kind="stable")
+    sorted_keys = key[order]
+    if np.any(sorted_keys[1:] == sorted_keys[:-1]):
+        raise ValueError(_("an edge is used twice in the same direction: the triangles are not consistently "
+                           "wound, or more than two meet at an edge"))
+    at = np.clip(np.searchsorted(sorted_keys, twin_key), 0, len(key) - 1)
+    found = sorted_keys[at] == twin_key
+    return np.where(found, order[at], -1).reshape(-1, 3)
+
+
+def is_closed(triangles) -> bool:
+    """Is the surface closed (watertight): every edge shared by exactly two triangles, run once each way?"""
+    try:
+        return bool(np.all(edge_twins(triangles) >= 0))
+    except ValueError:
+        return False

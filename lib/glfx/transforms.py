@@ -225,3 +225,38 @@ def to_gl(m) -> bytes:
     """A matrix as float32 column-major bytes, the layout GLSL uniforms expect."""
     return np.ascontiguousarray(np.asarray(m, np.float64).T, dtype=np.float32).tobytes()
 
+
+
+def infinite_perspective(fovy_deg, aspect, near, epsilon: float = 0.0) -> np.ndarray:
+    """gluPerspective with the far plane at infinity (Everitt and Kilgard 2002): points at w = 0 are not clipped.
+
+    The limit of perspective() as far grows without bound. epsilon > 0 (about 2**-22) maps the points at infinity
+    to z_ndc = 1 - epsilon instead of exactly 1, so rounding never pushes them past the far plane.
+    """
+    if not near > 0:
+        raise ValueError(_("need near > 0 for a projection, got near={near}").format(near=near))
+    if not (0 < fovy_deg < 180):
+        raise ValueError(_("field of view must be in (0, 180) degrees, got {fovy_deg}").format(fovy_deg=fovy_deg))
+    if not 0 <= epsilon < 1:
+        raise ValueError(_("epsilon must lie in [0, 1), got {epsilon}").format(epsilon=epsilon))
+    f = 1.0 / np.tan(np.radians(fovy_deg) / 2)
+    m = np.zeros((4, 4))
+    m[0, 0] = f / aspect
+    m[1, 1] = f
+    m[2, 2] = epsilon - 1.0
+    m[2, 3] = (epsilon - 2.0) * near
+    m[3, 2] = -1.0
+    return m
+
+
+def orthographic(left, right, bottom, top, near, far) -> np.ndarray:
+    """glOrtho: the box [left, right] x [bottom, top] x [-near, -far] of eye space onto the cube [-1, 1]^3."""
+    box = vector((left, right, bottom, top, near, far), _("glOrtho's box (left, right, bottom, top, near, far)"), 6)
+    l, r, b, t, n, f = box
+    if not (l < r and b < t and n < f):
+        raise ValueError(_("glOrtho needs left < right, bottom < top and near < far, got {box}").format(
+            box=box.tolist()))
+    m = np.eye(4)
+    m[0, 0], m[1, 1], m[2, 2] = 2 / (r - l), 2 / (t - b), -2 / (f - n)
+    m[:3, 3] = -(r + l) / (r - l), -(t + b) / (t - b), -(f + n) / (f - n)
+    return m

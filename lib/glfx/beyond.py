@@ -1,0 +1,678 @@
+"""Chapter 07, what came next: the scene, its figures, and planar projection, shadow volumes and shadow maps side
+by side, each artefact counted in pixels and each technique's cost measured.
+
+This module composes the two technique modules (glfx.volumes, glfx.shadowmaps) as glfx.result composes chapters
+01 to 05. Chapter 03's planar projection is written again here in 07's terms (a few lines on
+glfx.transforms.planar_projection, the shared core; chapters do not import each other): the floor's shadowed
+pixels are marked in the stencil and drawn again in ambient light only, which is what the other two techniques
+draw in shadow, so the three frames can be compared pixel by pixel.
+
+The reference every artefact is counted against is the z-fail shadow volumes with the infinite projection, whose
+stencil counts tests/test_volumes.py checks against numpy; a pixel differs when some channel differs by more than
+``THRESHOLD`` / 255.
+"""
+from __future__ import annotations
+
+import html
+import time
+from dataclasses import dataclass, field
+
+import moderngl
+import numpy as np
+
+from . import images, meshes, scene, shadowmaps, stencil_state, transforms as T, volumes
+from . import viewer as C  # the control specs (slider, choice, toggle); glfx.controls once it lands
+from .figures import RendererFigure
+from .i18n import N_, _
+
+THRESHOLD = 8                # 1/255 steps: a pixel differs when a channel differs by more
+LIGHT_KINDS = ("directional", "point")
+TECHNIQUES = (N_("planar projection"), N_("shadow volumes"), N_("shadow maps"))
+BACKGROUND = volumes.BACKGROUND
+FLOOR_PLANE = (0.0, 1.0, 0.0, 0.0)
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# The chapter's scene and light
+# ---------------------------------------------------------------------------------------------------------------
+def chapter_scene(detail: int = 1) -> scene.DemoScene:
+    """The course's floor and objects rearranged so each technique meets its limits, and a wall behind them.
+
+    The sphere floats above the cube, whose top and side it shadows (a receiver that is not the floor); the tilted
+    torus shadows itself; the wall is a second plane, which a projection onto the floor cannot shadow. Every object
+    is closed (the wall is a flat box), so every object casts a volume.
+    """
+    d = max(1, int(detail))
+    sc = scene.demo_scene(detail=d)
+    mat = {o.name: o.material for o in sc.objects}
+    sc.objects = [
+        scene.Object(meshes.sphere(0.42, 32 * d, 64 * d), T.translate(-0.45, 1.45, 0.45), mat["sphere"],
+                     name="sphere"),
+        scene.Object(meshes.cube(0.8), T.translate(0.25, 0.4, -0.45) @ T.rotate(25, (0, 1, 0)), mat["cube"],
+                     name="cube"),
+        scene.Object(meshes.torus(0.45, 0.16, 48 * d, 24 * d), T.translate(1.25, 0.62, 0.75) @ T.rotate(55, (1, 0, 0)),
+                     mat["torus"], name="torus"),
+        scene.Object(meshes.cube(1.0), T.translate(0.0, 0.9, -1.25) @ T.scale(4.0, 1.8, 0.1),
+                     scene.Material((0.85, 0.82, 0.75, 1.0), specular=0.05), name="wall"),
+    ]
+    sc.camera = scene.Camera.orbit(10, 22, 6.9, target=(0.0, 0.5, 0.0))
+    sc.lights = [light_at("directional", LIGHT_AZIMUTH, LIGHT_ELEVATION)]
+    return sc
+
+
+LIGHT_AZIMUTH, LIGHT_ELEVATION, LIGHT_DISTANCE = -25.0, 32.0, 4.5
+
+
+def light_at(kind: str = "directional", azimuth: float = LIGHT_AZIMUTH, elevation: float = LIGHT_ELEVATION,
+             distance: float = LIGHT_DISTANCE) -> scene.Light:
+    """Sunlight from (azimuth, elevation) in degrees, or a lamp at that spot, distance from the floor's centre."""
+    if kind not in LIGHT_KINDS:
+        raise ValueError(_("unknown light kind {kind!r}; valid: {valid}").format(kind=kind, valid=', '.join(LIGHT_KINDS)))
+    towards = T.orbit_eye(azimuth, elevation, 1.0)
+    if kind == "directional":
+        return scene.Light.directional(towards)
+    return scene.Light.point(towards * T.number(distance, _("light distance")))
+
+
+def casters_of(sc: scene.DemoScene) -> list:
+    """What casts a volume: the closed objects (the floor, a single open quad, only receives)."""
+    return list(sc.objects)
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# Chapter 03's planar projection, in 07's terms
+# ---------------------------------------------------------------------------------------------------------------
+def planar_matrix(plane, light) -> np.ndarray:
+    """The projection onto the plane from the light (GL_POSITION), its sign chosen so that w > 0 on the lit side."""
+    m = T.planar_projection(plane, light)
+    return m if float(T.check_plane(plane) @ T.check_light(light)) > 0 else -m
+
+
+def draw_planar(renderer: scene.Renderer, sc: scene.DemoScene, camera: scene.Camera, light, *,
+                background=BACKGROUND, meter=None) -> list:
+    """Planar projected shadows: the scene lit, the visible floor marked 1 in the stencil, the casters flattened
+    onto it (colour off) raising the marked pixels to 2, then the floor in ambient light where the stencil is 2."""
+    light = light if isinstance(light, scene.Light) else scene.Light(tuple(T.check_light(light)))
+    floor, others = sc.floor, [o for o in sc.everything if o is not sc.floor]
+    renderer.clear(background, stencil=0)
+    lit, mark = scene.RenderState(), scene.RenderState(depth_test=False, depth_write=False,
+                                                       color_mask=(False,) * 4, lighting=False)
+    flat = planar_matrix(FLOOR_PLANE, light.vector)
+    steps = [
+        (N_("floor, lit, writing 1 into the stencil"), stencil_state.state("ALWAYS", 1, zpass="REPLACE"),
+         lambda change: renderer.draw([floor], camera, [light], state=change(lit))),
+        (N_("the objects, lit, writing 0 where they hide the floor"), stencil_state.state("ALWAYS", 0, zpass="REPLACE"),
+         lambda change: renderer.draw(others, camera, [light], state=change(lit))),
+        (N_("the casters flattened onto the floor: 1 becomes 2"), stencil_state.state("EQUAL", 1, zpass="INCR"),
+         lambda change: renderer.draw(casters_of(sc), camera, (), extra=flat, state=change(mark))),
+        (N_("the floor in ambient light where the stencil is 2"), stencil_state.state("EQUAL", 2),
+         lambda change: renderer.draw([floor], camera, (), state=change(lit.but(depth_func="LEQUAL")))),
+    ]
+    passes = []
+    for label, stencil, redraw in steps:
+        with stencil:
+            redraw(lambda st: st)
+        passes.append(_(label))
+        if meter is not None:
+            meter.measure(_(label), redraw)
+    return passes
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# Measuring: fill (fragments rasterised) per pass, milliseconds per frame
+# ---------------------------------------------------------------------------------------------------------------
+TOUCH = dict(depth_test=False, depth_write=False, color_mask=(False,) * 4, blend=None)
+
+
+class FillMeter:
+    """Counts the fragments each pass rasterises: the pass drawn again with every test off and nothing written,
+    inside an occlusion query (GL_SAMPLES_PASSED then counts every fragment: the pass's fill, or pixels touched)."""
+
+    def __init__(self, renderer: scene.Renderer):
+        self.query = renderer.ctx.query(samples=True)
+        self.rows: list = []
+
+    def measure(self, label: str, redraw) -> None:
+        with stencil_state.disabled():
+            with self.query:
+                redraw(lambda st: st.but(**TOUCH))
+        self.rows.append((label, int(self.query.samples)))
+
+    @property
+    def total(self) -> int:
+        return sum(n for _label, n in self.rows)
+
+
+@dataclass
+class Technique:
+    """One technique's frame and what it cost: its image, its passes with the fragments each rasterised."""
+
+    name: str
+    image: np.ndarray
+    passes: list = field(default_factory=list)
+    ms: float | None = None
+
+    @property
+    def fill(self) -> int:
+        return sum(n for _label, n in self.passes)
+
+
+class Techniques:
+    """The three techniques on one renderer: draw any of them, count their fill, time them (close() frees the
+    shadow-volume drawer and the shadow map it made)."""
+
+    def __init__(self, renderer: scene.Renderer, sc: scene.DemoScene | None = None):
+        self.renderer = renderer
+        self.scene = sc or chapter_scene()
+        self.drawer = volumes.VolumeDrawer(renderer)
+        self.smap = shadowmaps.ShadowMap(shadowmaps.Settings().resolution)
+
+    def close(self) -> None:
+        self.drawer.close()
+        self.smap.close()
+
+    def draw(self, name: str, camera, light, *, volume_settings=None, map_settings=None, meter=None):
+        """Draw one technique's frame (no read-back); returns its passes' labels."""
+        sc, r = self.scene, self.renderer
+        if name == "planar projection":
+            return draw_planar(r, sc, camera, light, meter=meter)
+        if name == "shadow volumes":
+            return volumes.draw_frame(r, self.drawer, sc.everything, casters_of(sc), camera, light,
+                                      volume_settings, meter=meter).passes
+        if name == "shadow maps":
+            return shadowmaps.draw_frame(r, self.smap, sc.everything, sc.everything, camera, light, map_settings,
+                                         meter=meter).passes
+        raise ValueError(_("unknown technique {name!r}; valid: {valid}").format(name=name, valid=', '.join(TECHNIQUES)))
+
+    def frame(self, name: str, camera, light, **settings) -> Technique:
+        """One technique's frame with its passes and their fill (fragments rasterised, from occlusion queries)."""
+        meter = FillMeter(self.renderer)
+        self.draw(name, camera, light, meter=meter, **settings)
+        return Technique(name, self.renderer.read(), meter.rows)
+
+    def timed(self, name: str, camera, light, *, repeats: int = 5, **settings) -> float:
+        """The median milliseconds of a whole frame of one technique, GPU work finished (glFinish), read-back included."""
+        times = []
+        for _i in range(repeats):
+            t0 = time.perf_counter()
+            self.draw(name, camera, light, **settings)
+            self.renderer.read()
+            times.append((time.perf_counter() - t0) * 1000)
+        return float(np.median(times))
+
+
+def artefacts(images_by_name: dict, threshold: int = THRESHOLD) -> dict:
+    """Each technique's disagreement with the shadow volumes' frame, in pixels: too dark (a shadow where there is
+    none: acne, aliasing) and too bright (light where there is shadow: a receiver it cannot shadow, peter-panning)."""
+    ref = np.asarray(images_by_name["shadow volumes"])[..., :3].astype(np.int16)
+    out = {}
+    for name, img in images_by_name.items():
+        d = np.asarray(img)[..., :3].astype(np.int16) - ref
+        out[name] = {"too dark": int((d.min(axis=-1) < -threshold).sum()),
+                     "too bright": int((d.max(axis=-1) > threshold).sum())}
+    return out
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# Greyed controls with their reasons
+# ---------------------------------------------------------------------------------------------------------------
+class Greyed(frozenset):
+    """The controls that the current values make irrelevant: a frozenset of their names (what the viewer greys out)
+    that also maps each name to the reason (greyed[name], greyed.items()), the {name: reason} a figure shows."""
+
+    def __new__(cls, reasons: dict | None = None):
+        reasons = {k: _(v) for k, v in (reasons or {}).items()}
+        obj = super().__new__(cls, reasons)
+        obj.reasons = reasons
+        return obj
+
+    def __getitem__(self, name: str) -> str:
+        return self.reasons[name]
+
+    def items(self):
+        return self.reasons.items()
+
+    def only(self, names) -> "Greyed":
+        """The same, kept to the named controls (a figure showing a few controls greys only those)."""
+        return Greyed({k: v for k, v in self.reasons.items() if k in set(names)})
+
+
+def greyed_caption(greyed: Greyed) -> str:
+    """The reasons of the greyed controls as HTML lines."""
+    return "".join(_("<br><i>{name}</i> greyed: {why}").format(name=html.escape(k), why=html.escape(v))
+                   for k, v in sorted(greyed.items()))
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# The figures
+# ---------------------------------------------------------------------------------------------------------------
+def light_controls(azimuth=LIGHT_AZIMUTH, elevation=LIGHT_ELEVATION) -> list:
+    """The sun's direction: azimuth and elevation sliders."""
+    return [C.slider("azimuth", -180.0, 180.0, azimuth, 1.0, label=N_("light azimuth")),
+            C.slider("elevation", 15.0, 85.0, elevation, 1.0, label=N_("light elevation"))]
+
+
+def buffers_column(stencil, depth, height: int, vmax: int = 4) -> np.ndarray:
+    """The stencil counts (top) over the depth buffer (bottom), each at half size, labelled: a column beside a frame."""
+    small = (slice(None, None, 2), slice(None, None, 2))
+    top = images.label(images.stencil_image(np.asarray(stencil)[small], vmax=vmax),
+                       _("stencil (0 dark .. {vmax}+ bright)").format(vmax=vmax))
+    bottom = images.label(images.depth_image(np.asarray(depth)[small]), _("depth"))
+    return np.vstack([top, bottom])[:height]
+
+
+class _Figure(RendererFigure):
+    """What chapter 07's figures share: the chapter's scene, single-sample frames (they count pixels), a drawer for
+    the volumes, the last frame's numbers for the caption."""
+
+    samples = 0
+    make_scene = staticmethod(chapter_scene)
+
+    def __init__(self, size=(512, 512), renderer=None, scene=None):
+        super().__init__(size, renderer, scene)
+        self.drawer = volumes.VolumeDrawer(self.renderer)
+        self.last: dict = {}
+
+    def close(self) -> None:
+        """Release the drawer, then the renderer if this figure made it."""
+        self.drawer.close()
+        super().close()
+
+    def reference(self, camera, light, settings: volumes.Settings | None = None) -> np.ndarray:
+        """The watertight frame (by default z-fail, far plane at infinity: the artefacts' reference) for this camera
+        and light; kept while they stay, so a toggle that changes only the artefact renders one frame, not two."""
+        s = settings or volumes.Settings()
+        key = (tuple(camera.eye), tuple(camera.target), tuple(camera.up), camera.fovy, camera.near, camera.far,
+               tuple(light.vector), s)
+        cached = getattr(self, "_reference", None)
+        if cached is None or cached[0] != key:
+            self.volume_frame(camera, light, s)
+            cached = self._reference = (key, self.renderer.read())
+        return cached[1]
+
+    def volume_frame(self, camera, light, settings: volumes.Settings, **kw) -> volumes.VolumeFrame:
+        sc = self.scene
+        return volumes.draw_frame(self.renderer, self.drawer, sc.everything, casters_of(sc), camera, light,
+                                  settings, **kw)
+
+    def caption(self) -> str:
+        """The last frame's numbers, and why each greyed control is greyed."""
+        return self.last.get("caption", "")
+
+
+class PassesFigure(_Figure):
+    """The frame after each pass, with the stencil counts beside it: depth pass, INCR faces, DECR faces, lit pass."""
+
+    title = N_("Shadow volumes: colour | stencil counts over depth, after each pass")
+    main = "step"
+
+    @staticmethod
+    def controls() -> list:
+        """The pass to stop after, the counting method, one pass or two, the wrapping ops, the sun."""
+        return [C.int_slider("step", 1, 4, 2, label=N_("after pass (1 depth, 2-3 stencil, 4 lit)")),
+                C.choice("method", list(volumes.METHODS), "zpass", label=N_("counting")),
+                C.toggle("two_sided", False, label=N_("both faces in one pass (two-sided stencil)")),
+                C.toggle("wrap", True, label=N_("INCR_WRAP / DECR_WRAP (off: INCR / DECR)")),
+                *light_controls()]
+
+    @staticmethod
+    def disabled(two_sided=False, **_values) -> Greyed:
+        """wrap matters only in one pass (or with the eye inside a volume, which this figure's camera is not)."""
+        return Greyed({} if two_sided else {
+            "wrap": N_("two passes apply every INCR before any DECR: with the eye outside every volume no count "
+                       "dips below 0, so INCR and INCR_WRAP agree")})
+
+    def render(self, step=2, method="zpass", two_sided=False, wrap=True, azimuth=LIGHT_AZIMUTH,
+               elevation=LIGHT_ELEVATION, camera=None) -> np.ndarray:
+        """The colour after the chosen pass, and beside it the stencil counts and the depth then."""
+        s = volumes.Settings(method=method, two_sided=two_sided, wrap=wrap)
+        fr = self.volume_frame(camera or self.camera, light_at("directional", azimuth, elevation), s,
+                               snapshots=True)
+        step = int(step)
+        i = step - 1 if len(fr.passes) == 4 else (0, 1, 1, 2)[step - 1]
+        color = images.label(fr.colors[i], _("after pass {n}: {label}").format(n=i + 1, label=fr.passes[i]))
+        depth = self.renderer.target.read_depth()
+        column = buffers_column(fr.stencils[i], depth, color.shape[0])
+        shadowed = int(((fr.stencils[-1] != 0) & (depth < 1)).sum())
+        self.last = {"passes": fr.passes, "caption": _("passes: {passes}<br>shadowed pixels (stencil not 0): "
+                                                       "{n}").format(passes=html.escape(" | ".join(fr.passes)),
+                                                                     n=shadowed)
+                     + greyed_caption(self.disabled(two_sided=two_sided))}
+        return images.side_by_side(color, column)
+
+
+def ray_hits(obj: scene.Object, origin, direction) -> bool:
+    """Does the ray origin + t direction (t > 0) cross the object's surface? (Moller and Trumbore, in numpy.)"""
+    p = T.apply(obj.model, obj.mesh.positions.astype(np.float64))[obj.mesh.indices.astype(np.int64)]
+    o, d = np.asarray(origin, np.float64), np.asarray(direction, np.float64)
+    e1, e2 = p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]
+    h = np.cross(d, e2)
+    a = np.einsum("ij,ij->i", e1, h)
+    ok = np.abs(a) > 1e-12
+    f = np.where(ok, 1.0 / np.where(ok, a, 1.0), 0.0)
+    s = o - p[:, 0]
+    u = f * np.einsum("ij,ij->i", s, h)
+    q = np.cross(s, e1)
+    v = f * (q @ d)
+    t = f * np.einsum("ij,ij->i", e2, q)
+    return bool(np.any(ok & (u >= 0) & (v >= 0) & (u + v <= 1) & (t > 1e-9)))
+
+
+def volumes_holding(point, casters, light) -> list:
+    """The casters whose shadow volume holds the point: those the ray from it towards the light crosses (up to a
+    lamp; all the way for a sun). The eye in one of them is what z-pass gets wrong."""
+    L = T.check_light(getattr(light, "vector", light))
+    p = np.asarray(point, np.float64)
+    if L[3] == 0:
+        return [o.name for o in casters if ray_hits(o, p, L[:3])]
+    lamp = L[:3] / L[3]
+    return [o.name for o in casters if ray_hits(o, p, lamp - p) and _hit_before(o, p, lamp)]
+
+
+def _hit_before(obj, p, lamp) -> bool:
+    """The caster lies between the point and the lamp (not beyond the lamp)."""
+    far_side = lamp + (lamp - p)
+    return not ray_hits(obj, lamp, far_side - lamp) or ray_hits(obj, p, lamp - p)
+
+
+def different(a, b, threshold: int = THRESHOLD) -> np.ndarray:
+    """Pixels where two frames differ by more than threshold / 255 in some channel."""
+    d = np.asarray(a)[..., :3].astype(np.int16) - np.asarray(b)[..., :3]
+    return np.abs(d).max(axis=-1) > threshold
+
+
+class InsideFigure(_Figure):
+    """Walk the eye into a shadow volume: z-pass loses the count of the volume it never entered, z-fail does not."""
+
+    title = N_("The eye inside a shadow volume: z-pass against z-fail")
+    main = "walk"
+
+    def __init__(self, size=(512, 512), renderer=None, scene=None):
+        super().__init__(size, renderer, scene)
+        self.camera = None      # the walk is the camera: no orbit
+
+    @staticmethod
+    def controls() -> list:
+        """Where along the walk across the sphere's shadow (0 and 1 outside it, 0.5 on its axis), and the method."""
+        return [C.slider("walk", 0.0, 1.0, 0.5, 0.02, label=N_("walk across the sphere's shadow")),
+                C.choice("method", list(volumes.METHODS), "zpass", label=N_("counting"))]
+
+    def walk_camera(self, walk: float) -> scene.Camera:
+        """The eye on a walk across the sphere's shadow volume, above the cube, looking towards the light and down at
+        the floor: outside the volume at both ends, on its axis half-way."""
+        t = float(np.clip(T.number(walk, "walk"), 0.0, 1.0))
+        sphere = next(o for o in self.scene.objects if o.name == "sphere")
+        towards = np.asarray(self.light.vector[:3]) / np.linalg.norm(self.light.vector[:3])
+        axis_point = np.asarray(sphere.model, np.float64)[:3, 3] - 0.8 * towards
+        across = np.cross(towards, (0.0, 1.0, 0.0))
+        across /= np.linalg.norm(across)
+        eye = axis_point + (2 * t - 1) * 0.9 * across
+        ahead = np.array([towards[0], 0.0, towards[2]])       # towards the light, a little down: the lit floor
+        ahead = ahead / np.linalg.norm(ahead) - np.array([0.0, 0.45, 0.0])
+        return scene.Camera(tuple(eye), tuple(eye + ahead), fovy=70.0)
+
+    @property
+    def light(self) -> scene.Light:
+        return self.scene.lights[0]
+
+    def render(self, walk=1.0, method="zpass") -> np.ndarray:
+        """The frame counted by the chosen method, and beside it its stencil counts and the z-fail frame."""
+        cam = self.walk_camera(walk)
+        right = self.reference(cam, self.light)
+        fr = self.volume_frame(cam, self.light, volumes.Settings(method=method))
+        img, stencil = self.renderer.read(), self.renderer.target.read_stencil()
+        holding = volumes_holding(cam.eye, casters_of(self.scene), self.light)
+        wrong = int(different(img, right).sum())
+        small = (slice(None, None, 2), slice(None, None, 2))
+        column = np.vstack([images.label(images.stencil_image(stencil[small], vmax=4), _("stencil")),
+                            images.label(right[small], _("z-fail (right)"))])
+        where = ", ".join(holding) if holding else _("none")
+        self.last = {"holding": holding, "wrong": wrong, "passes": fr.passes,
+                     "caption": _("the eye is inside the shadow volume of: {where}<br>pixels where this frame "
+                                  "differs from z-fail: {wrong}").format(where=html.escape(where), wrong=wrong)}
+        return images.side_by_side(images.label(img, method), column[: img.shape[0]])
+
+
+class FarPlaneFigure(_Figure):
+    """z-fail with a finite far plane: the volumes' far ends are clipped, and the counts they held are lost."""
+
+    title = N_("z-fail and the far plane: clipped volumes, and the projection to infinity")
+    main = "far"
+
+    @staticmethod
+    def controls() -> list:
+        """The far plane's distance, the projection to infinity, the kind of light."""
+        return [C.slider("far", 9.0, 15.0, 11.0, 0.2, label=N_("far plane distance")),
+                C.toggle("infinite", False, label=N_("far plane at infinity")),
+                C.choice("light", list(LIGHT_KINDS), "point", label=N_("light"))]
+
+    @staticmethod
+    def disabled(infinite=False, **_values) -> Greyed:
+        """The far distance means nothing once the far plane is at infinity."""
+        return Greyed({"far": N_("the far plane is at infinity")} if infinite else {})
+
+    def render(self, far=11.0, infinite=False, light="point", camera=None) -> np.ndarray:
+        """The z-fail frame with this far plane, and beside it its stencil counts and the volumes as glass."""
+        cam = camera or self.camera
+        lamp = light_at(light)
+        s = volumes.Settings(method="zfail", infinite=infinite, far=far)
+        right = self.reference(cam, lamp)
+        fr = self.volume_frame(cam, lamp, s)
+        img, stencil = self.renderer.read(), self.renderer.target.read_stencil()
+        volumes.draw_glass(self.drawer, fr.volumes, fr.camera, s)
+        glass = self.renderer.read()
+        lost = int(different(img, right).sum())
+        small = (slice(None, None, 2), slice(None, None, 2))
+        column = np.vstack([images.label(images.stencil_image(stencil[small], vmax=4), _("stencil")),
+                            images.label(glass[small], _("the volumes, clipped as drawn"))])
+        self.last = {"lost": lost, "caption": _("pixels that lose their shadow (against the far plane at infinity): "
+                                                "{lost}").format(lost=lost)
+                     + greyed_caption(self.disabled(infinite=infinite))}
+        return images.side_by_side(img, column[: img.shape[0]])
+
+
+class GlassFigure(_Figure):
+    """The volumes drawn as translucent glass over the frame, and the leaks: a cap left out, silhouette edges lost."""
+
+    title = N_("Shadow volumes as glass, and volumes that leak")
+    main = "azimuth"
+
+    @staticmethod
+    def controls() -> list:
+        """The glass, each part of the volume, the counting method, the light."""
+        return [*light_controls(),
+                C.choice("light", list(LIGHT_KINDS), "point", label=N_("light")),
+                C.toggle("glass", True, label=N_("draw the volumes as glass")),
+                C.choice("method", list(volumes.METHODS), "zfail", label=N_("counting")),
+                C.toggle("front_cap", True, label=N_("front cap")),
+                C.toggle("back_cap", True, label=N_("back cap")),
+                C.int_slider("lost_edges", 0, 24, 0, label=N_("silhouette edges lost"))]
+
+    @staticmethod
+    def disabled(method="zfail", light="point", **_values) -> Greyed:
+        """The caps are drawn only by z-fail; a sun's back cap is a single point."""
+        out = {}
+        if method == "zpass":
+            out = {"front_cap": N_("z-pass draws no caps"), "back_cap": N_("z-pass draws no caps")}
+        elif light == "directional":
+            out = {"back_cap": N_("a sun's rays meet at one point at infinity: its back cap has no area")}
+        return Greyed(out)
+
+    def render(self, azimuth=LIGHT_AZIMUTH, elevation=LIGHT_ELEVATION, light="point", glass=True, method="zfail",
+               front_cap=True, back_cap=True, lost_edges=0, camera=None) -> np.ndarray:
+        """The frame (with the volumes as glass), and beside it the stencil counts and the watertight frame."""
+        cam = camera or self.camera
+        lamp = light_at(light, azimuth, elevation)
+        s = volumes.Settings(method=method, front_cap=front_cap, back_cap=back_cap, lost_edges=lost_edges)
+        right = self.reference(cam, lamp, volumes.Settings(method=method))
+        fr = self.volume_frame(cam, lamp, s)
+        plain, stencil = self.renderer.read(), self.renderer.target.read_stencil()
+        if glass:
+            volumes.draw_glass(self.drawer, fr.volumes, fr.camera, s)
+        img = self.renderer.read()
+        leak = int(different(plain, right).sum())
+        closed = method == "zpass" or all(v.is_closed(s.parts) for v in fr.volumes)
+        small = (slice(None, None, 2), slice(None, None, 2))
+        column = np.vstack([images.label(images.stencil_image(stencil[small], vmax=4), _("stencil")),
+                            images.label(right[small], _("watertight volumes"))])
+        greyed = self.disabled(method=method, light=light)
+        self.last = {"leak": leak, "closed": closed,
+                     "caption": _("volumes closed: {closed}; pixels the leaks get wrong: {leak}").format(
+                         closed=_("not needed (z-pass)") if method == "zpass" else _("yes") if closed else _("no"),
+                         leak=leak) + greyed_caption(greyed)}
+        return images.side_by_side(img, column[: img.shape[0]])
+
+
+def frustum_lines(view: shadowmaps.LightView) -> np.ndarray:
+    """The 12 edges of the light's frustum (or box) as 24 homogeneous corners (w = 1), two a line."""
+    c = view.frustum_corners()
+    pairs = [(0, 1), (2, 3), (4, 5), (6, 7), (0, 2), (1, 3), (4, 6), (5, 7), (0, 4), (1, 5), (2, 6), (3, 7)]
+    return np.array([[*c[i], 1.0] for pair in pairs for i in pair])
+
+
+def map_picture(depth_map, height: int) -> np.ndarray:
+    """The depth map as a height x height grey picture (nearest texel; near the light bright, far dark)."""
+    d = np.asarray(depth_map)
+    idx = np.arange(height) * d.shape[0] // height
+    return images.depth_image(d[idx][:, idx])
+
+
+def _map_controls() -> list:
+    return [C.slider("log_bias", -2.0, 2.5, -0.5, 0.05, label=N_("constant bias in texels: 10 to the power")),
+            C.slider("slope", 0.0, 4.0, 0.0, 0.05, label=N_("slope-scaled bias in texels (times tan theta)")),
+            C.choice("resolution", list(shadowmaps.RESOLUTIONS), 1024, label=N_("map resolution (texels a side)")),
+            C.choice("pcf", list(shadowmaps.PCF_SIZES), 1, label=N_("PCF: k x k samples")),
+            C.toggle("frustum", False, label=N_("draw the light's frustum")),
+            C.choice("light", list(LIGHT_KINDS), "directional", label=N_("light")),
+            *light_controls()]
+
+
+def map_values(values: dict) -> shadowmaps.Settings:
+    """The shadow map's settings from a figure's control values."""
+    return shadowmaps.Settings(resolution=values["resolution"], bias=10.0 ** values["log_bias"],
+                               slope=values["slope"], pcf=values["pcf"])
+
+
+class MapFigure(_Figure):
+    """The shadow-mapped scene beside its depth map, every setting a control; the artefacts counted against the
+    shadow volumes' frame. ``show`` keeps only some controls (a pitfall's figure), ``values`` changes their starting
+    values, ``fixed`` sets values without a control (see glfx.shadows.ShadowFigure, the same pattern)."""
+
+    title = N_("Shadow map: the scene | the depth map seen from the light")
+    main = "azimuth"
+
+    def __init__(self, size=(512, 512), renderer=None, scene=None, *, show=None, values=None, fixed=None,
+                 title=None, main=None):
+        specs = _map_controls()
+        names = [sp["name"] for sp in specs]
+        values, fixed = dict(values or {}), dict(fixed or {})
+        for name in [*(show or ()), *values, *fixed]:
+            if name not in names:
+                raise ValueError(_("no shadow map figure control named {name!r}; controls: {names}").format(
+                    name=name, names=', '.join(names)))
+        self._base = {**{sp["name"]: sp["value"] for sp in specs}, **fixed}
+        by_name = {sp["name"]: sp for sp in specs}
+        self._specs = [dict(by_name[n], value=values.get(n, by_name[n]["value"])) for n in (show or names)]
+        if title is not None:
+            self.title = title
+        if main is not None or show is not None:
+            self.main = main if main is not None else next(
+                (n for n in (show or ()) if by_name[n]["type"] in ("float", "int")), None)
+        super().__init__(size, renderer, scene)
+        self.smap = shadowmaps.ShadowMap(1024)
+
+    def close(self) -> None:
+        """Release the shadow map, the drawer, and the renderer if this figure made it."""
+        self.smap.close()
+        super().close()
+
+    def controls(self) -> list:
+        """The control specs this figure shows."""
+        return [dict(sp) for sp in self._specs]
+
+    def render(self, camera=None, **values) -> np.ndarray:
+        """The shadow-mapped frame (with the light's frustum if asked), and beside it the depth map."""
+        v = {**self._base, **values}
+        cam = camera or self.camera
+        lamp = light_at(v["light"], v["azimuth"], v["elevation"])
+        sc = self.scene
+        right = self.reference(cam, lamp)
+        fr = shadowmaps.draw_frame(self.renderer, self.smap, sc.everything, sc.everything, cam, lamp, map_values(v))
+        if v["frustum"]:
+            span = self.drawer.upload([frustum_lines(fr.view)])[0]
+            with stencil_state.disabled():
+                self.drawer.draw(span, np.eye(4), cam, scene.RenderState(lighting=False), color=(1.0, 0.1, 0.6, 1.0),
+                                 mode=moderngl.LINES)
+        img = self.renderer.read()
+        counts = artefacts({"shadow maps": img, "shadow volumes": right})["shadow maps"]
+        h = img.shape[0]
+        depth = images.label(map_picture(self.smap.read(), h),
+                             _("depth map, {res} x {res} texels (near the light: bright)").format(res=fr.settings.resolution))
+        self.last = {"counts": counts, "view": fr.view,
+                     "caption": _("against the shadow volumes: {dark} pixels too dark (acne, aliasing), {bright} too "
+                                  "bright (peter-panning, aliasing)").format(dark=counts["too dark"],
+                                                                             bright=counts["too bright"])}
+        return images.side_by_side(img, depth)
+
+
+CAN_SHADOW = {   # what each technique can shadow (the table of the side-by-side)
+    "planar projection": (N_("one plane, one pass per plane"), N_("no"), N_("no")),
+    "shadow volumes": (N_("any surface"), N_("yes"), N_("yes (casters must be closed meshes)")),
+    "shadow maps": (N_("any surface"), N_("yes"), N_("yes (with a bias)")),
+}
+CAN_SHADOW_HEADER = (N_("technique"), N_("receivers"), N_("on other objects"), N_("self-shadowing"))
+
+
+def can_shadow_rows() -> list:
+    """The table of what each technique can shadow, in the student's language: header row, then one row each."""
+    return [[_(h) for h in CAN_SHADOW_HEADER]] + [[_(t), *(_(c) for c in CAN_SHADOW[t])] for t in TECHNIQUES]
+
+
+class CompareFigure(_Figure):
+    """One scene, three techniques side by side: planar projection | shadow volumes | shadow maps, each panel with
+    what it gets wrong against the shadow volumes counted in pixels, and each technique's passes and fill."""
+
+    title = N_("Planar projection | shadow volumes | shadow maps")
+    main = "azimuth"
+
+    def __init__(self, size=(960, 400), renderer=None, scene=None):
+        w, h = int(size[0]), int(size[1])
+        self.panel = ((w - 8) // 3, h)
+        super().__init__(self.panel, renderer, scene)
+        self.techniques = Techniques(self.renderer, self.scene)
+
+    def close(self) -> None:
+        """Release the techniques' drawer and map, the figure's drawer, and the renderer if it made it."""
+        self.techniques.close()
+        super().close()
+
+    @staticmethod
+    def controls() -> list:
+        """The light, and the shadow map's resolution, bias and PCF."""
+        return [*light_controls(), C.choice("light", list(LIGHT_KINDS), "directional", label=N_("light")),
+                C.choice("resolution", list(shadowmaps.RESOLUTIONS), 512, label=N_("map resolution (texels a side)")),
+                C.slider("log_bias", -2.0, 2.5, 0.0, 0.05, label=N_("constant bias in texels: 10 to the power")),
+                C.choice("pcf", list(shadowmaps.PCF_SIZES), 1, label=N_("PCF: k x k samples"))]
+
+    def render(self, azimuth=LIGHT_AZIMUTH, elevation=LIGHT_ELEVATION, light="directional", resolution=512,
+               log_bias=0.0, pcf=1, camera=None) -> np.ndarray:
+        """The three frames side by side, each labelled with its name, passes and fill."""
+        cam = camera or self.camera
+        lamp = light_at(light, azimuth, elevation)
+        maps = shadowmaps.Settings(resolution=resolution, bias=10.0 ** log_bias, slope=1.0, pcf=pcf)
+        frames = {name: self.techniques.frame(name, cam, lamp, **({"map_settings": maps} if name == "shadow maps"
+                                                                  else {})) for name in TECHNIQUES}
+        counts = artefacts({n: f.image for n, f in frames.items()})
+        panels = [images.label(f.image, _("{name}: {passes} passes").format(name=_(n), passes=len(f.passes)))
+                  for n, f in frames.items()]
+        self.last = {"frames": frames, "counts": counts, "caption": compare_caption(frames, counts)}
+        return images.side_by_side(*panels)
+
+
+def compare_caption(frames: dict, counts: dict) -> str:
+    """The side-by-side's numbers as an HTML table: passes, fill, pixels too dark and too bright."""
+    head = [_("technique"), _("passes"), _("fragments rasterised"), _("too dark"), _("too bright")]
+    rows = "".join("<tr>" + "".join(f"<td>{html.escape(str(c))}</td>" for c in (
+        _(n), len(f.passes), f.fill, counts[n]["too dark"], counts[n]["too bright"])) + "</tr>" for n, f in frames.items())
+    return ("<table><tr>" + "".join(f"<th>{html.escape(h)}</th>" for h in head) + "</tr>" + rows + "</table>"
+            + _("(pixels counted against the shadow volumes, the exact technique here)"))
