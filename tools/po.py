@@ -39,7 +39,9 @@ STAMP = datetime.datetime(2026, 1, 1, tzinfo=datetime.timezone.utc)
 FIGURES = ("intro.IntroFigure", "fog.FogFigure", "fog.HeatFigure", "blending.ExplorerFigure",
            "blending.BillboardFigure", "blending.GlassFigure", "shadows.ShadowFigure", "shadows.LightDragFigure",
            "reflections.FloorFigure", "reflections.TiltedFigure", "reflections.FacingFigure",
-           "stencil.ExplorerFigure", "stencil.ScenarioFigure", "result.ResultFigure")
+           "stencil.ExplorerFigure", "stencil.ScenarioFigure", "result.ResultFigure", "beyond.PassesFigure",
+           "beyond.InsideFigure", "beyond.FarPlaneFigure", "beyond.GlassFigure", "beyond.MapFigure",
+           "beyond.CompareFigure")
 
 
 def figure_strings() -> dict:

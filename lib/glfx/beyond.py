@@ -671,7 +671,7 @@ class CompareFigure(_Figure):
 
 def compare_caption(frames: dict, counts: dict) -> str:
     """The side-by-side's numbers as an HTML table: passes, fill, pixels too dark and too bright."""
-    head = [_("technique"), _("passes"), _("fragments rasterised"), _("too dark"), _("too bright")]
+    head = [_("technique"), _("passes drawn"), _("fragments rasterised"), _("too dark"), _("too bright")]
     rows = "".join("<tr>" + "".join(f"<td>{html.escape(str(c))}</td>" for c in (
         _(n), len(f.passes), f.fill, counts[n]["too dark"], counts[n]["too bright"])) + "</tr>" for n, f in frames.items())
     return ("<table><tr>" + "".join(f"<th>{html.escape(h)}</th>" for h in head) + "</tr>" + rows + "</table>"

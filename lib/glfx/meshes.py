@@ -136,7 +136,7 @@ def weld(mesh: Mesh, decimals: int = 5) -> np.ndarray:
     """For each vertex, the index of the first vertex at the same position (to `decimals` places): seams, poles
     and a flat-shaded cube's corners, which carry one vertex per face, become one corner shared by every triangle."""
     key = np.round(mesh.positions.astype(np.float64), decimals) + 0.0    # + 0.0: -0.0 and 0.0 are one corner
-    _, first, inverse = np.unique(key, axis=0, return_index=True, return_inverse=True)
+    _keys, first, inverse = np.unique(key, axis=0, return_index=True, return_inverse=True)
     return first[inverse.reshape(-1)].astype(np.int64)
 
 
