@@ -58,7 +58,7 @@ def artefacts() -> None:
     rows.append(("eye inside a volume: z-pass", "z-fail", *_pair(inside, {"method": "zpass"}, {"method": "zfail"},
                                                                  "wrong")))
     rows.append(("far plane at 11 clips z-fail (lamp)", "far plane at infinity",
-                 *_pair(far, {"infinite": False}, {"infinite": True}, "lost")))
+                 *_pair(far, {"infinite": False}, {"infinite": True}, "wrong")))
     for what, leak in (("no front cap (lamp, z-fail)", {"front_cap": False}),
                        ("no back cap (lamp, z-fail)", {"back_cap": False}),
                        ("24 silhouette edges lost", {"lost_edges": 24})):

@@ -164,9 +164,9 @@ def test_volume_artefacts_are_counted_and_fixed():
         inside.render(walk=0.0, method="zpass")
         assert inside.last["holding"] == [] and inside.last["wrong"] == 0
         far.render(far=12.0, infinite=False, light="point", camera=far.camera)
-        assert far.last["lost"] > 100
+        assert far.last["wrong"] > 100
         far.render(far=12.0, infinite=True, light="point", camera=far.camera)
-        assert far.last["lost"] == 0
+        assert far.last["wrong"] == 0
         base = defaults(glass)
         for leak in ({"front_cap": False}, {"back_cap": False}, {"lost_edges": 24}):
             glass.render(**{**base, **leak})

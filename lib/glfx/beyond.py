@@ -398,18 +398,18 @@ class InsideFigure(_Figure):
                 C.choice("method", list(volumes.METHODS), "zpass", label=N_("counting"))]
 
     def walk_camera(self, walk: float) -> scene.Camera:
-        """The eye on a walk across the sphere's shadow volume, above the cube, looking towards the light and down at
-        the floor: outside the volume at both ends, on its axis half-way."""
+        """The eye on a walk across the sphere's shadow volume, looking at the torus: outside the volume at both
+        ends, on its axis half-way. It walks across both the light's rays and its own line of sight, so the near
+        plane enters the volume with the eye."""
         t = float(np.clip(T.number(walk, "walk"), 0.0, 1.0))
-        sphere = next(o for o in self.scene.objects if o.name == "sphere")
+        sphere, torus = (next(o for o in self.scene.objects if o.name == n) for n in ("sphere", "torus"))
         towards = np.asarray(self.light.vector[:3]) / np.linalg.norm(self.light.vector[:3])
         axis_point = np.asarray(sphere.model, np.float64)[:3, 3] - 0.8 * towards
-        across = np.cross(towards, (0.0, 1.0, 0.0))
+        look = np.asarray(torus.model, np.float64)[:3, 3] - axis_point
+        across = np.cross(towards, look)
         across /= np.linalg.norm(across)
-        eye = axis_point + (2 * t - 1) * 0.9 * across
-        ahead = np.array([towards[0], 0.0, towards[2]])       # towards the light, a little down: the lit floor
-        ahead = ahead / np.linalg.norm(ahead) - np.array([0.0, 0.45, 0.0])
-        return scene.Camera(tuple(eye), tuple(eye + ahead), fovy=70.0)
+        eye = axis_point + (2 * t - 1) * 0.6 * across
+        return scene.Camera(tuple(eye), tuple(eye + look), fovy=70.0)
 
     @property
     def light(self) -> scene.Light:
@@ -461,12 +461,12 @@ class FarPlaneFigure(_Figure):
         img, stencil = self.renderer.read(), self.renderer.target.read_stencil()
         volumes.draw_glass(self.drawer, fr.volumes, fr.camera, s)
         glass = self.renderer.read()
-        lost = int(different(img, right).sum())
+        wrong = int(different(img, right).sum())
         small = (slice(None, None, 2), slice(None, None, 2))
         column = np.vstack([images.label(images.stencil_image(stencil[small], vmax=4), _("stencil")),
                             images.label(glass[small], _("the volumes, clipped as drawn"))])
-        self.last = {"lost": lost, "caption": _("pixels that lose their shadow (against the far plane at infinity): "
-                                                "{lost}").format(lost=lost)
+        self.last = {"wrong": wrong, "caption": _("pixels the clipped volumes count wrong (against the far plane at "
+                                                  "infinity): {wrong}").format(wrong=wrong)
                      + greyed_caption(self.disabled(infinite=infinite))}
         return images.side_by_side(img, column[: img.shape[0]])
 
@@ -570,7 +570,11 @@ class MapFigure(_Figure):
             if name not in names:
                 raise ValueError(_("no shadow map figure control named {name!r}; controls: {names}").format(
                     name=name, names=', '.join(names)))
-        self._base = {**{sp["name"]: sp["value"] for sp in specs}, **fixed}
+        hidden = [n for n in values if show is not None and n not in show]
+        if hidden:
+            raise ValueError(_("values= sets the controls shown; {names} are not shown: give them with "
+                               "fixed=").format(names=', '.join(hidden)))
+        self._base = {**{sp["name"]: sp["value"] for sp in specs}, **values, **fixed}
         by_name = {sp["name"]: sp for sp in specs}
         self._specs = [dict(by_name[n], value=values.get(n, by_name[n]["value"])) for n in (show or names)]
         if title is not None:
@@ -598,13 +602,13 @@ class MapFigure(_Figure):
         sc = self.scene
         right = self.reference(cam, lamp)
         fr = shadowmaps.draw_frame(self.renderer, self.smap, sc.everything, sc.everything, cam, lamp, map_values(v))
+        counts = artefacts({"shadow maps": self.renderer.read(), "shadow volumes": right})["shadow maps"]
         if v["frustum"]:
             span = self.drawer.upload([frustum_lines(fr.view)])[0]
             with stencil_state.disabled():
                 self.drawer.draw(span, np.eye(4), cam, scene.RenderState(lighting=False), color=(1.0, 0.1, 0.6, 1.0),
                                  mode=moderngl.LINES)
         img = self.renderer.read()
-        counts = artefacts({"shadow maps": img, "shadow volumes": right})["shadow maps"]
         h = img.shape[0]
         depth = images.label(map_picture(self.smap.read(), h),
                              _("depth map, {res} x {res} texels (near the light: bright)").format(res=fr.settings.resolution))

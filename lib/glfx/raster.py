@@ -25,6 +25,7 @@ from .i18n import _
 
 EDGE_PX = 1 / 64        # pixel centres closer than this to an edge are undecided (the GPU snaps to 1/256 px)
 CHUNK = 1 << 21         # candidate pixels evaluated at once (memory: about 100 bytes each)
+TILE = 4                # pixels are visited in tiles of TILE x TILE
 
 
 @dataclass
@@ -89,18 +90,40 @@ def _check(clip, size):
     return c, w, h
 
 
+def _near_clipped(c):
+    """The corners of each triangle cut by the near plane (z >= -w, Sutherland and Hodgman): (K, 6, 4) points and
+    (K, 6) which of them exist. What lies in front of the near plane projects inside their box."""
+    d = c[:, :, 2] + c[:, :, 3]                        # >= 0 on the near plane's inner side
+    pts, keep = [], []
+    for i in range(3):
+        j = (i + 1) % 3
+        di, dj = d[:, i], d[:, j]
+        pts.append(c[:, i])
+        keep.append(di >= 0)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = np.where(di != dj, di / (di - dj), 0.0)
+        pts.append(c[:, i] + t[:, None] * (c[:, j] - c[:, i]))
+        keep.append((di >= 0) != (dj >= 0))
+    return np.stack(pts, axis=1), np.stack(keep, axis=1)
+
+
 def _boxes(c, w, h):
-    """Each triangle's pixel box (x0, y0, x1, y1), half-open, top-down; the whole window for corners at w <= 0."""
-    wc = c[:, :, 3]
-    ahead = np.all(wc > 0, axis=1)
+    """Each triangle's pixel box (x0, y0, x1, y1), half-open, top-down: around what is left of it in front of the
+    near plane (a triangle reaching behind the eye is cut there first)."""
+    pts, keep = _near_clipped(c)
+    keep &= pts[:, :, 3] > 1e-12
     with np.errstate(divide="ignore", invalid="ignore"):
-        xs = np.where(ahead[:, None], (c[:, :, 0] / wc + 1) * 0.5 * w, 0.0)
-        ys = np.where(ahead[:, None], (1 - c[:, :, 1] / wc) * 0.5 * h, 0.0)
-    x0 = np.where(ahead, np.floor(xs.min(axis=1) - 1), 0)
-    x1 = np.where(ahead, np.ceil(xs.max(axis=1) + 1), w)
-    y0 = np.where(ahead, np.floor(ys.min(axis=1) - 1), 0)
-    y1 = np.where(ahead, np.ceil(ys.max(axis=1) + 1), h)
-    box = np.stack([np.clip(x0, 0, w), np.clip(y0, 0, h), np.clip(x1, 0, w), np.clip(y1, 0, h)], axis=1)
+        xs = (pts[:, :, 0] / pts[:, :, 3] + 1) * 0.5 * w
+        ys = (1 - pts[:, :, 1] / pts[:, :, 3]) * 0.5 * h
+    big = 1e9
+    x0 = np.where(keep, np.nan_to_num(xs, nan=big), big).min(axis=1)
+    x1 = np.where(keep, np.nan_to_num(xs, nan=-big), -big).max(axis=1)
+    y0 = np.where(keep, np.nan_to_num(ys, nan=big), big).min(axis=1)
+    y1 = np.where(keep, np.nan_to_num(ys, nan=-big), -big).max(axis=1)
+    box = np.stack([np.floor(x0 - 1), np.floor(y0 - 1), np.ceil(x1 + 1), np.ceil(y1 + 1)], axis=1)
+    box = np.clip(np.nan_to_num(box), [0, 0, 0, 0], [w, h, w, h])
+    empty = ~keep.any(axis=1) | (box[:, 2] <= box[:, 0]) | (box[:, 3] <= box[:, 1])
+    box[empty] = 0
     return box.astype(np.int64)
 
 
@@ -115,22 +138,27 @@ def _inverse(c):
     return inv, det, ok
 
 
-def fragments(clip, size, *, keep_depth_outside: bool = False) -> Fragments:
-    """Every (triangle, pixel) pair whose pixel centre the triangle covers, after near and far clipping.
+def fragments(clip, size) -> Fragments:
+    """Every (triangle, pixel) pair whose pixel centre the triangle covers, after near and far clipping, and the
+    near misses (pixel centres just outside, which a GPU might still cover: Fragments.inside is False for them).
 
     clip: (K, 3, 4) clip-space corners (the projection @ view @ model of each corner, w included); size:
-    (width, height). keep_depth_outside=True keeps fragments beyond the near or far plane (a depth clamp).
+    (width, height). The pixels are visited TILE x TILE at a time, skipping the tiles wholly outside an edge (a
+    shadow volume's long thin sides would otherwise visit their whole bounding box).
     """
     c, w, h = _check(clip, size)
     inv, det, ok = _inverse(c)
     box = _boxes(c, w, h)
-    area = np.where(ok, (box[:, 2] - box[:, 0]) * (box[:, 3] - box[:, 1]), 0)
-    parts = []
-    start = 0
-    cum = np.cumsum(area)
+    tiles = np.stack([box[:, 0] // TILE, box[:, 1] // TILE, -(-box[:, 2] // TILE), -(-box[:, 3] // TILE)], axis=1)
+    count = np.where(ok, (tiles[:, 2] - tiles[:, 0]) * (tiles[:, 3] - tiles[:, 1]), 0)
+    planes = _planes(c, inv, w, h)
+    parts, start, cum = [], 0, np.cumsum(count)
     while start < len(c):
-        stop = max(start + 1, int(np.searchsorted(cum, (cum[start - 1] if start else 0) + CHUNK, side="right")))
-        parts.append(_chunk(c, inv, det, box, area, np.arange(start, min(stop, len(c))), w, h, keep_depth_outside))
+        stop = max(start + 1, int(np.searchsorted(cum, (cum[start - 1] if start else 0) + CHUNK // TILE ** 2,
+                                                  side="right")))
+        idx = np.arange(start, min(stop, len(c)))
+        tri, x, y = _tile_pixels(inv, tiles, count, idx, w, h)
+        parts.append(_chunk(c, planes, det, tri, x, y, w, h))
         start = stop
     cat = [np.concatenate([p[i] for p in parts] + [np.zeros(0)]) for i in range(9)]
     return Fragments(cat[0].astype(np.int64), cat[1].astype(np.int64), cat[2], cat[3].astype(bool),
@@ -138,38 +166,67 @@ def fragments(clip, size, *, keep_depth_outside: bool = False) -> Fragments:
                      det > 0)
 
 
-def _chunk(c, inv, det, box, area, idx, w, h, keep_outside):
-    idx = idx[area[idx] > 0]
-    n = area[idx]
-    if not len(idx):
-        return [np.zeros(0)] * 9
+def _tile_pixels(inv, tiles, count, idx, w, h):
+    """(triangle, column, row) of every pixel of the tiles of these triangles that an edge does not rule out."""
+    idx = idx[count[idx] > 0]
+    n = count[idx]
     tri = np.repeat(idx, n)
     local = np.arange(n.sum()) - np.repeat(np.cumsum(n) - n, n)
-    bw = (box[tri, 2] - box[tri, 0])
-    x = box[tri, 0] + local % bw
-    y = box[tri, 1] + local // bw
-    p = np.stack([(x + 0.5) * 2.0 / w - 1.0, 1.0 - (y + 0.5) * 2.0 / h, np.ones(len(x))], axis=1)
-    lam = np.einsum("fij,fj->fi", inv[tri], p)
-    # signed distance in pixels to each edge line: l_i / |grad l_i|, the gradient per pixel of the linear l_i(p);
-    # l_i is 0 on the edge opposite corner i, so edge k (corner k -> k + 1) is l_(k + 2)
-    grad = np.hypot(inv[tri][:, :, 0] * 2.0 / w, inv[tri][:, :, 1] * 2.0 / h)
-    signed = (lam / np.maximum(grad, 1e-300))[:, [2, 0, 1]]
+    tw = tiles[tri, 2] - tiles[tri, 0]
+    tx, ty = (tiles[tri, 0] + local % tw) * TILE, (tiles[tri, 1] + local // tw) * TILE
+    # the tile's four extreme pixel centres; an edge whose signed distance is below -EDGE_PX at all four rules it out
+    xs = np.stack([tx + 0.5, np.minimum(tx + TILE, w) - 0.5], axis=1) * 2.0 / w - 1.0
+    ys = 1.0 - np.stack([ty + 0.5, np.minimum(ty + TILE, h) - 0.5], axis=1) * 2.0 / h
+    g = inv[tri]
+    grad = np.maximum(np.hypot(g[:, :, 0] * 2.0 / w, g[:, :, 1] * 2.0 / h), 1e-300)
+    best = np.full(g.shape[:2], -np.inf)
+    for i in range(2):
+        for j in range(2):
+            lam = g[:, :, 0] * xs[:, i, None] + g[:, :, 1] * ys[:, j, None] + g[:, :, 2]
+            best = np.maximum(best, lam / grad)
+    keep = np.all(best > -EDGE_PX, axis=1)
+    tri, tx, ty = tri[keep], tx[keep], ty[keep]
+    k = np.arange(TILE * TILE)
+    x = (tx[:, None] + k % TILE).ravel()
+    y = (ty[:, None] + k // TILE).ravel()
+    tri = np.repeat(tri, TILE * TILE)
+    on = (x < w) & (y < h)
+    return tri[on], x[on], y[on]
+
+
+def _planes(c, inv, w, h):
+    """Per triangle, its weights and depth as planes over pixel columns and rows: l_i = a x + b y + e (x, y the pixel
+    indices, centres at + 0.5), the pixels per unit of each l_i (for distances to the edges), and z_ndc likewise."""
+    sx, sy = 2.0 / w, -2.0 / h
+    a, b = inv[:, :, 0] * sx, inv[:, :, 1] * sy
+    e = inv[:, :, 0] * (0.5 * sx - 1.0) + inv[:, :, 1] * (1.0 + 0.5 * sy) + inv[:, :, 2]
+    lam = np.stack([a, b, e], axis=2)                                   # (K, 3 weights, 3 coefficients)
+    unit = 1.0 / np.maximum(np.hypot(a, b), 1e-300)                    # (K, 3): pixels per unit of l_i
+    z = np.einsum("kic,ki->kc", lam, c[:, :, 2])                       # (K, 3): z_ndc = za x + zb y + ze
+    return lam, unit, z
+
+
+def _chunk(c, planes, det, tri, x, y, w, h):
+    if not len(tri):
+        return [np.zeros(0)] * 9
+    lam_k, unit_k, z_k = planes
+    coef = lam_k[tri]
+    lam = coef[:, :, 0] * x[:, None] + coef[:, :, 1] * y[:, None] + coef[:, :, 2]
+    # signed distance in pixels to each edge line; l_i is 0 on the edge opposite corner i, so edge k (corner k to
+    # k + 1) is l_(k + 2)
+    signed = (lam * unit_k[tri])[:, [2, 0, 1]]
     near = np.all(signed > -EDGE_PX, axis=1) & (np.abs(lam).sum(axis=1) > 0)
     tri, x, y, lam, signed = tri[near], x[near], y[near], lam[near], signed[near]
     inside = np.all(lam > 0, axis=1)
-    z = np.einsum("fi,fi->f", lam, c[tri, :, 2])
-    g = inv[tri]
-    zgrad = np.hypot(np.einsum("fi,fi->f", g[:, :, 0], c[tri, :, 2]) * 2.0 / w,
-                     np.einsum("fi,fi->f", g[:, :, 1], c[tri, :, 2]) * 2.0 / h)
-    if keep_outside:
-        to_clip = np.full(len(z), np.inf)
-    else:
-        to_clip = np.minimum(np.abs(z + 1), np.abs(1 - z)) / np.maximum(zgrad, 1e-300)
-        within = (z >= -1) & (z <= 1)
-        inside &= within
-        keep = within | (to_clip < EDGE_PX)
-        tri, x, y, lam, z, signed, to_clip, zgrad, inside = (
-            a[keep] for a in (tri, x, y, lam, z, signed, to_clip, zgrad, inside))
+    zc = z_k[tri]
+    z = zc[:, 0] * x + zc[:, 1] * y + zc[:, 2]
+    zgrad = np.hypot(zc[:, 0], zc[:, 1])
+    to_clip = np.minimum(np.abs(z + 1), np.abs(1 - z)) / np.maximum(zgrad, 1e-300)
+    within = (z >= -1) & (z <= 1)
+    inside &= within
+    keep = within | (to_clip < EDGE_PX)
+    tri, x, y, lam, z, signed, to_clip, zgrad, inside = (
+        a[keep] for a in (tri, x, y, lam, z, signed, to_clip, zgrad, inside))
     with np.errstate(divide="ignore", invalid="ignore"):
         weights = lam / lam.sum(axis=1, keepdims=True)   # perspective-correct (corners at world w = 1)
     return [tri, y * w + x, (z + 1) * 0.5, det[tri] > 0, inside, np.abs(signed).reshape(-1), to_clip,

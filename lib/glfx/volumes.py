@@ -395,7 +395,7 @@ def draw_frame(renderer: scene.Renderer, drawer: VolumeDrawer, receivers, caster
         done(label, volume_pass(cull))
     with stencil_state.state("EQUAL", 0):
         scene_pass([light], LIT_STATE)(lambda st: st)
-    done(N_("lit pass: the scene with its light where the stencil is 0"), scene_pass([light], LIT_STATE))
+    done(N_("lit pass: the light where the stencil is 0"), scene_pass([light], LIT_STATE))
     return frame
 
 
