@@ -67,7 +67,8 @@ def light_at(kind: str = "directional", azimuth: float = LIGHT_AZIMUTH, elevatio
              distance: float = LIGHT_DISTANCE) -> scene.Light:
     """Sunlight from (azimuth, elevation) in degrees, or a lamp at that spot, distance from the floor's centre."""
     if kind not in LIGHT_KINDS:
-        raise ValueError(_("unknown light kind {kind!r}; valid: {valid}").format(kind=kind, valid=', '.join(LIGHT_KINDS)))
+        raise ValueError(_("unknown light kind {kind!r}; valid: {valid}").format(kind=kind,
+                                                                              valid=', '.join(LIGHT_KINDS)))
     towards = T.orbit_eye(azimuth, elevation, 1.0)
     if kind == "directional":
         return scene.Light.directional(towards)
@@ -191,7 +192,8 @@ class Techniques:
         return Technique(name, self.renderer.read(), meter.rows)
 
     def timed(self, name: str, camera, light, *, repeats: int = 5, **settings) -> float:
-        """The median milliseconds of a whole frame of one technique, GPU work finished (glFinish), read-back included."""
+        """The median milliseconds of a whole frame of one technique, its read-back included (which waits for the
+        GPU to finish)."""
         times = []
         for _i in range(repeats):
             t0 = time.perf_counter()
@@ -259,6 +261,15 @@ def buffers_column(stencil, depth, height: int, vmax: int = 4) -> np.ndarray:
                        _("stencil (0 dark .. {vmax}+ bright)").format(vmax=vmax))
     bottom = images.label(images.depth_image(np.asarray(depth)[small]), _("depth"))
     return np.vstack([top, bottom])[:height]
+
+
+def counts_over(color, stencil, vmax: int = 4) -> np.ndarray:
+    """The colour frame with the stencil counts painted over it, half and half, where the count is not 0."""
+    tint = images.stencil_image(np.asarray(stencil), vmax=vmax)
+    out = np.array(color, np.uint8, copy=True)
+    on = np.asarray(stencil) != 0
+    out[on, :3] = ((out[on, :3].astype(np.uint16) + tint[on, :3]) // 2).astype(np.uint8)
+    return out
 
 
 class _Figure(RendererFigure):
@@ -330,7 +341,8 @@ class PassesFigure(_Figure):
                                snapshots=True)
         step = int(step)
         i = step - 1 if len(fr.passes) == 4 else (0, 1, 1, 2)[step - 1]
-        color = images.label(fr.colors[i], _("after pass {n}: {label}").format(n=i + 1, label=fr.passes[i]))
+        shown = fr.colors[i] if i == len(fr.passes) - 1 else counts_over(fr.colors[i], fr.stencils[i])
+        color = images.label(shown, _("after pass {n}: {label}").format(n=i + 1, label=fr.passes[i]))
         depth = self.renderer.target.read_depth()
         column = buffers_column(fr.stencils[i], depth, color.shape[0])
         shadowed = int(((fr.stencils[-1] != 0) & (depth < 1)).sum())
@@ -611,7 +623,8 @@ class MapFigure(_Figure):
         img = self.renderer.read()
         h = img.shape[0]
         depth = images.label(map_picture(self.smap.read(), h),
-                             _("depth map, {res} x {res} texels (near the light: bright)").format(res=fr.settings.resolution))
+                             _("depth map, {res} x {res} texels (near the light: bright)").format(
+                                 res=fr.settings.resolution))
         self.last = {"counts": counts, "view": fr.view,
                      "caption": _("against the shadow volumes: {dark} pixels too dark (acne, aliasing), {bright} too "
                                   "bright (peter-panning, aliasing)").format(dark=counts["too dark"],
@@ -676,7 +689,7 @@ class CompareFigure(_Figure):
 def compare_caption(frames: dict, counts: dict) -> str:
     """The side-by-side's numbers as an HTML table: passes, fill, pixels too dark and too bright."""
     head = [_("technique"), _("passes drawn"), _("fragments rasterised"), _("too dark"), _("too bright")]
-    rows = "".join("<tr>" + "".join(f"<td>{html.escape(str(c))}</td>" for c in (
-        _(n), len(f.passes), f.fill, counts[n]["too dark"], counts[n]["too bright"])) + "</tr>" for n, f in frames.items())
+    cells = [(_(n), len(f.passes), f.fill, counts[n]["too dark"], counts[n]["too bright"]) for n, f in frames.items()]
+    rows = "".join("<tr>" + "".join(f"<td>{html.escape(str(c))}</td>" for c in row) + "</tr>" for row in cells)
     return ("<table><tr>" + "".join(f"<th>{html.escape(h)}</th>" for h in head) + "</tr>" + rows + "</table>"
             + _("(pixels counted against the shadow volumes, the exact technique here)"))

@@ -1,4 +1,5 @@
-"""Stencil shadow volumes (Heidmann 1991; Everitt and Kilgard 2002, "Carmack's reverse"): shadows counted in the stencil.
+"""Stencil shadow volumes (Heidmann 1991; Everitt and Kilgard 2002, "Carmack's reverse"): shadows counted in the
+stencil buffer.
 
 The region a caster keeps the light from is a solid: behind the caster as the light sees it, bounded by the
 caster's light-facing triangles (the front cap), quads swept from its silhouette edges away from the light (the
@@ -357,8 +358,9 @@ def draw_frame(renderer: scene.Renderer, drawer: VolumeDrawer, receivers, caster
     """A whole shadowed frame: clear, the depth pass (ambient), the stencil pass(es), the lit pass where stencil = 0.
 
     receivers: everything drawn (casters included); casters: the closed objects that cast volumes. snapshots=True
-    reads the stencil and the colour back after each pass. meter: an object with measure(label, redraw) called after each pass, where
-    redraw(change) draws the pass again with its RenderState changed by change (a cost meter counts its fragments).
+    reads the stencil and the colour back after each pass. meter: an object with measure(label, redraw) called after
+    each pass, where redraw(change) draws the pass again with its RenderState changed by change (a cost meter counts
+    its fragments).
     """
     s = settings or Settings()
     light = _as_light(light)
