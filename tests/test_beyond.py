@@ -223,3 +223,13 @@ def test_the_main_control_changes_the_frame_over_its_whole_range(name):
         assert sum(flags) >= needed(len(flags)), verdict(main, values, flags)
     finally:
         fig.close()
+
+
+def test_a_lamp_shadows_only_what_lies_between_it_and_the_caster():
+    sc = B.chapter_scene()
+    sphere = next(o for o in sc.objects if o.name == "sphere")
+    c = sphere.model[:3, 3]
+    lamp = scene.Light.point(c + np.array([0.0, 3.0, 0.0]))
+    assert B.volumes_holding(c - np.array([0.0, 1.0, 0.0]), [sphere], lamp) == ["sphere"], "below it: in its shadow"
+    assert B.volumes_holding(c + np.array([0.0, 1.5, 0.0]), [sphere], lamp) == [], "between it and the lamp: lit"
+    assert B.volumes_holding(c + np.array([0.0, 4.0, 0.0]), [sphere], lamp) == [], "beyond the lamp: lit"

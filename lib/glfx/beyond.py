@@ -353,8 +353,8 @@ class PassesFigure(_Figure):
         return images.side_by_side(color, column)
 
 
-def ray_hits(obj: scene.Object, origin, direction) -> bool:
-    """Does the ray origin + t direction (t > 0) cross the object's surface? (Moller and Trumbore, in numpy.)"""
+def ray_hits(obj: scene.Object, origin, direction, t_max: float = np.inf) -> bool:
+    """Does the ray origin + t direction, 0 < t < t_max, cross the object's surface? (Moller and Trumbore, numpy.)"""
     p = T.apply(obj.model, obj.mesh.positions.astype(np.float64))[obj.mesh.indices.astype(np.int64)]
     o, d = np.asarray(origin, np.float64), np.asarray(direction, np.float64)
     e1, e2 = p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]
@@ -367,24 +367,17 @@ def ray_hits(obj: scene.Object, origin, direction) -> bool:
     q = np.cross(s, e1)
     v = f * (q @ d)
     t = f * np.einsum("ij,ij->i", e2, q)
-    return bool(np.any(ok & (u >= 0) & (v >= 0) & (u + v <= 1) & (t > 1e-9)))
+    return bool(np.any(ok & (u >= 0) & (v >= 0) & (u + v <= 1) & (t > 1e-9) & (t < t_max)))
 
 
 def volumes_holding(point, casters, light) -> list:
-    """The casters whose shadow volume holds the point: those the ray from it towards the light crosses (up to a
-    lamp; all the way for a sun). The eye in one of them is what z-pass gets wrong."""
+    """The casters whose shadow volume holds the point: those the ray from it towards the light crosses, all the
+    way for a sun, up to the lamp for a lamp. The eye in one of them is what z-pass gets wrong."""
     L = T.check_light(getattr(light, "vector", light))
     p = np.asarray(point, np.float64)
     if L[3] == 0:
         return [o.name for o in casters if ray_hits(o, p, L[:3])]
-    lamp = L[:3] / L[3]
-    return [o.name for o in casters if ray_hits(o, p, lamp - p) and _hit_before(o, p, lamp)]
-
-
-def _hit_before(obj, p, lamp) -> bool:
-    """The caster lies between the point and the lamp (not beyond the lamp)."""
-    far_side = lamp + (lamp - p)
-    return not ray_hits(obj, lamp, far_side - lamp) or ray_hits(obj, p, lamp - p)
+    return [o.name for o in casters if ray_hits(o, p, L[:3] / L[3] - p, t_max=1.0)]
 
 
 def different(a, b, threshold: int = THRESHOLD) -> np.ndarray:
@@ -427,7 +420,7 @@ class InsideFigure(_Figure):
     def light(self) -> scene.Light:
         return self.scene.lights[0]
 
-    def render(self, walk=1.0, method="zpass") -> np.ndarray:
+    def render(self, walk=0.5, method="zpass") -> np.ndarray:
         """The frame counted by the chosen method, and beside it its stencil counts and the z-fail frame."""
         cam = self.walk_camera(walk)
         right = self.reference(cam, self.light)
