@@ -81,7 +81,8 @@ def artefacts() -> None:
     for what, bad, fix, fixname in (("aliasing: 64-texel map", {**good, "resolution": 64},
                                      {**good, "resolution": 2048}, "2048 texels"),
                                     ("aliasing: 64-texel map", {**good, "resolution": 64},
-                                     {**good, "resolution": 64, "pcf": 5}, "PCF 5 x 5 (softened)")):
+                                     {"log_bias": 0.3, "slope": 2.0, "resolution": 64, "pcf": 5},
+                                     "PCF 5 x 5, bias 2 + slope 2 (a soft edge, not the hard one)")):
         a, b = _pair(maps, bad, fix, "counts")
         rows.append((what + " (dark + bright)", fixname, a["too dark"] + a["too bright"],
                      b["too dark"] + b["too bright"]))
