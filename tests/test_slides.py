@@ -669,7 +669,8 @@ def test_index_counts_every_slide_of_a_split_deck(tmp_path):
 # ---------------------------------------------------------------------------------------------------------------
 @pytest.fixture
 def served(deck):
-    """`slides.py --serve` on the tiny deck's folder, on a free port, in its own process: yields its base URL."""
+    """`slides.py --serve` on the tiny deck's folder, on a free port, in its own process: yields its base URL.
+    Whatever a test sends it, the server must not print a traceback."""
     proc = subprocess.Popen([sys.executable, "-u", str(ROOT / "tools" / "slides.py"), "--serve", "--port", "0",
                              "--out", str(deck["out"])], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     try:
@@ -679,18 +680,37 @@ def served(deck):
         yield f"http://127.0.0.1:{m.group(1)}"
     finally:
         proc.terminate()
-        proc.wait(10)
+        rest = proc.communicate(timeout=10)[0]
+    assert "Traceback" not in rest, f"the deck server printed a traceback:\n{rest}"
 
 
-def _get(url):
+def _get(url, headers=None):
     import urllib.error
     import urllib.request
 
     try:
-        with urllib.request.urlopen(url, timeout=10) as r:
+        with urllib.request.urlopen(urllib.request.Request(url, headers=headers or {}), timeout=10) as r:
             return r.status, r.read().decode("utf-8", "replace")
     except urllib.error.HTTPError as e:
         return e.code, e.read().decode("utf-8", "replace")
+
+
+def _raw(base, path, host="127.0.0.1"):
+    """One request with the path sent as given (no quoting) and this Host header (None: no Host at all)."""
+    import http.client
+    import urllib.parse
+
+    port = urllib.parse.urlsplit(base).port
+    conn = http.client.HTTPConnection("127.0.0.1", port, timeout=10)
+    try:
+        conn.putrequest("GET", path, skip_host=True, skip_accept_encoding=True)
+        if host is not None:
+            conn.putheader("Host", host)
+        conn.endheaders()
+        r = conn.getresponse()
+        return r.status, r.read().decode("utf-8", "replace")
+    finally:
+        conn.close()
 
 
 def test_present_serves_the_decks_but_lists_no_folder(served):
@@ -702,6 +722,48 @@ def test_present_serves_the_decks_but_lists_no_folder(served):
         status, body = _get(served + folder)
         assert status == 404, f"{folder} answered {status}"
         assert "Directory listing" not in body and "MathJax.js" not in body
+
+
+def test_present_serves_nothing_a_symlink_leads_to_outside_the_decks(served, deck, tmp_path):
+    secret = tmp_path / "outside"
+    secret.mkdir()
+    (secret / "secret.txt").write_text("not a deck")
+    (secret / "index.html").write_text("not a deck either")
+    links = {deck["out"] / "leak.txt": secret / "secret.txt", deck["out"] / "leak": secret,
+             deck["out"] / "hostname": Path("/etc/hostname")}
+    inside = deck["out"] / "_static" / "same.html"          # a link that stays inside is served
+    try:
+        for link, to in links.items():
+            link.symlink_to(to)
+        inside.symlink_to(deck["out"] / "tiny.html")
+        for path in ("/leak.txt", "/leak/secret.txt", "/leak/", "/leak/index.html", "/hostname"):
+            status, body = _get(served + path)
+            assert status == 404 and "not a deck" not in body, f"{path} answered {status}: {body[:80]!r}"
+        assert _get(served + "/_static/same.html") == _get(served + "/tiny.html")
+    finally:
+        for link in [*links, inside]:
+            link.unlink(missing_ok=True)
+
+
+@pytest.mark.parametrize("path", ["/%00", "/index.html%00", "/_static/%00/x", "/tiny.html%00.png"])
+def test_present_answers_400_to_a_nul_byte_in_the_path(served, path):
+    status, body = _raw(served, path)
+    assert status == 400, f"{path} answered {status}"
+    assert _get(served + "/index.html")[0] == 200, "the server stopped answering"
+
+
+@pytest.mark.parametrize("host, allowed", [
+    ("127.0.0.1", True), ("localhost", True), ("LOCALHOST:8000", True), ("[::1]:8000", True), ("127.0.0.2", True),
+    ("evil.example", False), ("evil.example:8000", False), ("localhost.evil.example", False), ("0.0.0.0", False),
+    ("192.168.1.10", False), ("", False), (None, False),
+])
+def test_present_answers_to_loopback_host_names_only(served, host, allowed):
+    """A page elsewhere that points its own name at 127.0.0.1 (DNS rebinding) still sends that name: refused."""
+    status, body = _raw(served, "/index.html", host=host)
+    if allowed:
+        assert status == 200 and "tiny.html" in body, f"Host {host!r} answered {status}"
+    else:
+        assert status in (400, 403) and "tiny.html" not in body, f"Host {host!r} answered {status}"
 
 
 def test_present_on_a_port_in_use_says_so_and_how_to_pick_another(deck, capsys):

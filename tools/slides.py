@@ -36,11 +36,13 @@ import functools
 import html as _html
 import http.server
 import io
+import ipaddress
 import json
 import os
 import re
 import shutil
 import sys
+import urllib.parse
 from importlib import resources as _res
 from pathlib import Path
 
@@ -821,8 +823,50 @@ def build(notebooks, out_dir, *, run: bool = True, timeout: int = 600, stream=No
     return decks
 
 
+# the Host names a loopback server answers to: a page of another site that resolves its own name to 127.0.0.1 (DNS
+# rebinding) still sends that name, and is refused, as Jupyter refuses it
+LOOPBACK_NAMES = ("localhost", "localhost.localdomain", "ip6-localhost")
+
+
+def loopback_host(host) -> bool:
+    """Is a Host header (name or address, with or without :port) this machine's loopback interface?"""
+    host = (host or "").strip().lower()
+    m = re.fullmatch(r"\[([0-9a-f:.]+)\](?::\d+)?|([^:\[\]]+)(?::\d+)?", host)
+    if not m:
+        return False
+    name = m.group(1) or m.group(2)
+    if name.rstrip(".") in LOOPBACK_NAMES:
+        return True
+    try:
+        return ipaddress.ip_address(name).is_loopback
+    except ValueError:
+        return False
+
+
 class DeckHandler(http.server.SimpleHTTPRequestHandler):
-    """The decks' files and nothing else: no folder listings (a folder without index.html is a 404), no log."""
+    """The decks' files and nothing else: no folder listings (a folder without index.html is a 404), no file whose
+    resolved path leaves the decks' folder (a symlink out is a 404), no request with a NUL byte in its path (400)
+    or a Host header that is not a loopback name (403); no log."""
+
+    def parse_request(self) -> bool:
+        if not super().parse_request():
+            return False
+        if "\x00" in urllib.parse.unquote(self.path):
+            self.send_error(400, "A NUL byte in the path")
+            return False
+        if not loopback_host(self.headers.get("Host")):
+            self.send_error(403, "Host not allowed: this server answers to localhost or 127.0.0.1 only")
+            return False
+        return True
+
+    def send_head(self):
+        path = Path(self.translate_path(self.path))
+        served = [path / index for index in ("index.html", "index.htm")] if path.is_dir() else [path]
+        root = Path(self.directory).resolve()
+        if not all(p.resolve().is_relative_to(root) for p in [path, *served] if p.exists()):
+            self.send_error(404, "Not found")      # a link that leads out of the decks' folder
+            return None
+        return super().send_head()
 
     def list_directory(self, path):
         self.send_error(404, "No listing here: open index.html")
