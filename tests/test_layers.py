@@ -16,8 +16,8 @@ MODULES = sorted(p.stem for p in LIB.glob("*.py") if p.stem != "__init__")
 # The layer table (README "The library"): a module may import modules of lower layers only.
 LAYERS = {
     -1: {"i18n"},                    # the message catalogue (gettext): imports no glfx, every module may use its _()
-    0: {"enums", "transforms", "meshes", "gpu", "encode", "switches", "jupyter", "viewport"},  # no glfx below
-    1: {"rawgl", "flipbook"},                      # the few raw GL calls; the deck twin (encode, the viewport's player)
+    0: {"enums", "transforms", "gpu", "encode", "switches", "jupyter", "viewport"},  # no glfx below
+    1: {"rawgl", "flipbook", "meshes"},   # raw GL calls; the deck twin (encode, the viewport's player); meshes (checks)
     2: {"target", "stencil_state"},                              # the framebuffer; the stencil state primitive
     3: {"scene", "images"},                                      # the one renderer; pictures of buffers
     4: {"viewer", "figures"},                      # the figure: takes objects, imports no chapter; their base

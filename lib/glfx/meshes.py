@@ -4,7 +4,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+
+from . import transforms as T
 from .i18n import _
+
+MAX_SEGMENTS = 1024   # divisions, stacks, slices, rings or sides of one mesh: a million vertices at most
 
 
 @dataclass(eq=False)
@@ -18,15 +22,17 @@ class Mesh:
     name: str = "mesh"
 
     def __post_init__(self):
-        self.positions = np.ascontiguousarray(self.positions, np.float32).reshape(-1, 3)
-        self.normals = np.ascontiguousarray(self.normals, np.float32).reshape(-1, 3)
-        self.indices = np.ascontiguousarray(self.indices, np.uint32).reshape(-1, 3)
+        self.positions = _rows(self.positions, "positions", 3)
+        self.normals = _rows(self.normals, "normals", 3)
         n = len(self.positions)
-        self.uvs = np.zeros((n, 2), np.float32) if self.uvs is None else np.ascontiguousarray(self.uvs, np.float32).reshape(-1, 2)
+        self.uvs = np.zeros((n, 2), np.float32) if self.uvs is None else _rows(self.uvs, "uvs", 2)
+        indices = np.asarray(self.indices)
+        if indices.size and (indices.dtype.kind not in "iu" or indices.min() < 0 or indices.max() >= n):
+            raise ValueError(_("every index must be a whole number from 0 to {last} (a vertex of the mesh)").format(
+                                 last=n - 1))
+        self.indices = np.ascontiguousarray(indices, np.uint32).reshape(-1, 3)
         if len(self.normals) != n or len(self.uvs) != n:
             raise ValueError(_("positions, normals and uvs must have one row per vertex"))
-        if self.indices.size and self.indices.max() >= n:
-            raise ValueError(_("an index points past the last vertex"))
 
     @property
     def triangle_count(self) -> int:
@@ -35,6 +41,15 @@ class Mesh:
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """The axis-aligned box (min corner, max corner) of the positions."""
         return self.positions.min(axis=0).astype(np.float64), self.positions.max(axis=0).astype(np.float64)
+
+
+def _rows(values, name: str, k: int) -> np.ndarray:
+    """An (N, k) float32 array of finite numbers, or ValueError naming the array."""
+    a = T.vector(values, name)
+    if a.size % k:
+        raise ValueError(_("{name} must be an (N, {k}) array, got {count} numbers").format(
+                             name=name, k=k, count=a.size))
+    return np.ascontiguousarray(a, np.float32).reshape(-1, k)
 
 
 def _orient(positions, normals, tris):
@@ -57,8 +72,8 @@ def _grid(rows, cols):
 
 def floor(size=4.0, divisions: int = 1, y: float = 0.0) -> Mesh:
     """A square floor in the plane y = const facing +y, split into divisions x divisions cells."""
-    if divisions < 1:
-        raise ValueError(_("divisions must be at least 1, got {divisions}").format(divisions=divisions))
+    size, y = T.positive(size, _("floor size")), T.number(y, _("floor height y"))
+    divisions = T.whole(divisions, _("floor divisions"), 1, MAX_SEGMENTS)
     t = np.linspace(-size / 2, size / 2, divisions + 1)
     x, z = np.meshgrid(t, t, indexing="ij")
     pos = np.c_[x.ravel(), np.full(x.size, y), z.ravel()]
@@ -69,7 +84,7 @@ def floor(size=4.0, divisions: int = 1, y: float = 0.0) -> Mesh:
 
 def quad(width=1.0, height=1.0) -> Mesh:
     """A rectangle in the xy plane centred on the origin, facing +z, with uvs (0, 0) bottom-left to (1, 1)."""
-    w, h = width / 2, height / 2
+    w, h = T.positive(width, _("quad width")) / 2, T.positive(height, _("quad height")) / 2
     pos = np.array([[-w, -h, 0], [w, -h, 0], [w, h, 0], [-w, h, 0]], float)
     uv = np.array([[0, 0], [1, 0], [1, 1], [0, 1]], float)
     nrm = np.tile([0.0, 0.0, 1.0], (4, 1))
@@ -78,7 +93,7 @@ def quad(width=1.0, height=1.0) -> Mesh:
 
 def cube(size=1.0) -> Mesh:
     """An axis-aligned cube centred on the origin, flat-shaded (4 vertices a face)."""
-    h = size / 2
+    h = T.positive(size, _("cube size")) / 2
     pos, nrm, uv, tris = [], [], [], []
     for axis in range(3):
         for sign in (-1.0, 1.0):
@@ -98,8 +113,9 @@ def cube(size=1.0) -> Mesh:
 
 def sphere(radius=0.5, stacks: int = 24, slices: int = 48) -> Mesh:
     """A UV sphere centred on the origin: stacks rings from pole to pole, slices segments around y."""
-    if stacks < 2 or slices < 3:
-        raise ValueError(_("a sphere needs stacks >= 2 and slices >= 3"))
+    radius = T.positive(radius, _("sphere radius"))
+    stacks = T.whole(stacks, _("sphere stacks"), 2, MAX_SEGMENTS)
+    slices = T.whole(slices, _("sphere slices"), 3, MAX_SEGMENTS)
     theta = np.linspace(0, np.pi, stacks + 1)
     phi = np.linspace(0, 2 * np.pi, slices + 1)
     t, p = np.meshgrid(theta, phi, indexing="ij")
@@ -116,9 +132,12 @@ def sphere(radius=0.5, stacks: int = 24, slices: int = 48) -> Mesh:
 
 def torus(major=0.5, minor=0.2, rings: int = 48, sides: int = 24) -> Mesh:
     """A torus around the y axis: tube of radius minor whose centre circle has radius major."""
-    if not (0 < minor < major):
+    major, minor = T.positive(major, _("torus major radius")), T.positive(minor, _("torus minor radius"))
+    if not minor < major:
         raise ValueError(_("need 0 < minor < major, got minor={minor}, major={major}").format(
                              minor=minor, major=major))
+    rings = T.whole(rings, _("torus rings"), 3, MAX_SEGMENTS)
+    sides = T.whole(sides, _("torus sides"), 3, MAX_SEGMENTS)
     u = np.linspace(0, 2 * np.pi, rings + 1)
     v = np.linspace(0, 2 * np.pi, sides + 1)
     uu, vv = np.meshgrid(u, v, indexing="ij")

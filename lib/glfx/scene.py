@@ -72,7 +72,13 @@ class Light:
     def __post_init__(self):
         v = T.check_light(self.vector)
         if v[3] not in (0.0, 1.0):
-            v = v / v[3]
+            with np.errstate(over="ignore", invalid="ignore"):
+                point = v / v[3]
+            if not np.all(np.isfinite(point)):
+                raise ValueError(_("the light {value} is the point (x/w, y/w, z/w), and w = {w!r} is so close to 0 "
+                                   "that the point is out of range: use w = 1 for a point light at (x, y, z), or "
+                                   "w = 0 for a directional light").format(value=v.tolist(), w=float(v[3])))
+            v = point
         self.vector = tuple(v)
         self.color = tuple(T.vector(self.color, _("light colour"), 3))
 
@@ -107,6 +113,9 @@ class Material:
 
     def __post_init__(self):
         self.color = tuple(_rgba(self.color, _("material colour")))
+        self.ambient = T.number(self.ambient, _("material ambient (a fraction of its colour)"), 0, 1)
+        self.specular = T.number(self.specular, _("material specular (strength of the highlight)"), 0, 1)
+        self.shininess = T.number(self.shininess, _("material shininess (GL_SHININESS)"), 0, 128)
 
 
 def phong(base, world, normal, eye, lights, material: Material | None = None) -> np.ndarray:
@@ -198,15 +207,14 @@ class Fog:
     def __post_init__(self):
         self.mode = enums.canonical("fog mode", self.mode).lower()
         self.color = tuple(_rgba(self.color, _("fog colour")))
-        for name in ("density", "start", "end", "height"):
-            setattr(self, name, T.number(getattr(self, name), f"fog {name}"))
-        if self.density < 0:
-            raise ValueError(_("fog density must be >= 0, got {density}").format(density=self.density))
+        self.density = T.number(self.density, _("fog density"), low=0)
+        self.start = T.number(self.start, _("fog start"))
+        self.end = T.number(self.end, _("fog end"))
+        self.height = T.number(self.height, _("fog height"))
         if self.mode == "linear" and self.end == self.start:
             raise ValueError(_("GL_LINEAR fog needs end != start (both are {start})").format(start=self.start))
-        if self.coordinate not in FOG_COORDINATES:
-            raise ValueError(_("unknown fog coordinate {coordinate!r}; valid: {value}").format(
-                                 coordinate=self.coordinate, value=', '.join(FOG_COORDINATES)))
+        self.coordinate = T.choice(self.coordinate, _("fog coordinate"), FOG_COORDINATES)
+        self.per_vertex = T.boolean(self.per_vertex, _("per_vertex (fog computed per vertex)"))
 
 
 @dataclass
@@ -227,6 +235,8 @@ class RenderState:
     fog: Fog | None = None
 
     def __post_init__(self):
+        for name in ("depth_test", "depth_write", "lighting"):
+            setattr(self, name, T.boolean(getattr(self, name), name))
         self.depth_func = enums.canonical("compare function", self.depth_func)
         self.front_face = enums.canonical("front face", self.front_face)
         if self.cull is not None:
@@ -236,9 +246,18 @@ class RenderState:
             self.clip_plane = tuple(T.check_plane(self.clip_plane))
         if self.color_override is not None:
             self.color_override = tuple(_rgba(self.color_override, _("override colour")))
-        if len(self.color_mask) != 4:
-            raise ValueError(_("color_mask must have 4 booleans (r, g, b, a)"))
-        self.color_mask = tuple(bool(c) for c in self.color_mask)
+        mask = self.color_mask
+        four = isinstance(mask, (tuple, list)) and len(mask) == 4 or isinstance(mask, np.ndarray) and mask.shape == (4,)
+        if not four:
+            raise ValueError(_("color_mask must be 4 switches (r, g, b, a), each True or False, got {value!r}").format(
+                                 value=mask))
+        self.color_mask = tuple(T.boolean(c, "color_mask") for c in mask)
+        if self.blend is not None and not isinstance(self.blend, Blend):
+            raise ValueError(_("blend must be None (no blending) or a scene.Blend(src, dst, ...), got {value!r}").format(
+                                 value=self.blend))
+        if self.fog is not None and not isinstance(self.fog, Fog):
+            raise ValueError(_("fog must be None (no fog) or a scene.Fog(mode, ...), got {value!r}").format(
+                                 value=self.fog))
 
     def but(self, **changes) -> "RenderState":
         """A copy with some fields changed."""

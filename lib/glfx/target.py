@@ -9,18 +9,23 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import gpu, rawgl
+from . import gpu, rawgl, transforms as T
 from .i18n import _
 
 
+MAX_SIDE = 8192
+
+
 def _check_size(size) -> tuple[int, int]:
+    """(width, height) as two ints from 1 to MAX_SIDE; '64', (64,), (64.5, 64) or (True, 64) are refused."""
+    message = _("size must be (width, height): two whole numbers of pixels from 1 to {max}, got {size!r}").format(
+        max=MAX_SIDE, size=size)
     try:
-        w, h = (int(size[0]), int(size[1]))
-    except (TypeError, ValueError, IndexError):
-        raise ValueError(_("size must be (width, height) in pixels, got {size!r}").format(size=size)) from None
-    if w < 1 or h < 1 or w > 8192 or h > 8192:
-        raise ValueError(_("size must be between (1, 1) and (8192, 8192) pixels, got {size!r}").format(size=size))
-    return w, h
+        if isinstance(size, (str, bytes)) or np.ndim(size) != 1 or len(size) != 2:
+            raise ValueError(message)
+        return tuple(T.whole(v, "size", 1, MAX_SIDE) for v in size)
+    except (TypeError, ValueError):
+        raise ValueError(message) from None
 
 
 SAMPLES = (0, 2, 4)     # 0: single-sample; 2 or 4 samples per pixel (llvmpipe's GL_MAX_SAMPLES is 4)
@@ -37,9 +42,10 @@ class Target(gpu.Closable):
     """An offscreen framebuffer with colour, depth and stencil; reused across frames, resizable; close() frees it."""
 
     def __init__(self, size=(512, 512), *, alpha: bool = True, samples: int = 0):
-        self.ctx = gpu.context()
-        self.alpha = bool(alpha)
+        _check_size(size)
+        self.alpha = T.boolean(alpha, "alpha")
         self.samples = _check_samples(samples)
+        self.ctx = gpu.context()
         self._fbo_id = None
         self._ds_id = None
         self._color = None

@@ -1,4 +1,10 @@
-"""4x4 matrices in float64, column vectors (M @ v): perspective, look_at, rotate, translate, scale, planes."""
+"""4x4 matrices in float64, column vectors (M @ v): perspective, look_at, rotate, translate, scale, planes.
+
+The matrix helpers check their vectors (translate, scale, look_at, plane, mirror: ValueError on NaN) but not every
+number: rotate, orbit_eye, normal_matrix, apply and to_screen are pure numpy arithmetic, so a NaN angle or point
+gives NaN out (NaN in, NaN out). The constructors that take values from people (scene, target, meshes) refuse them
+with the checks below.
+"""
 from __future__ import annotations
 
 import numpy as np
@@ -23,18 +29,67 @@ def vector(values, name: str, n: int | None = None) -> np.ndarray:
     return a
 
 
+def _is_number(value) -> bool:
+    """A real number of Python or numpy (not a bool, a string or an array)."""
+    return isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, (bool, np.bool_))
+
+
 def finite(value, name: str):
     """One finite number, returned as given (an int stays an int); refuses strings, bools, NaN and infinities."""
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
+    if not _is_number(value):
         raise ValueError(_("{name} must be a number, got {value!r}").format(name=name, value=value))
     if not np.isfinite(float(value)):
         raise ValueError(_("{name} must be a finite number, got {value!r}").format(name=name, value=value))
     return value
 
 
-def number(value, name: str) -> float:
-    """One finite float, or ValueError naming the parameter (a slider's NaN, a string, a bool, an infinity)."""
-    return float(finite(value, name))
+def number(value, name: str, low=None, high=None) -> float:
+    """One finite float, in [low, high] when they are given; ValueError naming the parameter and the valid range
+    otherwise (a slider's NaN, a string, a bool, an infinity, a value out of range)."""
+    if low is None and high is None:
+        return float(finite(value, name))
+    ok = _is_number(value) and np.isfinite(float(value)) and (low is None or value >= low) and \
+        (high is None or value <= high)
+    if ok:
+        return float(value)
+    if high is None:
+        raise ValueError(_("{name} must be a finite number >= {low}, got {value!r}").format(
+                             name=name, low=low, value=value))
+    if low is None:
+        raise ValueError(_("{name} must be a finite number <= {high}, got {value!r}").format(
+                             name=name, high=high, value=value))
+    raise ValueError(_("{name} must be a number from {low} to {high}, got {value!r}").format(
+                         name=name, low=low, high=high, value=value))
+
+
+def positive(value, name: str) -> float:
+    """One finite float greater than 0 (a size, a radius), or ValueError naming the parameter."""
+    if _is_number(value) and np.isfinite(float(value)) and value > 0:
+        return float(value)
+    raise ValueError(_("{name} must be a finite number greater than 0, got {value!r}").format(name=name, value=value))
+
+
+def whole(value, name: str, low: int, high: int) -> int:
+    """A whole number from low to high as an int (5 and 5.0 are, 5.5, '5' and True are not); ValueError otherwise."""
+    if _is_number(value) and np.isfinite(float(value)) and float(value).is_integer() and low <= value <= high:
+        return int(value)
+    raise ValueError(_("{name} must be a whole number from {low} to {high}, got {value!r}").format(
+                         name=name, low=low, high=high, value=value))
+
+
+def boolean(value, name: str) -> bool:
+    """An on/off switch: True or False (Python's or numpy's bool) as a bool; 0, 1, 'no' and None are refused."""
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    raise ValueError(_("{name} is an on/off switch: True or False, got {value!r}").format(name=name, value=value))
+
+
+def choice(value, name: str, valid) -> str:
+    """One of the valid names (strings, compared as given), or ValueError listing them."""
+    if isinstance(value, str) and value in valid:
+        return value
+    raise ValueError(_("{name} must be one of {valid}, got {value!r}").format(
+                         name=name, valid=", ".join(valid), value=value))
 
 
 def check_plane(p, name: str = "plane") -> np.ndarray:
@@ -98,7 +153,9 @@ def scale(x, y=None, z=None) -> np.ndarray:
 
 
 def rotate(angle_deg, axis=(0.0, 0.0, 1.0)) -> np.ndarray:
-    """glRotate(angle, x, y, z): a rotation of angle degrees about an axis, counter-clockwise looking down it."""
+    """glRotate(angle, x, y, z): a rotation of angle degrees about an axis, counter-clockwise looking down it.
+
+    The axis is checked; the angle is not: a NaN angle gives a NaN matrix (NaN in, NaN out)."""
     a = vector(axis, "axis", 3)
     n = np.linalg.norm(a)
     if n == 0:
@@ -150,19 +207,21 @@ def look_at(eye, target, up=(0.0, 1.0, 0.0)) -> np.ndarray:
 
 
 def orbit_eye(azimuth_deg, elevation_deg, distance, target=(0.0, 0.0, 0.0)) -> np.ndarray:
-    """The eye position on a sphere around target: azimuth about +y from +z, elevation above the xz plane."""
+    """The eye position on a sphere around target: azimuth about +y from +z, elevation above the xz plane.
+
+    The target is checked; a NaN angle or distance gives a NaN eye (NaN in, NaN out)."""
     az, el = np.radians(float(azimuth_deg)), np.radians(float(elevation_deg))
     d = np.array([np.cos(el) * np.sin(az), np.sin(el), np.cos(el) * np.cos(az)])
     return vector(target, "target", 3) + float(distance) * d
 
 
 def normal_matrix(m) -> np.ndarray:
-    """The 3x3 matrix that carries normals: the inverse transpose of the upper-left 3x3."""
+    """The 3x3 matrix that carries normals: the inverse transpose of the upper-left 3x3 (NaN in, NaN out)."""
     return np.linalg.inv(np.asarray(m, np.float64)[:3, :3]).T
 
 
 def apply(m, points) -> np.ndarray:
-    """Transform (N, 3) points by a 4x4 matrix, with the division by w."""
+    """Transform (N, 3) points by a 4x4 matrix, with the division by w (NaN in, NaN out; w = 0 gives inf)."""
     p = np.asarray(points, np.float64)
     h = np.c_[p.reshape(-1, 3), np.ones(p.reshape(-1, 3).shape[0])] @ np.asarray(m, np.float64).T
     return (h[:, :3] / h[:, 3:4]).reshape(p.shape)
@@ -210,6 +269,7 @@ def to_screen(points, camera, size) -> tuple[np.ndarray, np.ndarray]:
     """(pixel coordinates (N, 2) top-down, x right and y down, pixel centres at .5; clip-space w (N,)) of world points.
 
     camera: anything with view() and projection(aspect) (a glfx.scene.Camera); size: (width, height) in pixels.
+    A NaN point gives NaN pixel coordinates (NaN in, NaN out).
     """
     w_px, h_px = int(size[0]), int(size[1])
     m = camera.projection(w_px / h_px) @ camera.view()
