@@ -10,9 +10,19 @@ LAB_FLAGS := --notebook-dir=notebooks --port=$(PORT) $(if $(NO_BROWSER),--no-bro
 # containers and class images often run as root, where JupyterLab refuses to start without --allow-root
 LAB_FLAGS += $(if $(filter 0,$(shell id -u 2>/dev/null)),--allow-root,)
 
-.PHONY: lab test test-lib test-notebooks bench venv clean po sync-fr
+.PHONY: lab test test-lib test-notebooks test-install bench venv instructor clean po sync-fr
+
+# Each role its own install (README "Two commands", "Grading with nbgrader"):
+# - students (make venv, make lab, make test; a hub's single-user servers): the course, its tests and the deck
+#   tools, no nbgrader;
+# - instructors (make instructor): the same .venv plus nbgrader (the grading extra): generate_assignment,
+#   autograde and the formgrader. make test then also runs tests/test_nbgrader.py; CI takes this route.
+STUDENT_EXTRAS := test,slides
+GRADING_STAMP := $(VENV)/.glfx-grading-installed
 
 venv: $(STAMP)
+
+instructor: $(GRADING_STAMP)
 
 # the Jupyter set-up files are copied into the environment by the install (data-files): a change re-installs
 $(STAMP): pyproject.toml $(shell find jupyter-config -name '*.json' 2>/dev/null)
@@ -20,8 +30,16 @@ $(STAMP): pyproject.toml $(shell find jupyter-config -name '*.json' 2>/dev/null)
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV) || { \
 	  echo "Could not create $(VENV). On Debian/Ubuntu: sudo apt-get install python3-venv"; exit 1; }
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[test,slides,grading]'
+	$(BIN)/python -m pip install --quiet -e '.[$(STUDENT_EXTRAS)]'
+	@# make venv used to install nbgrader for everyone: a students' .venv drops it (make instructor's keeps it)
+	@if [ ! -e $(GRADING_STAMP) ] && $(BIN)/python -m pip show -q nbgrader >/dev/null 2>&1; then \
+	  echo "removing nbgrader from $(VENV): it is the instructor's route now (make instructor)"; \
+	  $(BIN)/python -m pip uninstall --quiet -y nbgrader; fi
 	@touch $(STAMP)
+
+$(GRADING_STAMP): $(STAMP)
+	$(BIN)/python -m pip install --quiet -e '.[$(STUDENT_EXTRAS),grading]'
+	@touch $@
 
 # make lab LANG=fr   the French edition (notebooks/fr/) with JupyterLab's interface in French. Only a LANG given on
 # make's command line counts: the LANG of the environment (en_US.UTF-8, fr_FR.UTF-8, ...) leaves `make lab` English.
@@ -51,6 +69,11 @@ test-lib: $(STAMP)
 
 test-notebooks: $(STAMP)
 	$(BIN)/python -m pytest --nbval-lax --nbval-current-env -p no:cacheprovider notebooks
+
+# what each install holds and how its JupyterLab starts (tests/test_install.py): in the students' .venv, make lab
+# starts without an error and without nbgrader; after make instructor, the formgrader opens a course directory
+test-install: $(STAMP)
+	$(BIN)/python -m pytest -p no:cacheprovider tests/test_install.py
 
 # the French message catalogue: re-extract the library's messages into lib/glfx/locale/fr/LC_MESSAGES/glfx.po
 # (new ones untranslated, tests/test_i18n.py fails until they are translated) and compile glfx.mo
@@ -93,7 +116,7 @@ present: $(STAMP)
 BROWSER_STAMP := $(VENV)/.glfx-browser-installed
 .PHONY: test-browser bench-browser
 $(BROWSER_STAMP): $(STAMP)
-	$(BIN)/python -m pip install --quiet -e '.[test,slides,grading,browser]'
+	$(BIN)/python -m pip install --quiet -e '.[$(STUDENT_EXTRAS),browser]'
 	@touch $@
 
 test-browser: $(BROWSER_STAMP)
@@ -114,7 +137,7 @@ HUB_PROXY := deploy/node_modules/.bin/configurable-http-proxy
 BENCH_CLASS_ARGS ?=
 .PHONY: test-hub bench-class hub-deps
 $(HUB_STAMP): $(STAMP)
-	$(BIN)/python -m pip install --quiet -e '.[test,slides,hub]'
+	$(BIN)/python -m pip install --quiet -e '.[$(STUDENT_EXTRAS),hub]'
 	@touch $@
 
 $(HUB_PROXY): deploy/package.json deploy/package-lock.json

@@ -1,5 +1,7 @@
 # conda route: conda env create -f environment.yml && conda activate glfx
-# The pins are the same as pyproject.toml's (tests/test_packaging.py checks it).
+# The pins are the same as pyproject.toml's (tests/test_packaging.py checks it). This is the students' environment
+# (and the hub image's, built by repo2docker): it has no nbgrader. Instructors add it in the activated environment
+# with pip install -e '.[grading]' (pyproject's grading extra).
 name: glfx
 channels:
   - conda-forge
@@ -29,7 +31,6 @@ dependencies:
       - nbval==0.11.0
       - sphinx-revealjs==3.2.1
       - jupyter-server-mathjax==0.2.6
-      - nbgrader==0.9.6
       - playwright==1.66.0
       - jupyterhub==6.1.1
       - websocket-client==1.9.2

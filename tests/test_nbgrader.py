@@ -1,7 +1,8 @@
 """nbgrader's route, end to end on one chapter: generate_assignment gives make student's edition, and autograde
 gives full marks to the instructor notebook and zero to an unsolved one.
 
-Needs the grading extra (`pip install -e '.[grading]'`; `make venv` installs it); skipped without nbgrader.
+Needs the grading extra: the instructor's route (`make instructor`, which CI takes) installs it; the students'
+install (`make venv`) has no nbgrader, and there this test is skipped.
 """
 import os
 import shutil
@@ -14,7 +15,7 @@ import pytest
 import nbrun
 import student
 
-pytest.importorskip("nbgrader")
+pytest.importorskip("nbgrader", reason="nbgrader is the instructor's route: make instructor installs it")
 
 ROOT = Path(__file__).resolve().parents[1]
 CHAPTER = "00_introduction.ipynb"          # the quickest chapter to execute; the metadata is the same in all

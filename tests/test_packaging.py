@@ -19,11 +19,18 @@ def _norm(name):
     return re.sub(r"[-_.]+", "-", name).lower()
 
 
-def _pyproject_pins(python="3.11"):
+# extras environment.yml leaves out: nbgrader is the instructor's route (make instructor), and environment.yml is
+# the students' conda environment and the hub image's, which have no nbgrader
+NOT_IN_ENVIRONMENT = ("grading",)
+
+
+def _pyproject_pins(python="3.11", extras=None):
+    """name -> version of the dependencies and of the extras (all of them when extras is None)."""
     data = tomllib.loads((ROOT / "pyproject.toml").read_text())
     reqs = list(data["project"]["dependencies"])
-    for extra in data["project"].get("optional-dependencies", {}).values():
-        reqs += extra
+    for name, extra in data["project"].get("optional-dependencies", {}).items():
+        if extras is None or name in extras:
+            reqs += extra
     pins = {}
     for req in reqs:
         spec, _, marker = req.partition(";")
@@ -59,11 +66,24 @@ def _environment_pins():
     return pins, python
 
 
+def _extras():
+    return tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["optional-dependencies"]
+
+
 def test_environment_and_pyproject_pin_the_same_versions():
     env, python = _environment_pins()
     assert python, "environment.yml must pin python"
-    project = _pyproject_pins(python)
+    project = _pyproject_pins(python, [e for e in _extras() if e not in NOT_IN_ENVIRONMENT])
     assert env == project
+    every = _pyproject_pins(python)
+    assert all(every[name] == version for name, version in env.items()), "a pin differs between the two files"
+
+
+def test_the_students_conda_environment_has_no_nbgrader():
+    env, python = _environment_pins()
+    grading = set(_pyproject_pins(python, NOT_IN_ENVIRONMENT)) - set(_pyproject_pins(python, ()))
+    assert "nbgrader" in grading, "the grading extra no longer holds nbgrader: update NOT_IN_ENVIRONMENT"
+    assert not grading & set(env), f"environment.yml installs the instructor's {sorted(grading & set(env))}"
 
 
 def test_environment_installs_the_checkout():

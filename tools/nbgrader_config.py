@@ -4,6 +4,7 @@
     mkdir -p source/ch01 && cp .../notebooks/01_fog.ipynb source/ch01/
     nbgrader generate_assignment ch01                    # release/ch01/01_fog.ipynb: the student version
     nbgrader autograde ch01                              # grades submitted/<student>/ch01/01_fog.ipynb
+    jupyter lab                                          # Nbgrader > Formgrader: the same course in the browser
 
 The notebooks already carry nbgrader's cell metadata (solution cells, autograded check cells with points) and
 mark each answer with ### BEGIN SOLUTION / ### END SOLUTION. The one thing nbgrader does not do by itself is
@@ -11,10 +12,16 @@ leave the instructor notes out: the preprocessor below drops every cell marked `
 decks' speaker notes, ``slideshow.slide_type == "notes"``), so the released notebook is the same as
 ``make student``'s, cell for cell.
 """
+import os
+import sys
+
 from nbgrader.converters import GenerateAssignment
 from nbgrader.preprocessors import NbGraderPreprocessor
 
 c = get_config()  # noqa: F821 -- nbgrader runs this file with get_config defined
+
+COURSE = os.path.dirname(os.path.abspath(__file__))   # this file's folder is the course directory
+c.CourseDirectory.root = COURSE
 
 
 class DropInstructorNotes(NbGraderPreprocessor):
@@ -32,3 +39,22 @@ class DropInstructorNotes(NbGraderPreprocessor):
 
 c.GenerateAssignment.preprocessors = [DropInstructorNotes,
                                       *GenerateAssignment.class_traits()["preprocessors"].default()]
+
+# The formgrader's Manage Assignments page would print the whole loaded configuration as JSON (its `debug`, on by
+# default). That configuration holds the Jupyter server's own, where ServerApp.jpserver_extensions is a traitlets
+# LazyConfigValue merged from every extension's jupyter_server_config.d file, and the preprocessor classes above:
+# neither is JSON, so every visit logged "Formgrader config is not serializable". `nbgrader --debug` or the
+# server's log shows the configuration instead.
+c.FormgradeExtension.debug = False
+
+# nbgrader's exchange (release / fetch / submit through a shared folder) lives in the course directory: the
+# students' installs have no nbgrader, so the course hands out release/ and collects submitted/ itself. Without
+# this the formgrader looks for /usr/local/share/nbgrader/exchange and logs that it is unwritable.
+c.Exchange.root = os.path.join(COURSE, "exchange")
+os.makedirs(c.Exchange.root, exist_ok=True)
+
+# nbgrader runs its database migrations through the `alembic` command of its own environment: find it even when
+# the environment is not activated (JupyterLab started as .venv/bin/jupyter lab)
+_bin = os.path.dirname(sys.executable)
+if _bin not in os.environ.get("PATH", "").split(os.pathsep):
+    os.environ["PATH"] = os.pathsep.join([_bin, os.environ.get("PATH", "")])
