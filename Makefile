@@ -148,7 +148,7 @@ hub-deps: $(HUB_STAMP) $(HUB_PROXY)
 
 # timeout: a hung hub fails the run instead of holding CI (the test stops the hub's processes on SIGTERM)
 test-hub: hub-deps
-	timeout -k 30 300 $(BIN)/python -m pytest -p no:cacheprovider deploy
+	timeout -k 30 480 $(BIN)/python -m pytest -p no:cacheprovider deploy
 
 bench-class: hub-deps
 	$(BIN)/python bench/class_hub.py $(BENCH_CLASS_ARGS)

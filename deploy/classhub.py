@@ -86,8 +86,13 @@ class Hub:
             "GLFX_HUB_MEM_LIMIT": mem_limit, "GLFX_HUB_THREADS": str(threads),
         })
         self.mem_limit, self.threads = mem_limit, threads
+        self.state = self.tmp / "state"
         self._known = set()
-        self.log = open(self.tmp / "hub.log", "w")
+        self.log = open(os.open(self.tmp / "hub.log", os.O_CREAT | os.O_WRONLY | os.O_TRUNC, 0o600), "w")
+        if mode == "system":
+            # as /srv is above the real hub's /srv/glfx-hub: anyone may pass through to the state folder, so that
+            # only the state folder's own mode keeps the students' accounts out of it
+            os.chmod(self.tmp, 0o755)
         jupyterhub = pathlib.Path(python).with_name("jupyterhub")
         self.proc = subprocess.Popen([str(jupyterhub), "-f", str(CONFIG)], cwd=self.tmp, env=self.env,
                                      stdout=self.log, stderr=subprocess.STDOUT, start_new_session=True)
@@ -204,9 +209,16 @@ class Student:
             time.sleep(0.5)
         raise RuntimeError(f"{self.name}'s server was not ready within {timeout:.0f} s:\n{self.hub.log_tail()}")
 
-    def stop_server(self):
-        """Ask the hub to stop this student's server."""
-        return self.hub_api("DELETE", f"/users/{self.name}/server")[0]
+    def stop_server(self, timeout: float = 120) -> int:
+        """Ask the hub to stop this student's server and wait until the hub says it has none; the answer's status."""
+        status = self.hub_api("DELETE", f"/users/{self.name}/server")[0]
+        t_end = time.time() + timeout
+        while time.time() < t_end:
+            _, user = self.hub_api("GET", f"/users/{self.name}")
+            if not (user or {}).get("servers", {}).get(""):
+                return status
+            time.sleep(0.1)
+        raise RuntimeError(f"{self.name}'s server was still there {timeout:.0f} s after the hub was asked to stop it")
 
     def open_notebook(self, path: str) -> "KernelSocket":
         """Open a notebook as JupyterLab does (a session, a kernel) and connect to its kernel's WebSocket."""

@@ -13,14 +13,22 @@ In both, each student gets their own server and kernel from the course's own env
 ``sys.prefix``), ``LP_NUM_THREADS`` llvmpipe threads, a memory limit that the kernel enforces (``RLIMIT_DATA`` on
 every process of the student's server, set before it starts), and a copy of the course notebooks in their home on
 first login (never overwritten afterwards: it is their work).
+
+Students are kept apart (mode ``system``): the course folder is 0700 whatever the home's mode (made so at every
+start), its copied files 0600; servers and kernels run with umask 077, so whatever a student saves is theirs alone;
+the hub's state folder is 0700 and its database 0600. Stopping a server stops every process it started: kernels,
+and whatever they started, even a kernel busy in a long computation.
 """
 from __future__ import annotations
 
+import asyncio
 import os
 import pathlib
 import re
 import resource
 import shutil
+import signal
+import stat
 import sys
 from dataclasses import dataclass
 
@@ -31,6 +39,8 @@ HERE = pathlib.Path(__file__).resolve().parent
 ROOT = HERE.parent
 MODES = ("system", "test")
 COURSE_DIR = "glfx-course"
+PRIVATE_DIR, PRIVATE_FILE, UMASK = 0o700, 0o600, 0o077   # a student's course, their files; servers and kernels
+DB_FILE = "jupyterhub.sqlite"
 _UNITS = {"": 1, "K": 1024, "M": 1024 ** 2, "G": 1024 ** 3, "T": 1024 ** 4}
 # variables the single-user servers inherit from the hub besides JupyterHub's own list: glfx's backend choice, and
 # the OpenBLAS core type some processors need (older OpenBLAS builds crash without it)
@@ -134,11 +144,43 @@ def copy_course(notebooks: pathlib.Path, home: pathlib.Path, uid: int | None = N
         tmp.unlink()          # the home is the student's: copy into nothing they could point elsewhere
     shutil.rmtree(tmp, ignore_errors=True)
     shutil.copytree(notebooks, tmp, ignore=shutil.ignore_patterns(".ipynb_checkpoints", "__pycache__"))
-    if uid is not None:
-        for path in [tmp, *tmp.rglob("*")]:
+    for path in [tmp, *tmp.rglob("*")]:
+        if not path.is_symlink():
+            os.chmod(path, PRIVATE_DIR if path.is_dir() else PRIVATE_FILE)
+        if uid is not None:
             os.chown(path, uid, gid, follow_symlinks=False)
     tmp.rename(dest)      # all or nothing: a half copy never passes for the student's work
     return True
+
+
+def keep_private(folder: pathlib.Path, uid: int | None = None) -> bool:
+    """Make a student's course folder 0700 (again, whatever its mode or the home's); True if it had to change.
+
+    Never through a symlink, and only a folder the student owns (uid; None: the hub's own user): the home is theirs,
+    and the hub, root, must not chmod what a link there points to."""
+    try:
+        fd = os.open(folder, os.O_RDONLY | os.O_DIRECTORY | os.O_NOFOLLOW)
+    except OSError:
+        return False                  # gone, not a folder, or a symlink: not the course folder the hub made
+    try:
+        st = os.fstat(fd)
+        if st.st_uid != (os.getuid() if uid is None else uid) or stat.S_IMODE(st.st_mode) == PRIVATE_DIR:
+            return False
+        os.fchmod(fd, PRIVATE_DIR)
+        return True
+    finally:
+        os.close(fd)
+
+
+def private_state(state: pathlib.Path) -> pathlib.Path:
+    """The hub's state folder made 0700 and its database file 0600 (created empty if missing, which SQLite takes
+    for a new database; its journals get the same mode); the database's path."""
+    state.mkdir(parents=True, exist_ok=True)
+    os.chmod(state, PRIVATE_DIR)
+    db = state / DB_FILE
+    os.close(os.open(db, os.O_CREAT | os.O_WRONLY | os.O_NOFOLLOW, PRIVATE_FILE))
+    os.chmod(db, PRIVATE_FILE)
+    return db
 
 
 def limit_memory(nbytes: int) -> None:
@@ -147,8 +189,62 @@ def limit_memory(nbytes: int) -> None:
         resource.setrlimit(resource.RLIMIT_DATA, (nbytes, nbytes))
 
 
+def server_processes(pid: int) -> list:
+    """Every process under a single-user server: its kernels (each in a session of its own, so outside the server's
+    process group) and whatever they started, as psutil processes; [] when the server is gone."""
+    import psutil
+
+    try:
+        return psutil.Process(pid).children(recursive=True)
+    except psutil.NoSuchProcess:
+        return []
+
+
+def orphans_of(pid: int, since: float, uid: int | None) -> list:
+    """Processes a server with this pid started and left behind: jupyter_client gives each kernel
+    JPY_PARENT_PID=<server pid>, and what a kernel starts inherits it (started after `since`, owned by uid)."""
+    import psutil
+
+    found = []
+    for p in psutil.process_iter(["create_time", "uids"]):
+        if p.info["create_time"] is None or p.info["create_time"] < since or \
+                (uid is not None and p.info["uids"] is not None and p.info["uids"].real != uid):
+            continue
+        try:
+            if p.environ().get("JPY_PARENT_PID") == str(pid):
+                found.append(p)
+        except (psutil.Error, OSError):
+            pass                      # gone, a zombie, or not ours to read
+    return found
+
+
+def end_processes(procs, grace: float = 5.0) -> list:
+    """SIGTERM the processes still running, SIGKILL those alive after grace seconds; 'pid (command)' of each one
+    that had to be ended. (psutil checks each process's start time: a pid used again is never signalled.)"""
+    import psutil
+
+    alive, ended = [], []
+    for p in {p.pid: p for p in procs}.values():
+        try:
+            if p.is_running() and p.status() != psutil.STATUS_ZOMBIE:
+                ended.append(f"{p.pid} ({' '.join(p.cmdline()[:3]) or p.name()})")
+                p.terminate()
+                alive.append(p)
+        except psutil.Error:
+            pass
+    _, still = psutil.wait_procs(alive, timeout=grace)
+    for p in still:
+        try:
+            p.kill()
+        except psutil.Error:
+            pass
+    psutil.wait_procs(still, timeout=grace)
+    return ended
+
+
 class _CourseSpawner:
-    """What both modes' spawners add: the memory cap before the server starts, the notebooks in the home."""
+    """What both modes' spawners add: the memory cap and umask 077 before the server starts, the notebooks in the
+    home (a private folder), and a stop that leaves no kernel running."""
 
     def make_preexec_fn(self, name):
         switch_user = super().make_preexec_fn(name)
@@ -156,6 +252,7 @@ class _CourseSpawner:
 
         def preexec():
             limit_memory(nbytes)   # before dropping privileges, so the student cannot raise it again
+            os.umask(UMASK)        # the server and its kernels: what a student saves is theirs alone
             switch_user()
 
         return preexec
@@ -176,16 +273,70 @@ class _CourseSpawner:
         home, uid, gid = self.course_home()
         if copy_course(pathlib.Path(self.course_notebooks), home, uid, gid):
             self.log.info("copied the course notebooks into %s", home / COURSE_DIR)
+        elif keep_private(home / COURSE_DIR, uid):
+            self.log.info("made %s private again (mode 0700)", home / COURSE_DIR)
         return await super().start()
+
+    async def _signal(self, sig):
+        # LocalProcessSpawner.stop sends SIGINT first. A single-user server whose stdin is not a terminal (always,
+        # under the hub) takes SIGINT as a KeyboardInterrupt and exits without shutting its kernels down; SIGTERM
+        # makes it stop cleanly (each kernel asked, then ended): send that instead.
+        return await super()._signal(signal.SIGTERM if sig == signal.SIGINT else sig)
+
+    async def stop(self, now=False):
+        """Stop the server; then end every process it started that is still running (a kernel the server could not
+        shut down, what a kernel started), before the hub is told the server stopped."""
+        import psutil
+
+        pid = self.pid
+        try:
+            server = psutil.Process(pid) if pid else None
+            since, uid = (server.create_time(), server.uids().real) if server else (0.0, None)
+        except psutil.NoSuchProcess:
+            server = None
+        procs = server_processes(pid) if server else []
+        await super().stop(now=now)
+        if server is None:
+            return
+        loop = asyncio.get_running_loop()
+        left = await loop.run_in_executor(None, lambda: end_processes(procs + orphans_of(pid, since, uid)))
+        if left:
+            self.log.warning("%s's server left %d process(es) running after it stopped; ended them: %s",
+                             self.user.name, len(left), ", ".join(left))
 
 
 _NOTEBOOKS_HELP = "The folder of course notebooks copied into each student's home on first login."
+
+
+def unreachable_for_others(*paths) -> str | None:
+    """The first folder (without o+x) or file (without o+r) on the way to these paths, symlinks followed, that other
+    Unix accounts cannot pass; None when they all can. A student's server runs the hub's Python, its standard
+    library and the course's package: a Python under /root (pyenv's, say) is out of every student's reach."""
+    for path in paths:
+        real = pathlib.Path(os.path.realpath(path))
+        for part in [*reversed(real.parents), real]:
+            if not part.stat().st_mode & (stat.S_IXOTH if part.is_dir() else stat.S_IROTH):
+                return str(part)
+    return None
+
+
+def course_environment() -> tuple:
+    """What every student's server must be able to read: the hub's Python, its standard library, glfx."""
+    return sys.executable, os.__file__, ROOT / "lib" / "glfx" / "__init__.py"
 
 
 class StudentSpawner(_CourseSpawner, LocalProcessSpawner):
     """One server per student, run as the student's Unix account in their home (mode 'system')."""
 
     course_notebooks = Unicode(str(ROOT / "notebooks"), help=_NOTEBOOKS_HELP).tag(config=True)
+
+    async def start(self):
+        blocked = unreachable_for_others(*course_environment())
+        if blocked:
+            raise RuntimeError(f"{self.user.name}'s server cannot run the course's environment: other accounts cannot "
+                               f"enter {blocked}. Make the .venv from a Python every account can run, for example "
+                               "sudo make hub-deps PYTHON=/usr/bin/python3 in a fresh checkout (README, 'A whole class')")
+        return await super().start()
 
 
 class SandboxSpawner(_CourseSpawner, SimpleLocalProcessSpawner):
@@ -200,10 +351,10 @@ class SandboxSpawner(_CourseSpawner, SimpleLocalProcessSpawner):
 def configure(c, environ=os.environ) -> Settings:
     """Fill JupyterHub's config object ``c`` for the glfx class (deploy/jupyterhub_config.py calls this)."""
     s = Settings.from_env(environ)
-    s.state.mkdir(parents=True, exist_ok=True)
+    db = private_state(s.state)                  # 0700, the database 0600: no student reads another's tokens
     c.JupyterHub.bind_url = f"http://{s.ip}:{s.port}"
     c.JupyterHub.hub_bind_url = f"http://127.0.0.1:{s.hub_port}"
-    c.JupyterHub.db_url = f"sqlite:///{s.state / 'jupyterhub.sqlite'}"
+    c.JupyterHub.db_url = f"sqlite:///{db}"
     c.JupyterHub.cookie_secret_file = str(s.state / "jupyterhub_cookie_secret")
     c.JupyterHub.cleanup_servers = True          # stopping the hub stops every student's server
     c.ConfigurableHTTPProxy.command = [s.proxy]

@@ -115,3 +115,107 @@ def test_each_student_gets_a_distinct_slider_value_inside_the_range(spec):
     assert len(set(values)) == 4 and spec["value"] not in values
     assert all(spec["min"] <= v <= spec["max"] for v in values)
     assert all(abs((v - spec["min"]) / spec["step"] - round((v - spec["min"]) / spec["step"])) < 1e-6 for v in values)
+
+
+def _mode(path):
+    import stat
+
+    return stat.S_IMODE(pathlib.Path(path).stat().st_mode)
+
+
+def test_the_copied_course_is_private_whatever_the_home(tmp_path):
+    import os
+
+    home = tmp_path / "ben"
+    home.mkdir(mode=0o755)
+    os.chmod(home, 0o755)
+    assert glfx_hub.copy_course(glfx_hub.ROOT / "notebooks", home)
+    course = home / glfx_hub.COURSE_DIR
+    modes = {p.relative_to(course).as_posix(): _mode(p) for p in [course, *course.rglob("*")]}
+    assert modes["."] == 0o700
+    assert {m for name, m in modes.items() if (course / name).is_dir()} == {0o700}
+    assert {m for name, m in modes.items() if (course / name).is_file()} == {0o600}, modes
+
+
+def test_a_course_folder_made_public_is_private_again_but_a_symlink_is_never_followed(tmp_path):
+    import os
+
+    course = tmp_path / "glfx-course"
+    course.mkdir()
+    os.chmod(course, 0o755)
+    assert glfx_hub.keep_private(course) and _mode(course) == 0o700
+    assert not glfx_hub.keep_private(course), "already private: nothing to change"
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    os.chmod(elsewhere, 0o755)
+    link = tmp_path / "home" / "glfx-course"
+    link.parent.mkdir()
+    link.symlink_to(elsewhere)
+    assert not glfx_hub.keep_private(link) and _mode(elsewhere) == 0o755, "the hub chmod-ed through a symlink"
+    assert not glfx_hub.keep_private(tmp_path / "missing")
+    assert not glfx_hub.keep_private(course, uid=os.getuid() + 1), "a folder someone else owns is left alone"
+
+
+def test_the_state_folder_and_database_are_private_even_when_they_existed(tmp_path):
+    import os
+
+    state = tmp_path / "state"
+    db = glfx_hub.private_state(state)
+    assert (_mode(state), _mode(db), db.stat().st_size) == (0o700, 0o600, 0)
+    os.chmod(state, 0o755)
+    os.chmod(db, 0o644)
+    db.write_bytes(b"SQLite format 3\0 and the rest")
+    assert glfx_hub.private_state(state) == db
+    assert (_mode(state), _mode(db)) == (0o700, 0o600) and db.read_bytes().startswith(b"SQLite format 3")
+
+
+def test_a_python_under_a_closed_folder_is_out_of_the_students_reach():
+    import os
+    import shutil
+    import tempfile
+
+    top = pathlib.Path(tempfile.mkdtemp(dir="/tmp"))       # /tmp is open to all; pytest's own folder is not
+    try:
+        os.chmod(top, 0o755)
+        closed = top / "closed"
+        (closed / "bin").mkdir(parents=True)
+        python = closed / "bin" / "python"
+        python.write_text("")
+        os.chmod(python, 0o755)
+        os.chmod(closed, 0o700)                             # as /root is above pyenv's Pythons
+        assert glfx_hub.unreachable_for_others(python) == str(closed)
+        os.chmod(closed, 0o755)
+        assert glfx_hub.unreachable_for_others(python) is None
+        os.chmod(python, 0o750)
+        assert glfx_hub.unreachable_for_others(python) == str(python)
+    finally:
+        shutil.rmtree(top, ignore_errors=True)
+
+
+def test_processes_left_behind_are_found_by_their_server_and_ended(tmp_path):
+    import os
+    import time
+
+    import psutil
+
+    # a program that ignores SIGTERM (it has to be killed), started as a kernel's helper: JPY_PARENT_PID is the server
+    code = "import signal, time; signal.signal(signal.SIGTERM, signal.SIG_IGN); print('up', flush=True); time.sleep(600)"
+    server_pid = os.getpid()
+    proc = subprocess.Popen([sys.executable, "-c", code], env={**os.environ, "JPY_PARENT_PID": str(server_pid)},
+                            stdout=subprocess.PIPE, text=True, start_new_session=True)
+    try:
+        assert proc.stdout.readline().strip() == "up"
+        since = psutil.Process(server_pid).create_time()
+        found = glfx_hub.orphans_of(server_pid, since, os.getuid())
+        assert [p.pid for p in found] == [proc.pid]
+        assert glfx_hub.orphans_of(server_pid, time.time() + 60, os.getuid()) == [], "started before the server"
+        t0 = time.time()
+        ended = glfx_hub.end_processes(found, grace=1.0)
+        assert not psutil.pid_exists(proc.pid), "the helper still runs"
+        assert 1.0 <= time.time() - t0 < 8, "it ignores SIGTERM: it had to be killed after the grace time"
+        assert ended == [f"{proc.pid} ({sys.executable} -c {code})"]
+        assert glfx_hub.end_processes(found) == [], "nothing left to end"
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
