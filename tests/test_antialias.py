@@ -124,3 +124,26 @@ def test_a_drafted_multisampled_target_reads_exactly_like_a_single_sample_one():
         smooth = r.render([obj], CAMERA, (), background=(0, 0, 0, 1), state=WHITE_FLAT)
     assert np.array_equal(drafted, single) and np.array_equal(st, (single[..., 0] == 255).astype(np.uint8))
     assert len(np.unique(smooth[..., 0])) > 2
+
+
+def test_a_far_checker_floor_is_filtered_to_its_mean_colour_not_aliased():
+    """Multisampling does not reach inside a triangle: a checker texture seen far off is antialiased by its
+    mipmaps (trilinear filtering), so a pixel covering many squares shows their mean, not one square's colour."""
+    tex = scene.checker(64, 256, a=(0.9, 0.9, 0.9), b=(0.1, 0.1, 0.1))     # 230 and 26 in 8 bits
+    flat = scene.RenderState(lighting=False, cull=None)
+    white = scene.Material((1.0, 1.0, 1.0, 1.0))
+    cam = scene.Camera(eye=(0.0, 1.5, 0.0), target=(0.0, 0.0, -8.0), fovy=60.0, far=200.0)
+    floor = scene.Object(meshes.floor(40.0), T.translate(0, 0, -20), white, texture=tex)   # z from 0 to -40
+    with scene.Renderer((64, 64)) as r:                     # single-sample: only the texture filters
+        img = r.render([floor], cam, (), background=(1, 0, 0, 1), state=flat)[..., :3].astype(int)
+    on_floor = img[..., 1] == img[..., 0]                   # grey, not the red background
+    rows = np.nonzero(on_floor.any(axis=1))[0]
+    far, near = img[rows[:4]][..., 0], img[rows[-4:]][..., 0]
+    assert np.abs(far - 128).max() <= 8, f"far off, a pixel covers many squares: their mean 128, got {far}"
+    assert near.max() - near.min() > 150, "close by, the squares stay sharp (magnified, not blurred)"
+    cut = np.full((256, 256, 4), 255, np.uint8)
+    cut[1::2, :, 3] = cut[:, 1::2, 3] = 0                   # a cut-out: a quarter of the texels opaque
+    holes = scene.Object(meshes.floor(40.0), T.translate(0, 0, -20), white, texture=cut, alpha_test=0.5)
+    with scene.Renderer((64, 64)) as r:
+        kept = r.render([holes], cam, (), background=(1, 0, 0, 1), state=flat)[..., 1] > 0
+    assert kept[rows[:4]].any(), "a cut-out is not mipmapped: averaged alpha (1/4) would drop it in the distance"

@@ -439,7 +439,16 @@ class Renderer(gpu.Closable):
                 raise ValueError(_("a texture must be an (H, W, 4) RGBA uint8 image, got shape {shape}").format(
                                      shape=img.shape))
             tex = self.ctx.texture((img.shape[1], img.shape[0]), 4, img.tobytes())
-            tex.filter = (moderngl.LINEAR, moderngl.LINEAR)
+            if img[..., 3].min() == 255:
+                # an opaque texture is mipmapped (trilinear): a floor's checker seen far off or at a grazing angle
+                # is averaged over the texels a pixel covers, not sampled once (multisampling does not reach
+                # inside a triangle), so its squares do not break into stair-steps and moire. No anisotropic
+                # filtering: llvmpipe's leaves blotches along magnified edges.
+                tex.build_mipmaps()
+                tex.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
+            else:
+                # a cut-out (alpha test, billboards) is not: averaged alpha would blur the outline its test draws
+                tex.filter = (moderngl.LINEAR, moderngl.LINEAR)
             tex.repeat_x = tex.repeat_y = False
             entry = (image, tex)
             self._textures[id(image)] = entry
