@@ -66,7 +66,29 @@ class Wrong(Fogish):
         return self.answer(values)
 
 
+class Reasoned(Fogish):
+    """The same figure answering as the chapter figures do: {control: why it is greyed}."""
+
+    def disabled(self, *, mode, **_):
+        if mode == "exp":
+            return {"start": "GL_EXP ignores the start", "end": "GL_EXP ignores the end"}
+        return {"density": "GL_LINEAR ignores the density"}
+
+
+def test_a_mapping_greys_its_controls_and_shows_each_reason_as_the_tooltip():
+    with viewer.Figure(Reasoned()) as fig:
+        assert greyed(fig) == {"start", "end"} == fig.disabled
+        assert fig.controls["start"].tooltip == "GL_EXP ignores the start"
+        assert fig.controls["density"].tooltip is None, "a live control has no reason to show"
+        fig.controls["mode"].value = "linear"
+        assert greyed(fig) == {"density"}
+        assert fig.controls["density"].tooltip == "GL_LINEAR ignores the density"
+        assert fig.controls["start"].tooltip is None, "the reason goes once the control is live again"
+
+
 @pytest.mark.parametrize("answer, message", [
+    (lambda v: {"strat": "why"}, r"'strat', which are not controls"),
+    (lambda v: {"start": None}, "must map control names to reasons"),
     (lambda v: {"strat"}, r"'strat', which are not controls; controls: density, start, end, mode, tint"),
     (lambda v: "start", "must return a set of control names"),
     (lambda v: None, "must return a set of control names"),

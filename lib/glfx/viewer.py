@@ -16,6 +16,7 @@ import os
 import threading
 import time
 import weakref
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
@@ -310,21 +311,30 @@ def figure_object(figure, controls=None, *, camera=None, title=None, main=None):
     return figure
 
 
-def disabled_controls(source, specs, values) -> frozenset:
-    """The controls that these values make irrelevant: the figure object's optional disabled(**values), checked."""
+def disabled_controls(source, specs, values) -> dict:
+    """The controls that these values make irrelevant, each with the reason: the figure object's optional
+    disabled(**values), checked. It returns a mapping {control name: reason} (a sentence in the student's language)
+    or, from older figure objects, a set of names (no reason: "")."""
     fn = getattr(source, "disabled", None)
     if not callable(fn):
-        return frozenset()
+        return {}
     names = fn(**values)
-    if not isinstance(names, (set, frozenset, list, tuple)) or not all(isinstance(n, str) for n in names):
+    if isinstance(names, Mapping):
+        if not all(isinstance(n, str) and isinstance(r, str) for n, r in names.items()):
+            raise ValueError(_("disabled(**values) must map control names to reasons (strings), "
+                               "got {names!r}").format(names=names))
+        reasons = dict(names)
+    elif isinstance(names, (set, frozenset, list, tuple)) and all(isinstance(n, str) for n in names):
+        reasons = dict.fromkeys(names, "")
+    else:
         raise ValueError(_("disabled(**values) must return a set of control names, got {names!r}").format(
             names=names))
-    unknown = sorted(set(names) - set(specs))
+    unknown = sorted(set(reasons) - set(specs))
     if unknown:
         raise ValueError(_("disabled(**values) named {unknown}, which are not controls; controls: "
                            "{controls}").format(
             unknown=', '.join(map(repr, unknown)), controls=', '.join(specs)))
-    return frozenset(names)
+    return reasons
 
 
 def _specs(controls) -> dict:
@@ -419,8 +429,9 @@ class Figure:
     ``Figure(obj)`` takes a chapter's figure object: ``obj.controls()`` gives the control specs, ``obj.render(**values)``
     the frame (with ``camera=`` where ``obj.camera`` is set), and ``obj.title`` / ``obj.main`` the title and the main
     control; an optional ``obj.caption()`` returns HTML shown under the controls after every frame (passes, counts);
-    an optional ``obj.disabled(**values)`` returns the names of the controls those values make irrelevant (fog start
-    and end under GL_EXP): they are greyed out after every change, and ``fig.disabled`` holds their names.
+    an optional ``obj.disabled(**values)`` returns the controls those values make irrelevant (fog start and end
+    under GL_EXP), each with the reason ({name: reason}; a set of names is accepted too): they are greyed out after
+    every change, the reason in their tooltip, and ``fig.disabled`` holds their names.
     ``Figure(render, controls, camera=..., title=..., main=...)`` wraps a render function (exercises).
 
     A figure owns its widgets and, unless told otherwise, its figure object: ``close()`` (or ``with``) releases both.
@@ -655,11 +666,14 @@ class Figure:
 
     def _sync_disabled(self):
         """Grey out the controls the current values make irrelevant (the figure object's optional disabled())."""
-        names = disabled_controls(self.source, self.specs, self._kwargs(self.values, camera=False))
-        self.disabled = names
+        reasons = disabled_controls(self.source, self.specs, self._kwargs(self.values, camera=False))
+        self.disabled = frozenset(reasons)
         for name, w in self.controls.items():
-            if w.disabled != (name in names):
-                w.disabled = name in names
+            if w.disabled != (name in reasons):
+                w.disabled = name in reasons
+            tip = reasons.get(name) or None           # why it is greyed, shown when the pointer rests on it
+            if w.tooltip != tip:
+                w.tooltip = tip
 
     def _turn_camera(self, d_azimuth, d_elevation):
         o = self._orbit
