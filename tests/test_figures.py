@@ -89,7 +89,7 @@ def test_the_result_figure_caption_reports_the_last_frame(ctx):
 
 def test_the_heat_figure_is_the_fog_frame_beside_eye_minus_radial(ctx):
     obj = fog.HeatFigure(SIZE)
-    img = obj.render(turn=0.0, mode="GL_EXP", density=0.1, distance="eye", scale=0.05)
+    img = obj.render(turn=0.0, mode="GL_EXP", density=0.1, scale=0.05)
     left = fog.FogFigure(size=SIZE, panel=0).render(panel=False, turn=0.0, mode="GL_EXP", density=0.1)
     assert np.array_equal(img[:, :SIZE[0]], left)
     heat = img[:, SIZE[0]:2 * SIZE[0], :3].astype(int)

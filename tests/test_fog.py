@@ -458,13 +458,17 @@ def small_figure():
 
 def test_start_and_end_are_greyed_under_exp_and_density_under_linear():
     """The names; that greyed controls leave the frame as it is, tests/test_controls.py checks for every figure."""
+    def off(figure=fog.FogFigure, **values):
+        return set(figure.disabled(**values))
+
     for mode in ("GL_EXP", "GL_EXP2"):
-        assert {"start", "end"} <= fog.FogFigure.disabled(mode=mode) and "density" not in fog.FogFigure.disabled(mode=mode)
-    linear = fog.FogFigure.disabled(mode="GL_LINEAR")
+        assert {"start", "end"} <= off(mode=mode) and "density" not in off(mode=mode)
+    linear = off(mode="GL_LINEAR")
     assert {"density", "mist_density"} <= linear and not {"start", "end"} & linear
-    assert "density" in fog.FogFigure.disabled(mode="GL_EXP", distance="height")
-    assert {"fog_height", "mist_density"} <= fog.FogFigure.disabled(mode="GL_EXP", distance="eye")
-    assert fog.HeatFigure.disabled(mode="GL_LINEAR") == {"density"} and not fog.HeatFigure.disabled(mode="GL_EXP2")
+    assert "density" in off(mode="GL_EXP", distance="height")
+    assert {"fog_height", "mist_density"} <= off(mode="GL_EXP", distance="eye")
+    assert off(fog.HeatFigure, mode="GL_LINEAR") == {"density"} and not off(fog.HeatFigure, mode="GL_EXP2")
+    assert "fine_floor" in off() and "fine_floor" not in off(per_vertex=True), "the cells matter to per-vertex fog"
 
 
 def test_the_density_slider_spans_clear_air_to_thick_fog(small_figure):

@@ -313,15 +313,27 @@ DARK = (0.08, 0.08, 0.1)
 # hidden everything past 12 units; height fog measures z in the few units below its top, so it has its own slider.
 DENSITY_MAX = 0.2
 MIST_MAX = 4.0
-FOG_ONLY = ("mode", "density", "mist_density", "start", "end", "distance", "fog_height", "per_vertex", "cull")
+FOG_ONLY = ("mode", "density", "mist_density", "start", "end", "distance", "fog_height", "per_vertex",
+            "fine_floor", "cull")
 
 
-def ignored_fog_controls(*, fog=True, mode="GL_EXP2", distance="eye", **_) -> set:
-    """The fog figure's controls that these values make irrelevant (fog off; start/end under EXP; density...)."""
+def ignored_fog_controls(*, fog=True, mode="GL_EXP2", distance="eye", per_vertex=False, **_values) -> dict:
+    """The fog figure's controls that these values make irrelevant, each with the reason (fog off; start and end
+    under EXP and EXP2; the density under LINEAR or for height fog; the floor's cells under per-pixel fog)."""
     if not fog:
-        return set(FOG_ONLY)
-    ignored = {"start", "end"} if mode_name(mode) != "linear" else {"density", "mist_density"}
-    ignored |= {"density"} if distance == "height" else {"fog_height", "mist_density"}
+        return dict.fromkeys(FOG_ONLY, _("fog is off (glDisable(GL_FOG)): no fog parameter changes the picture"))
+    if mode_name(mode) != "linear":
+        ignored = dict.fromkeys(("start", "end"), _("GL_EXP and GL_EXP2 do not use GL_FOG_START and GL_FOG_END"))
+    else:
+        ignored = dict.fromkeys(("density", "mist_density"), _("GL_LINEAR does not use GL_FOG_DENSITY"))
+    if distance == "height":
+        ignored["density"] = _("height fog has its own density (the height fog's GL_FOG_DENSITY)")
+    else:
+        for name in ("fog_height", "mist_density"):
+            ignored.setdefault(name, _("only height fog uses it: choose the fog coordinate “height”"))
+    if not per_vertex:
+        ignored["fine_floor"] = _("fog computed per pixel does not depend on the floor's triangles: turn per-vertex "
+                                  "fog on to see what the small cells change")
     return ignored
 
 
@@ -491,7 +503,7 @@ class FogFigure(RendererFigure):
 
     @staticmethod
     def disabled(**values) -> set:
-        """The controls these values make irrelevant: greyed out by the viewer (see ignored_fog_controls)."""
+        """The controls these values make irrelevant, with the reasons: greyed by the viewer (ignored_fog_controls)."""
         return ignored_fog_controls(**values)
 
     def fog_of(self, *, fog=True, mode="GL_EXP2", density=0.08, start=2.0, end=30.0, fog_color=(0.72, 0.77, 0.82),
@@ -511,8 +523,9 @@ class FogFigure(RendererFigure):
         density = fg.density if fg is not None else density      # the curves show the density the fog uses
         cam = turned_camera(turn) if camera is None else camera
         bg = (*fog_color[:3], 1.0) if clear_is_fog else (*DARK, 1.0)
+        fine = bool(fine_floor) and fg is not None and fg.per_vertex    # the cells matter to per-vertex fog only
         frame, rep = render_culled(self.renderer, self.row, cam, self.lights, state=scene.RenderState(fog=fg),
-                                   always=[self.floors[bool(fine_floor)]], cull_enabled=cull,
+                                   always=[self.floors[fine]], cull_enabled=cull,
                                    count_pixels=cull, background=bg)
         self.last_report = rep
         if not (panel and self.plot):
@@ -552,22 +565,22 @@ class HeatFigure:
 
     @staticmethod
     def controls() -> list:
-        """The camera's turn, the fog mode and density, the distance the left picture uses, the heat-map range."""
+        """The camera's turn, the fog mode and density, the heat-map range."""
         return [V.slider("turn", -40.0, 40.0, 20.0, 1.0, "turn the camera (deg)"),
                 V.choice("mode", ["GL_LINEAR", "GL_EXP", "GL_EXP2"], "GL_EXP"),
                 V.slider("density", 0.01, 0.3, 0.08, 0.005),
-                V.choice("distance", ["eye", "radial"], "eye", "fog coordinate (left)"),
                 V.slider("scale", 0.01, 0.3, 0.05, 0.01, "heat-map range")]
 
     @staticmethod
-    def disabled(*, mode="GL_EXP", **_) -> set:
+    def disabled(*, mode="GL_EXP", **_values) -> dict:
         """GL_FOG_DENSITY does not enter GL_LINEAR fog."""
-        return {"density"} if mode_name(mode) == "linear" else set()
+        return {"density": _("GL_LINEAR does not use GL_FOG_DENSITY")} if mode_name(mode) == "linear" else {}
 
-    def render(self, turn=20.0, mode="GL_EXP", density=0.08, distance="eye", scale=0.05) -> np.ndarray:
-        """The frame, then the heat-map computed in float64 from its depth buffer (NaN where nothing is drawn)."""
+    def render(self, turn=20.0, mode="GL_EXP", density=0.08, scale=0.05) -> np.ndarray:
+        """The frame as the fixed pipeline fogs it (eye-plane depth), then the heat-map computed in float64 from its
+        depth buffer (NaN where nothing is drawn)."""
         cam = turned_camera(turn)
-        frame = self.fog_figure.render(panel=False, turn=turn, mode=mode, density=density, distance=distance)
+        frame = self.fog_figure.render(panel=False, turn=turn, mode=mode, density=density, distance="eye")
         eye = eye_from_depth(self.fog_figure.renderer.target.read_depth(), cam)   # eye-space position of every pixel
         z_plane = np.nan_to_num(fog_coordinate(eye, "eye"))
         z_radial = np.nan_to_num(fog_coordinate(eye, "radial"))
