@@ -376,7 +376,7 @@ def test_blend_explorer_labels_outline_and_read_out_the_picked_cell(ctx):
         assert (r["src_factor"], r["dst_factor"]) == (ps, pd)
         assert np.abs(r["gpu"] / 255 - r["blend"]).max() <= TOL / 255, (ps, pd, eq)
         assert f"glBlendFunc({ps}, {pd})" in ex.caption()
-    assert ex.disabled(equation="MIN") == {"constant", "constant_alpha"} and ex.disabled(equation="ADD") == set()
+    assert set(ex.disabled(equation="MIN")) == {"constant", "constant_alpha"} and ex.disabled(equation="ADD") == {}
 
 
 MAIN_FIGURES = {"explorer": lambda: B.ExplorerFigure(cell=32, gap=2), "glass": lambda: B.GlassFigure((512, 512)),
@@ -399,10 +399,10 @@ def test_main_control_changes_the_frame_over_its_whole_range(ctx, name):
 
 
 def test_glass_and_billboards_disable_what_their_values_ignore():
-    assert B.BillboardFigure.disabled(mode="blend") == {"threshold"}
-    assert B.BillboardFigure.disabled(mode="alpha test") == set()
-    assert B.GlassFigure.disabled(view="frame", blending=False) == {"additive"}
-    assert "order" in B.GlassFigure.disabled(view="reference") and B.GlassFigure.disabled() == set()
+    assert set(B.BillboardFigure.disabled(mode="blend")) == {"threshold"}
+    assert B.BillboardFigure.disabled(mode="alpha test") == {}
+    assert set(B.GlassFigure.disabled(view="frame", blending=False)) == {"additive"}
+    assert "order" in B.GlassFigure.disabled(view="reference") and B.GlassFigure.disabled() == {}
 
 
 def test_billboard_opacity_fades_blended_trees_and_cuts_alpha_tested_ones(ctx):

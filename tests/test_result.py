@@ -330,7 +330,7 @@ def test_disabled_controls_change_nothing_and_the_others_change_something(make, 
     ever_disabled, moved = set(), set()
     for case in cases:
         values = {**{n: c["value"] for n, c in specs.items()}, **case}
-        off = fig.disabled(**values)
+        off = set(fig.disabled(**values))
         assert off <= set(specs), f"disabled() names unknown controls {off - set(specs)}"
         base = fig.render(**values)
         for name in off:

@@ -427,7 +427,9 @@ def test_ramp_pattern_holds_256_x_over_width():
 
 
 def test_explorer_disables_what_the_values_make_irrelevant():
-    d = stencil.explorer_disabled
+    def d(**values):
+        return set(stencil.explorer_disabled(**values))
+
     assert d(enabled=False) >= {"func", "ref", "mask", "fail", "zfail", "zpass", "writemask"}
     assert d(func="ALWAYS", zpass="INCR") == {"mask", "fail", "ref"}
     assert d(func="ALWAYS", zpass="REPLACE") == {"mask", "fail"}     # ref is written
@@ -436,7 +438,7 @@ def test_explorer_disables_what_the_values_make_irrelevant():
     assert d(func="EQUAL", zpass="INCR", writemask=0) == {"fail", "zfail", "zpass"}
     assert d(func="LESS", zpass="INCR") == set()
     ex = stencil.ExplorerFigure(size=(32, 32))
-    assert ex.disabled(func="ALWAYS", zpass="KEEP") == d(func="ALWAYS", zpass="KEEP")
+    assert ex.disabled(func="ALWAYS", zpass="KEEP") == stencil.explorer_disabled(func="ALWAYS", zpass="KEEP")
 
 
 def test_explorer_main_control_changes_the_frame_over_its_whole_range():

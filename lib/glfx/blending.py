@@ -742,11 +742,12 @@ class GlassFigure(RendererFigure):
                 viewer.choice("view", list(GLASS_VIEWS), "frame")]
 
     @staticmethod
-    def disabled(view="frame", blending=True, additive=False, **_values) -> set:
+    def disabled(view="frame", blending=True, additive=False, **_values) -> dict:
         """The reference and the OIT views ignore the drawing switches; without blending, additive means nothing."""
         if view in ("reference", "weighted OIT"):
-            return {"blending", "order", "translucent_last", "depth_write", "additive"}
-        return {"additive"} if not blending else set()
+            return dict.fromkeys(("blending", "order", "translucent_last", "depth_write", "additive"),
+                                 _("this view is computed from the layers, not drawn with the drawing switches"))
+        return {"additive": _("blending is off: there is no blend for additive to change")} if not blending else {}
 
     def close(self) -> None:
         """Release the renderer and the cached opaque pass this figure made."""
@@ -870,9 +871,12 @@ class ExplorerFigure:
         return name if name in self.factors else self.factors[0]
 
     @staticmethod
-    def disabled(equation="ADD", **_values) -> set:
+    def disabled(equation="ADD", **_values) -> dict:
         """MIN and MAX ignore the factors, so the blend colour (a factor's input) changes nothing."""
-        return {"constant", "constant_alpha"} if enums.canonical("blend equation", equation) in ("MIN", "MAX") else set()
+        if enums.canonical("blend equation", equation) not in ("MIN", "MAX"):
+            return {}
+        return dict.fromkeys(("constant", "constant_alpha"),
+                             _("GL_MIN and GL_MAX ignore the factors, so the blend colour (a factor) changes nothing"))
 
     def close(self) -> None:
         """Nothing to release: the grid is drawn by the module's shared compositor."""
@@ -972,9 +976,9 @@ class BillboardFigure(RendererFigure):
                 viewer.slider("opacity", 0.02, 1.0, 1.0, 0.02, label="tree opacity (material alpha)")]
 
     @staticmethod
-    def disabled(mode="blend", **_values) -> set:
+    def disabled(mode="blend", **_values) -> dict:
         """Blending alone has no alpha test, so its threshold changes nothing."""
-        return {"threshold"} if mode == "blend" else set()
+        return {"threshold": _("blending alone has no alpha test: its threshold is not used")} if mode == "blend" else {}
 
     def render(self, mode="blend", order="front to back", depth_write=True, threshold=0.5, opacity=1.0, camera=None):
         """One frame (uint8): the texture's alpha times opacity is what the alpha test and the blend read."""

@@ -447,11 +447,15 @@ class ResultFigure(RendererFigure):
         ]
 
     @staticmethod
-    def disabled(**values) -> set:
-        """The controls these values make irrelevant: the fog's two switches without fog, the guard without stencil."""
+    def disabled(**values) -> dict:
+        """The controls these values make irrelevant, with the reasons: the fog's two switches without fog, the
+        guard without the stencil."""
         d = Switches()
-        off = set() if values.get("fog", d.fog) else {"fog_shadows", "reflection_fog"}
-        return off | (set() if values.get("stencil", d.stencil) else {"stencil_once"})
+        off = {} if values.get("fog", d.fog) else dict.fromkeys(
+            ("fog_shadows", "reflection_fog"), _("there is no fog: switch the fog on first"))
+        if not values.get("stencil", d.stencil):
+            off["stencil_once"] = _("the guard works through the stencil test, which is off")
+        return off
 
     def render(self, light_azimuth=LIGHT_AZIMUTH, light_elevation=LIGHT_ELEVATION, camera=None, **switches):
         """The final frame for these switches, lit from these angles (the Frame is kept as ``last``)."""

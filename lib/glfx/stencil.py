@@ -227,11 +227,17 @@ class ScenarioFigure(_StencilFigure):
         return side_by_side(color, column)
 
     @staticmethod
-    def disabled(**values) -> set:
-        """The controls these values make irrelevant: the stencil switch before step 2, the guard before step 4
-        or without the stencil test."""
+    def disabled(**values) -> dict:
+        """The controls these values make irrelevant, with the reasons: the stencil switch before step 2, the guard
+        before step 4 or without the stencil test."""
         step, on = int(values.get("step", 5)), values.get("stencil", True)
-        return ({"stencil"} if step < 2 else set()) | ({"stencil_once"} if step < 4 or not on else set())
+        off = {"stencil": _("the stencil test starts in step 2: step 1 only writes the floor into it")} \
+            if step < 2 else {}
+        if step < 4:
+            off["stencil_once"] = _("the guard (INCR) belongs to step 4, the shadows: move to step 4 or 5")
+        elif not on:
+            off["stencil_once"] = _("the guard works through the stencil test, which is off")
+        return off
 
     def controls(self) -> list:
         """The figure's controls: the step, and one switch per precaution."""
@@ -264,22 +270,27 @@ _CASES = {"fail": N_("the stencil test failed"), "zfail": N_("the stencil test p
 
 
 def explorer_disabled(func="LEQUAL", fail="KEEP", zfail="KEEP", zpass="KEEP", writemask=255, enabled=True,
-                      **_values) -> set:
-    """The stencil explorer's controls that these values make irrelevant (the viewer greys them out)."""
-    state_names = {"func", "ref", "mask", "fail", "zfail", "zpass", "writemask"}
-    if not enabled:
-        return state_names                       # glDisable(GL_STENCIL_TEST): no test, no write
-    off = set()
+                      **_values) -> dict:
+    """The stencil explorer's controls that these values make irrelevant, each with the reason (the viewer greys
+    them out and shows it)."""
+    if not enabled:                              # glDisable(GL_STENCIL_TEST): no test, no write
+        return dict.fromkeys(("func", "ref", "mask", "fail", "zfail", "zpass", "writemask"),
+                             _("the stencil test is off (glDisable(GL_STENCIL_TEST)): nothing is tested or written"))
+    off = {}
     if func in ("ALWAYS", "NEVER"):
-        off |= {"mask"}                          # no comparison, so nothing to mask
-        off |= {"fail"} if func == "ALWAYS" else {"zfail", "zpass"}
+        off["mask"] = _("GL_ALWAYS and GL_NEVER compare nothing, so there is nothing to mask")
+        if func == "ALWAYS":
+            off["fail"] = _("under GL_ALWAYS the stencil test never fails")
+        else:
+            off["zfail"] = off["zpass"] = _("under GL_NEVER the stencil test never passes")
         used = {"ALWAYS": (zfail, zpass), "NEVER": (fail,)}[func]
         if "REPLACE" not in used:
-            off.add("ref")                       # ref is neither compared nor written
+            off["ref"] = _("the reference is neither compared (GL_ALWAYS, GL_NEVER) nor written (no REPLACE)")
     if int(writemask) == 0:
-        off |= {"fail", "zfail", "zpass"}        # every bit protected: no operation changes anything
+        for name in ("fail", "zfail", "zpass"):
+            off.setdefault(name, _("the write mask 0 protects every bit: no operation changes anything"))
     if all(op == "KEEP" for op in (fail, zfail, zpass)):
-        off.add("writemask")                     # nothing is written, so nothing to protect
+        off["writemask"] = _("every operation is KEEP: nothing is written, so there is nothing to protect")
     return off
 
 
@@ -302,8 +313,8 @@ class ExplorerFigure(_StencilFigure):
         self._objects_cache = {}
         self._last = None          # the values and the buffers of the last frame, for the caption
 
-    def disabled(self, **values) -> set:
-        """The controls these values make irrelevant (see explorer_disabled)."""
+    def disabled(self, **values) -> dict:
+        """The controls these values make irrelevant, with the reasons (see explorer_disabled)."""
         return explorer_disabled(**values)
 
     def _pattern_objects(self, pattern, cam):
@@ -342,7 +353,7 @@ class ExplorerFigure(_StencilFigure):
             with state("ALWAYS", 1, zpass="REPLACE"):
                 r.draw(self._pattern_objects(pattern, cam), cam, (), state=mask_only, label="binoculars")
 
-    def draw(self, func="LEQUAL", ref=128, mask=0xFF, fail="KEEP", zfail="KEEP", zpass="KEEP", writemask=0xFF,
+    def draw(self, func="LEQUAL", ref=150, mask=0xFF, fail="KEEP", zfail="KEEP", zpass="KEEP", writemask=0xFF,
              pattern="ramp", enabled=True, clear_value=0, camera=None, before: list | None = None) -> None:
         """The pattern, then the whole scene drawn with this stencil state (glStencilFunc, glStencilOp, glStencilMask).
 
@@ -360,7 +371,7 @@ class ExplorerFigure(_StencilFigure):
                                state=self.S.RenderState(cull="BACK"),
                                label=f"scene, {face.func} {face.ref} {face.mask:#x}")
 
-    def render(self, func="LEQUAL", ref=128, mask=255, fail="KEEP", zfail="KEEP", zpass="KEEP", writemask=255,
+    def render(self, func="LEQUAL", ref=150, mask=255, fail="KEEP", zfail="KEEP", zpass="KEEP", writemask=255,
                pattern="ramp", enabled=True, pick_x=None, pick_y=None, camera=None) -> np.ndarray:
         """The figure's frame: the colour buffer, and beside it the stencil after the pass (top) and before (bottom).
 
@@ -393,7 +404,7 @@ class ExplorerFigure(_StencilFigure):
     def controls(self) -> list:
         """glStencilFunc's three arguments, glStencilOp's three, glStencilMask, the pattern, the picked pixel."""
         w, h = self.renderer.size
-        return [V.choice("func", FUNCTIONS, "LEQUAL"), V.int_slider("ref", 0, 255, 128),
+        return [V.choice("func", FUNCTIONS, "LEQUAL"), V.int_slider("ref", 0, 255, 150),
                 V.int_slider("mask", 0, 255, 255),
                 V.choice("fail", OPERATIONS, "KEEP"), V.choice("zfail", OPERATIONS, "KEEP"),
                 V.choice("zpass", OPERATIONS, "KEEP"), V.int_slider("writemask", 0, 255, 255),
