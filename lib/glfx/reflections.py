@@ -64,7 +64,7 @@ def transform_plane(plane, matrix) -> np.ndarray:
 def behind(plane, matrix=None) -> tuple:
     """The clip plane that keeps only what lies behind a mirror (its negative side), for gl_ClipDistance."""
     p = T.check_plane(plane, _("mirror plane")) if matrix is None else transform_plane(plane, matrix)
-    return tuple(-p)
+    return tuple(float(v) + 0.0 for v in -p)      # plain numbers, printed as numbers (+ 0.0: no -0.0)
 
 
 def path_length(eye, plane, points) -> np.ndarray:
@@ -213,8 +213,11 @@ def _surface_with_alpha(surface, alpha):
 
 
 def draw_reflection(renderer: scene.Renderer, objects, mirror: Mirror, camera, lights,
-                    switches: Switches | None = None, *, state: scene.RenderState | None = None) -> np.ndarray:
-    """Steps 1 and 2: the mirror into the stencil, then the objects through the mirror matrix; returns the matrix."""
+                    switches: Switches | None = None, *, state: scene.RenderState | None = None,
+                    under: scene.Object | None = None) -> np.ndarray:
+    """Steps 1 and 2: the mirror into the stencil, then the objects through the mirror matrix; returns the matrix.
+
+    under: a floor among the objects that the eye sees from below: its reflection is its flat underside."""
     t = switches or MIRROR
     base = state or scene.RenderState(cull="BACK")
     m = mirror.matrix
@@ -225,12 +228,8 @@ def draw_reflection(renderer: scene.Renderer, objects, mirror: Mirror, camera, l
     st = mirror_state(m, base, flip_culling=t.flip_culling, clip_plane=behind(mirror.plane) if t.clip else None)
     lit = mirrored_lights(lights, m) if t.mirror_lights else list(lights)
     label = _("2 reflection through the mirror matrix") + (_(" (stencil EQUAL 1)") if t.stencil else "")
-    if t.stencil:
-        with stencil_state.state("EQUAL", 1):
-            renderer.draw(objects, camera, lit, extra=m, state=st, label=label)
-    else:
-        with stencil_state.disabled():
-            renderer.draw(objects, camera, lit, extra=m, state=st, label=label)
+    with stencil_state.state("EQUAL", 1) if t.stencil else stencil_state.disabled():
+        _draw_objects(renderer, objects, under, camera, lit, m, st, label)
     return m
 
 
@@ -251,7 +250,8 @@ def _draw_mirror(renderer, mirror: Mirror, camera, lights, t: Switches, base, fr
 def draw_reflected_frame(renderer: scene.Renderer, objects, mirror: Mirror, camera, lights,
                          switches: Switches | None = None, *, reflected=None, fog: scene.Fog | None = None,
                          mirror_fog: scene.Fog | None = None, background=(0.08, 0.09, 0.11, 1.0), cull="BACK",
-                         between=None, order="scenario", read=True, **changes):
+                         between=None, order="scenario", read=True, floor: scene.Object | None = None,
+                         **changes):
     """A whole reflected frame (the slides' scenario), every trick switchable dinoshade-style; the image if read.
 
     The tricks are ``switches`` (MIRROR by default) with ``changes`` made by name: ``stencil=False``,
@@ -263,6 +263,8 @@ def draw_reflected_frame(renderer: scene.Renderer, objects, mirror: Mirror, came
 
     With the eye behind the mirror plane (a camera under a reflecting floor), steps 1 and 2 are skipped (no
     reflection can be seen from there) and the mirror is drawn as its opaque back, scene.UNDERSIDE.
+    floor: an object of ``objects`` that is a floor but not the mirror (a standing mirror's floor); seen from below
+    its plane it is drawn as its opaque underside, scene.UNDERSIDE, in the reflection too.
     """
     if order not in ORDERS:
         raise ValueError(_("unknown order {order!r}; valid: {orders}").format(
@@ -275,19 +277,20 @@ def draw_reflected_frame(renderer: scene.Renderer, objects, mirror: Mirror, came
     rest = [o for o in objects if id(o) not in surface_ids]
     renderer.clear(background)
     front = scene.facing(mirror.plane, camera)   # behind the mirror (under the floor) no reflection can be seen
+    under = floor if floor is not None and not scene.facing(Mirror.of(floor).plane, camera) else None
     if t.real and order == "objects first" and front:
         with stencil_state.disabled():
-            renderer.draw(rest, camera, lights, state=base.but(clip_plane=mirror.plane),
-                          label=_("0 real objects first"))
+            _draw_objects(renderer, rest, under, camera, lights, None, base.but(clip_plane=mirror.plane),
+                          _("0 real objects first"))
     if front:
         draw_reflection(renderer, reflected, mirror, camera, lights, t,
-                        state=base.but(fog=mirror_fog if mirror_fog is not None else fog))
+                        state=base.but(fog=mirror_fog if mirror_fog is not None else fog), under=under)
     _draw_mirror(renderer, mirror, camera, lights, t, base, front)
     if between is not None:
         between(renderer)
     if t.real and (order == "scenario" or not front):
         with stencil_state.disabled():
-            renderer.draw(rest, camera, lights, state=base, label=_("5 real objects"))
+            _draw_objects(renderer, rest, under, camera, lights, None, base, _("5 real objects"))
     return renderer.read() if read else None
 
 
@@ -376,6 +379,10 @@ FOG_CHOICES = ("off", "eye-plane", "radial (path length)")
 FOG_COLOR = (0.72, 0.76, 0.82)
 
 
+def _no_fog(values) -> dict:
+    return {"fog_density": _("there is no fog: choose a fog first")} if values.get("fog", "off") == "off" else {}
+
+
 def _fog(choice, density, color=FOG_COLOR):
     if choice not in FOG_CHOICES:
         raise ValueError(_("unknown fog choice {choice!r}; valid: {fog_choices}").format(
@@ -396,35 +403,46 @@ class FloorFigure(RendererFigure):
         self.scene = reflection_scene()
         self.camera = self.scene.camera
         self._models = {id(o): o.model.copy() for o in self.scene.everything}
+        # each object's lowest point above the floor (the mirror, y = 0), as modelled
+        self._lowest = [float(T.apply(o.model, o.mesh.positions.astype(np.float64))[:, 1].min())
+                        for o in self.scene.objects]
+
+    def crosses_mirror(self, sink=0.0) -> bool:
+        """Does any object reach behind the mirror (below the floor) with the torus sunk by sink? Only then does
+        the clip plane cut anything."""
+        return min(-float(sink) if i == 2 else y for i, y in enumerate(self._lowest)) < 0.0
 
     @staticmethod
     def controls() -> list:
-        """Reflectivity, one switch per trick, the sinking torus, the mirror's size, fog, the drawing order."""
+        """Reflectivity, one switch per trick, the sinking torus, the mirror's size, fog. (The drawing order is no
+        control: both orders give the same pixels, render(order="objects first") draws the other.)"""
         return [V.slider("reflectivity", 0.0, 1.0, 0.5, 0.01),
                 V.toggle("flip_culling", True, "flip culling (glFrontFace(GL_CW))"),
                 V.toggle("mirror_lights", True, "mirror the lights"),
                 V.toggle("clip", True, "clip below the mirror (gl_ClipDistance)"),
                 V.toggle("stencil", True, "limit to the mirror (stencil)"),
-                V.slider("sink", -0.2, 0.6, 0.0, 0.01, "torus sinks into the floor by"),
+                V.slider("sink", -0.2, 0.6, 0.2, 0.01, "torus sinks into the floor by"),
                 V.slider("mirror_size", 0.8, 3.0, 3.0, 0.05, "mirror size"),
                 V.choice("fog", FOG_CHOICES, "off"),
-                V.slider("fog_density", 0.0, 0.5, 0.12, 0.01, "fog density (GL_EXP)"),
-                V.choice("order", ORDERS, "scenario", "drawing order")]
+                V.slider("fog_density", 0.0, 0.5, 0.12, 0.01, "fog density (GL_EXP)")]
 
-    @staticmethod
-    def disabled(**values) -> set:
-        """The controls these values make irrelevant: the fog density when there is no fog."""
-        return {"fog_density"} if values.get("fog", "off") == "off" else set()
+    def disabled(self, **values) -> dict:
+        """The controls these values make irrelevant, with the reason: the fog density when there is no fog, the
+        clip plane while nothing crosses the mirror (the torus not sunk into the floor)."""
+        off = _no_fog(values)
+        if not self.crosses_mirror(values.get("sink", 0.0)):
+            off["clip"] = _("nothing crosses the mirror: sink the torus into the floor to see what clipping removes")
+        return off
 
-    def render(self, flip_culling=True, mirror_lights=True, clip=True, stencil=True, reflectivity=0.5, sink=0.0,
+    def render(self, flip_culling=True, mirror_lights=True, clip=True, stencil=True, reflectivity=0.5, sink=0.2,
                mirror_size=3.0, fog="off", fog_density=0.12, order="scenario", camera=None) -> np.ndarray:
         """One reflected frame (the slides' scenario) with these switches."""
         if not 0.5 <= float(mirror_size) <= 8:
             raise ValueError(_("mirror_size must be in [0.5, 8], got {mirror_size}").format(
                 mirror_size=mirror_size))
         sc = self.scene
-        sinking = sc.objects[2]   # the torus
-        sinking.model = T.translate(0, -float(sink), 0) @ self._models[id(sinking)]
+        sinking = sc.objects[2]   # the torus, its lowest point sink below the floor (0: resting on it)
+        sinking.model = T.translate(0, -float(sink) - self._lowest[2], 0) @ self._models[id(sinking)]
         s = float(mirror_size) / 3.0
         sc.floor.model = T.scale(s, 1.0, s) @ self._models[id(sc.floor)]
         f = _fog(fog, fog_density)
@@ -457,7 +475,7 @@ class TiltedFigure(RendererFigure):
     @staticmethod
     def controls() -> list:
         """The tilt, the reflectivity, one switch per trick."""
-        return [V.slider("tilt", -40.0, 40.0, 15.0, 0.5, "tilt (degrees, + leans back)"),
+        return [V.slider("tilt", -40.0, 40.0, -10.0, 0.5, "tilt (degrees, + leans back)"),
                 V.slider("reflectivity", 0.0, 1.0, 0.75, 0.01),
                 V.toggle("flip_culling", True, "flip culling from det(M)"),
                 V.toggle("mirror_lights", True, "mirror the lights"),
@@ -471,7 +489,7 @@ class TiltedFigure(RendererFigure):
         return draw_reflected_frame(self.renderer, [*sc.everything, *mirror.surface], mirror,
                                     camera or TILTED_CAMERA, sc.lights, flip_culling=flip_culling,
                                     mirror_lights=mirror_lights, clip=clip, stencil=stencil,
-                                    reflectivity=reflectivity, background=sc.background)
+                                    reflectivity=reflectivity, background=sc.background, floor=sc.floor)
 
 
 class FacingFigure(RendererFigure):
@@ -495,10 +513,12 @@ class FacingFigure(RendererFigure):
                 V.slider("fog_density", 0.0, 0.4, 0.1, 0.01, "fog density (GL_EXP)")]
 
     @staticmethod
-    def disabled(**values) -> set:
+    def disabled(**values) -> dict:
         """The controls these values make irrelevant: fog density without fog, reflectivity at depth 0 (no glass)."""
-        off = {"fog_density"} if values.get("fog", "off") == "off" else set()
-        return off | ({"reflectivity"} if values.get("depth", 3) == 0 else set())
+        off = _no_fog(values)
+        if values.get("depth", 3) == 0:
+            off["reflectivity"] = _("at depth 0 nothing is reflected: the mirrors are drawn flat, with no glass")
+        return off
 
     def render(self, depth=3, reflectivity=0.85, fog="off", fog_density=0.1, camera=None) -> np.ndarray:
         """One frame with the mirrors reflecting each other depth times."""
