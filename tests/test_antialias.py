@@ -147,3 +147,47 @@ def test_a_far_checker_floor_is_filtered_to_its_mean_colour_not_aliased():
     with scene.Renderer((64, 64)) as r:
         kept = r.render([holes], cam, (), background=(1, 0, 0, 1), state=flat)[..., 1] > 0
     assert kept[rows[:4]].any(), "a cut-out is not mipmapped: averaged alpha (1/4) would drop it in the distance"
+
+
+def test_a_renderer_lent_to_a_figure_draws_what_the_figures_own_draws():
+    """One way to get a chapter renderer: figures.renderer(size), which a figure uses for its own; lent to a figure
+    it gives the same antialiased frame, where a plain scene.Renderer (single-sample) does not."""
+    from glfx import shadows
+
+    own = shadows.ShadowFigure((128, 128))
+    lent_r, plain_r = figures.renderer((128, 128)), scene.Renderer((128, 128))
+    lent = shadows.ShadowFigure((128, 128), renderer=lent_r, demo=own.scene)
+    plain = shadows.ShadowFigure((128, 128), renderer=plain_r, demo=own.scene)
+    try:
+        assert own.renderer.target.samples == lent_r.target.samples == figures.DISPLAY_SAMPLES
+        assert np.array_equal(own.render(), lent.render())
+        assert np.abs(own.render().astype(int) - plain.render()).max() > 40, "single-sample edges differ"
+    finally:
+        for f in (own, lent, plain):
+            f.close()
+        lent_r.close()
+        plain_r.close()
+
+
+def test_every_renderer_the_notebooks_lend_to_a_figure_is_a_chapter_renderer():
+    """A notebook that lends a renderer to a figure makes it with figures.renderer (the figures that measure their
+    own pixels, samples = 0, take a single-sample one)."""
+    import re
+    from pathlib import Path
+
+    import nbformat
+
+    from glfx import blending, reflections, result, shadows, stencil  # noqa: F401 (the classes named below)
+
+    lent = 0
+    for path in sorted((Path(__file__).resolve().parents[1] / "notebooks").glob("*.ipynb")):
+        code = "\n".join(c.source for c in nbformat.read(path, as_version=4).cells if c.cell_type == "code")
+        made = dict(re.findall(r"^(\w+) = (\w+\.\w+)\(", code, re.M))
+        for module, call, name in re.findall(r"\b(\w+)\.(\w+)\([^()]*\brenderer=(\w+)", code):
+            obj = getattr(globals().get(module) or locals()[module], call)
+            samples = getattr(obj, "samples", figures.DISPLAY_SAMPLES)
+            want = "figures.renderer" if samples else "scene.Renderer"
+            assert made.get(name) == want, f"{path.name}: {module}.{call}(renderer={name}) is lent {made.get(name)}" \
+                                           f"(...), not {want}(...)"
+            lent += 1
+    assert lent >= 8, "03 lends its renderer to its figures, 06 to its own"

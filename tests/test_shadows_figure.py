@@ -50,11 +50,19 @@ def test_the_free_darkness_toggle_shows_the_slider_and_the_warning(fig):
     assert np.median((shadowed[mask] - ambient_floor(fig, fig.camera)[mask])) < -10, "too dark a shadow must show"
 
 
-def test_ignored_controls_are_named_by_disabled(fig):
-    assert fig.disabled(light="directional", zfight="offset") == {"darkness", "distance", "lift"}
-    assert fig.disabled(light="point", zfight="raise", free_darkness=True) == {"factor", "units"}
+def test_ignored_controls_are_named_by_disabled_each_with_its_reason(fig):
+    every = S.ShadowFigure(SIZE, renderer=fig.renderer, show=list(S.ShadowFigure.defaults()))
+    off = every.disabled(light="directional", zfight="offset")
+    assert set(off) == {"darkness", "distance", "lift", "style", "skip_behind", "cull_back"}
+    assert all(isinstance(why, str) and why for why in off.values()), off
+    assert "above the floor" in off["skip_behind"] and "opaque" in off["style"]
+    off = every.disabled(light="point", zfight="raise", free_darkness=True, opacity=0.5, stencil_once=False,
+                         elevation=-30.0)
+    assert set(off) == {"factor", "units"}, "a light below, a darkness by hand: the guard matters"
+    assert set(every.disabled(elevation=-30.0)) >= {"skip_behind"}, "below, with the lighting's darkness 0"
+    assert set(fig.disabled()) == {"darkness", "distance", "skip_behind", "cull_back"}, "the main figure's own"
     pit = S.ShadowFigure(SIZE, renderer=fig.renderer, show=["zfight", "lift"])
-    assert pit.disabled(zfight="none") == {"lift"}, "only the figure's own controls are named"
+    assert set(pit.disabled(zfight="none")) == {"lift"}, "only the figure's own controls are named"
 
 
 @pytest.mark.parametrize("kind", S.LIGHT_KINDS)

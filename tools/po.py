@@ -42,12 +42,21 @@ FIGURES = ("intro.IntroFigure", "fog.FogFigure", "fog.HeatFigure", "blending.Exp
            "stencil.ExplorerFigure", "stencil.ScenarioFigure", "result.ResultFigure")
 
 
+def _figures():
+    """(where, what makes it) for every chapter figure: FIGURES, then chapter 03's smaller ones (shadows.FIGURES)."""
+    for dotted in FIGURES:
+        module, cls = dotted.split(".")
+        yield dotted, getattr(importlib.import_module(f"glfx.{module}"), cls)
+    shadows = importlib.import_module("glfx.shadows")
+    for name in shadows.FIGURES:
+        yield f"shadows.figure({name!r})", lambda name=name: shadows.figure(name)
+
+
 def figure_strings() -> dict:
     """{text: "module.Class"} for every control label, option label and title of the course's figures."""
     found = {}
-    for dotted in FIGURES:
-        module, cls = dotted.split(".")
-        fig = getattr(importlib.import_module(f"glfx.{module}"), cls)()
+    for dotted, make in _figures():
+        fig = make()
         try:
             texts = [fig.title] if getattr(fig, "title", None) else []
             for spec in fig.controls():

@@ -2,14 +2,29 @@
 
 A chapter figure is an object with ``controls()`` (the control specs), ``render(**values)`` (the frame, a top-down
 (H, W, 4) uint8 image; ``camera=`` too when ``camera`` is set, and the viewer orbits it), ``title``, ``main`` (the
-control a deck's flipbook sweeps) and ``close()``; optionally ``caption()`` and ``disabled(**values)``, the names of
-the controls those values make irrelevant (greyed out by the viewer). ``glfx.viewer.Figure(obj)`` shows it.
+control a deck's flipbook sweeps) and ``close()``; optionally ``caption()`` and ``disabled(**values)``, the controls
+those values make irrelevant, each with the reason, ``{name: reason}`` (a sentence through ``_()``: the viewer greys
+them and shows why). ``glfx.viewer.Figure(obj)`` shows it.
 """
 from __future__ import annotations
 
 from .scene import Camera, Renderer
 
 DISPLAY_SAMPLES = 4    # samples per pixel of the pictures students look at (4x multisampling, resolved on read)
+
+
+def renderer(size=(512, 512), samples: int = DISPLAY_SAMPLES) -> Renderer:
+    """The renderer chapter figures draw with: antialiased (``samples`` multisampling, resolved on read-back).
+
+    The one way to get it: a figure that makes its own renderer calls this, and so does a notebook that lends one
+    renderer to several figures (``shadows.figure("zfight", renderer=figures.renderer((512, 512)))``), so a lent
+    renderer draws the same picture as the figure's own. A plain ``scene.Renderer(size)`` is single-sample: the
+    one for measuring (counts, references, exercise checks), not for showing.
+    """
+    return Renderer(size, samples=samples)
+
+
+_chapter_renderer = renderer   # RendererFigure's own (its __init__ has a parameter of that name)
 
 
 class RendererFigure:
@@ -29,7 +44,7 @@ class RendererFigure:
 
     def __init__(self, size=(512, 512), renderer: Renderer | None = None, scene=None):
         self._owns_renderer = renderer is None
-        self.renderer = renderer or Renderer(size, samples=self.samples)
+        self.renderer = renderer or _chapter_renderer(size, self.samples)
         if scene is not None or self.make_scene is not None:
             self.scene = scene if scene is not None else type(self).make_scene()
             if self.camera is None:

@@ -14,6 +14,8 @@ point S as S + alpha*D: D = -L for a directional light, D = S - L for a point li
 """
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
 from . import images, meshes, scene, stencil_state, transforms as T, viewer as V
@@ -444,34 +446,63 @@ def steered_light(kind: str = "directional", azimuth: float = -30.0, elevation: 
 
 
 def _figure_controls() -> list:
-    """The controls of the chapter's figure: the light, then one switch per trick."""
+    """Every control a shadow figure can show: the light, the objects' opacity, then one switch per trick."""
     return [
-        V.choice("light", list(LIGHT_KINDS), "directional", label="light (positional vs directional)"),
-        V.slider("azimuth", -180.0, 180.0, -30.0, 1.0, label="light azimuth"),
-        V.slider("elevation", -60.0, 89.0, 55.0, 1.0, label="light elevation (below 0: under the floor)"),
-        V.slider("distance", 1.5, 8.0, 4.0, 0.1, label="point light distance"),
-        V.toggle("free_darkness", False, label="set the darkness by hand (off: from the lighting)"),
+        V.choice("light", list(LIGHT_KINDS), "directional", label=N_("light (positional vs directional)")),
+        V.slider("azimuth", -180.0, 180.0, -30.0, 1.0, label=N_("light azimuth")),
+        V.slider("elevation", -60.0, 89.0, 35.0, 1.0, label=N_("light elevation (below 0: under the floor)")),
+        V.slider("distance", 1.5, 8.0, 4.0, 0.1, label=N_("point light distance")),
+        V.toggle("free_darkness", False, label=N_("set the darkness by hand (off: from the lighting)")),
         V.slider("darkness", 0.0, 1.0, 0.5, 0.01),
+        V.slider("opacity", 0.1, 1.0, 1.0, 0.05, label=N_("objects' opacity (alpha)")),
         V.choice("style", list(STYLES), "opaque"),
-        V.toggle("fix_w", True, label="fix w < 0 (scale the matrix)"),
-        V.choice("zfight", list(ZFIGHT_FIXES), "offset", label="against z-fighting"),
-        V.slider("factor", -4.0, 4.0, -1.0, 0.1, label="polygon offset factor"),
-        V.slider("units", -16.0, 16.0, -2.0, 0.5, label="polygon offset units"),
-        V.slider("lift", 0.0, 0.1, 0.01, 0.001, label="raise by"),
-        V.toggle("stencil", True, label="stencil: only on the floor"),
-        V.toggle("stencil_once", True, label="stencil: darken once"),
-        V.toggle("skip_behind", True, label="no shadow when the light is under the floor"),
-        V.toggle("cull_back", True, label="shadow of light-facing triangles only"),
-        V.toggle("objects", True, label="draw the objects"),
+        V.toggle("fix_w", True, label=N_("fix w < 0 (scale the matrix)")),
+        V.choice("zfight", list(ZFIGHT_FIXES), "offset", label=N_("against z-fighting")),
+        V.slider("factor", -0.01, 0.01, 0.0, 0.0005, label=N_("polygon offset factor")),
+        V.slider("units", -3.0, 3.0, -2.0, 0.5, label=N_("polygon offset units")),
+        V.slider("lift", 0.0, 0.1, 0.01, 0.001, label=N_("raise by")),
+        V.toggle("stencil", True, label=N_("stencil: only on the floor")),
+        V.toggle("stencil_once", True, label=N_("stencil: darken once")),
+        V.toggle("skip_behind", True, label=N_("no shadow when the light is under the floor")),
+        V.toggle("cull_back", False, label=N_("shadow of light-facing triangles only")),
+        V.toggle("objects", True, label=N_("draw the objects")),
     ]
 
 
+#: The chapter's main figure: the light, then every trick a switch. The offset's numbers (factor, units, lift) are
+#: the z-fighting figure's, the objects' opacity and the shadow's style the translucency figure's.
+FULL = ("light", "azimuth", "elevation", "distance", "free_darkness", "darkness", "fix_w", "zfight", "stencil",
+        "stencil_once", "skip_behind", "cull_back", "objects")
+
+#: The chapter's smaller figures, one a pitfall or a rule: the controls shown (``show``), their starting values
+#: (``values``), labels (``labels``), values without a control (``fixed``), the title and the main control. Each
+#: opens where every control it shows changes the picture (tests/test_controls.py sweeps them).
+FIGURES = {
+    "w": dict(show=["fix_w"], values={"fix_w": False}, labels={"fix_w": N_("scale the matrix so w > 0")},
+              title=N_("w < 0: the fix as a toggle")),
+    "translucent": dict(show=["opacity", "style"], values={"opacity": 0.45, "style": "translucent"},
+                        title=N_("Opaque or translucent objects: the shadow's rule"), main="opacity"),
+    "zfight": dict(show=["zfight", "units", "factor", "lift"], values={"factor": 0.0, "units": 0.0},
+                   labels={"zfight": None, "factor": None, "units": None, "lift": None},
+                   title=N_("Z-fighting: polygon offset units, then factor"), main="units"),
+    "spill": dict(show=["stencil"], values={"stencil": False},
+                  fixed={"elevation": 22.0, "azimuth": 60.0}, title=N_("Spill: limit the shadow to the floor")),
+    "double": dict(show=["stencil_once", "cull_back"], values={"stencil_once": False, "cull_back": False},
+                   labels={"cull_back": N_("light-facing triangles only")},
+                   fixed={"elevation": 22.0, "azimuth": 60.0}, title=N_("Double blending")),
+    "anti": dict(show=["skip_behind", "elevation"], values={"skip_behind": False, "elevation": -35.0},
+                 labels={"skip_behind": N_("skip when the light is below"), "elevation": None},
+                 fixed={"light": "point", "distance": 3.0, "free_darkness": True, "darkness": 0.85},
+                 title=N_("Anti-shadows: the light under the floor")),
+}
+
+
 def switches_from(values: dict) -> Switches:
-    """The Switches the figure's control values stand for (the light and "objects" are not switches)."""
+    """The Switches the figure's control values stand for (the light, the opacity and "objects" are not switches)."""
     names = set(Switches.names())
     sw = {k: v for k, v in values.items() if k in names}
     if "factor" in values or "units" in values:
-        sw["offset"] = (values.get("factor", -1.0), values.get("units", -2.0))
+        sw["offset"] = (values.get("factor", Switches().offset[0]), values.get("units", Switches().offset[1]))
     return Switches(**sw)
 
 
@@ -486,25 +517,61 @@ def figure_darkness(demo: scene.DemoScene, light, values: dict) -> float:
     return lighting_darkness(plane, light, demo.floor.material.ambient, at=under)
 
 
-def ignored_controls(values: dict) -> set:
-    """The controls the values make irrelevant: the darkness slider under the lighting's darkness, the point
-    light's distance for a sun, the offset's factor and units unless offset is chosen, the lift unless raise is."""
-    off = set() if values.get("free_darkness", False) else {"darkness"}
-    off |= {"distance"} if values.get("light") == "directional" else set()
-    off |= set() if values.get("zfight") == "offset" else {"factor", "units"}
-    return off | (set() if values.get("zfight") == "raise" else {"lift"})
+def ignored_controls(values: dict, plane=(0.0, 1.0, 0.0, 0.0)) -> dict:
+    """The controls the values make irrelevant, each with the reason (a sentence for the student): the darkness
+    slider under the lighting's darkness, the point light's distance for a sun, the offset's numbers unless offset
+    is chosen, the lift unless raise is, the style for opaque objects, the anti-shadow guard while the light is
+    above the floor (or lights nothing on it), back-face culling while the stencil darkens each pixel once (and a fix
+    against z-fighting is on)."""
+    v = {**ShadowFigure.defaults(), **values}
+    off = {}
+    if not v["free_darkness"]:
+        off["darkness"] = _("the darkness comes from the lighting: tick “set the darkness by hand” to move it")
+    if v["light"] == "directional":
+        off["distance"] = _("a directional light (the sun) is infinitely far: only a point light has a distance")
+    if v["zfight"] != "offset":
+        off["factor"] = off["units"] = _("polygon offset is not the fix chosen against z-fighting")
+    if v["zfight"] != "raise":
+        off["lift"] = _("raising the shadow is not the fix chosen against z-fighting")
+    if float(v["opacity"]) >= 1.0:
+        off["style"] = _("the objects are opaque (opacity 1): both rules give the same shadow")
+    light = steered_light(v["light"], v["azimuth"], v["elevation"], v["distance"])
+    if level(plane, light):
+        off["skip_behind"] = _("the light is level with the floor: there is no shadow at all")
+    elif light_side(plane, light) > 0:
+        off["skip_behind"] = _("the light is above the floor: there is no anti-shadow to skip")
+    elif not v["free_darkness"]:
+        off["skip_behind"] = _("a light under the floor lights nothing on it, so the darkness from the lighting is 0 "
+                               "and the anti-shadow darkens nothing: set the darkness by hand to see it")
+    if v["stencil_once"] and v["zfight"] != "none":
+        # (with z-fighting left in, the back faces give each pixel a second chance at the depth test: culling them
+        # changes the holes)
+        off["cull_back"] = _("the stencil already darkens each pixel once: culling the back faces only saves work")
+    return off
 
 
 def _why_caption(why) -> str:
     return _("<b>No shadow pass</b>: {why}.").format(why=why) if why else ""
 
 
+#: Objects drawn see-through (opacity < 1): blended over what is behind them, no depth writes, back faces culled.
+SEE_THROUGH = scene.RenderState(blend=scene.Blend("SRC_ALPHA", "ONE_MINUS_SRC_ALPHA"), depth_write=False,
+                                cull="BACK")
+
+
+def with_opacity(objects, opacity: float) -> list:
+    """The objects with their material's alpha set to opacity (glass of the same colours)."""
+    return [scene.Object(o.mesh, o.model, replace(o.material, color=(*o.material.color[:3], float(opacity))),
+                         name=o.name) for o in objects]
+
+
 class ShadowFigure(RendererFigure):
     """The chapter's figure: a whole shadowed frame, the light steered by sliders, every trick a switch.
 
-    ``show`` keeps only some controls (a pitfall's figure: its fix and that fix's parameters), ``values`` changes
-    their starting values, ``labels`` their labels, ``fixed`` sets values without a control; the rest keep the
-    defaults. A renderer and a scene given are borrowed (close() leaves them), the ones the figure makes are its own.
+    ``show`` keeps only some controls (a pitfall's figure: its fix and that fix's parameters; FULL by default),
+    ``values`` changes their starting values, ``labels`` their labels, ``fixed`` sets values without a control; the
+    rest keep the defaults. ``shadows.figure(name)`` makes the chapter's smaller figures (FIGURES). A renderer and
+    a scene given are borrowed (close() leaves them), the ones the figure makes are its own.
     """
 
     title = "Chapter 03: planar projected shadows"
@@ -521,7 +588,7 @@ class ShadowFigure(RendererFigure):
                 raise ValueError(_("no shadow figure control named {name!r}; controls: {names}").format(
                     name=name, names=', '.join(names)))
         self._base = {**self.defaults(), **fixed}
-        shown = names if show is None else list(show)
+        shown = list(FULL) if show is None else list(show)
         by_name = {sp["name"]: sp for sp in specs}
         self._specs = [dict(sp, value=values.get(n, sp["value"]), label=labels.get(n, sp["label"]))
                        for n, sp in ((n, by_name[n]) for n in shown)]      # in the order asked for
@@ -547,18 +614,35 @@ class ShadowFigure(RendererFigure):
         v = {**self._base, **values}
         light = steered_light(v["light"], v["azimuth"], v["elevation"], v["distance"])
         v["darkness"] = figure_darkness(self.scene, light, v)
-        self.last = draw_frame(self.renderer, self.scene.floor, self.scene.objects, camera or self.camera, light,
-                               switches_from(v), draw_objects=v["objects"])
+        opacity = float(v["opacity"])
+        if not 0.0 < opacity <= 1.0:
+            raise ValueError(_("opacity must be in (0, 1], got {opacity}").format(opacity=opacity))
+        sc, cam = self.scene, camera or self.camera
+        objects = sc.objects if opacity == 1.0 else with_opacity(sc.objects, opacity)
+        self.last = draw_frame(self.renderer, sc.floor, objects, cam, light, switches_from(v),
+                               draw_objects=v["objects"] and opacity == 1.0)
+        if v["objects"] and opacity < 1.0:
+            self.renderer.draw(objects, cam, [light], state=SEE_THROUGH, label=_("objects, see-through"))
         self.last["darkness"] = v["darkness"]
         return self.renderer.read()
 
-    def disabled(self, **values) -> set:
-        """The shown controls that the current values make irrelevant (greyed out by the viewer)."""
-        return ignored_controls({**self._base, **values}) & {sp["name"] for sp in self._specs}
+    def disabled(self, **values) -> dict:
+        """The shown controls that the current values make irrelevant, with the reason (greyed by the viewer)."""
+        shown = {sp["name"] for sp in self._specs}
+        return {k: why for k, why in ignored_controls({**self._base, **values}).items() if k in shown}
 
     def caption(self) -> str:
         """Why the last frame has no shadow pass, if it has none (eye below the floor, light level with it)."""
         return _why_caption(getattr(self, "last", {}).get("why"))
+
+
+def figure(name: str, size=(512, 512), *, renderer: scene.Renderer | None = None,
+           demo: scene.DemoScene | None = None) -> ShadowFigure:
+    """One of the chapter's smaller figures (FIGURES: "w", "translucent", "zfight", "spill", "double", "anti")."""
+    if name not in FIGURES:
+        raise ValueError(_("no shadow figure named {name!r}; figures: {names}").format(
+            name=name, names=', '.join(FIGURES)))
+    return ShadowFigure(size, renderer=renderer, demo=demo, **FIGURES[name])
 
 
 class LightDragFigure(RendererFigure):
@@ -582,9 +666,9 @@ class LightDragFigure(RendererFigure):
                 V.slider("darkness", 0, 1, 0.5, 0.01)]
 
     @staticmethod
-    def disabled(**values) -> set:
+    def disabled(**values) -> dict:
         """The darkness slider is ignored while the darkness comes from the lighting."""
-        return set() if values.get("free_darkness", False) else {"darkness"}
+        return {} if values.get("free_darkness", False) else {"darkness": ignored_controls({})["darkness"]}
 
     def caption(self) -> str:
         """Why the last frame has no shadow pass, if it has none."""
