@@ -1,21 +1,31 @@
-"""Controls that matter over their whole range (issue 14, point 4).
+"""Controls that matter (issue 14, point 4; issue 26, point 1).
 
-The criterion every chapter figure's main control meets: rendered at 50 evenly spaced positions of the main control
-(every option of a choice; every value of an integer slider with fewer than 50), the other controls at their
-defaults and the camera at the figure's own, at least 44 of the 49 consecutive steps change the frame (90 %). A step
-changes the frame when more than 0.1 % of its pixels differ by more than 2/255 in some channel. Figures are rendered
-small (96 px) so the whole table stays quick.
+The main control of every chapter figure matters over its whole range: rendered at 50 evenly spaced positions (every
+option of a choice; every value of an integer slider with fewer than 50), the other controls at their defaults and
+the camera at the figure's own, at least 44 of the 49 consecutive steps change the frame (90 %). A step changes the
+frame when more than 0.1 % of its pixels differ by more than 2/255 in some channel. Figures are rendered small
+(96 px) so the whole table stays quick.
 
-Check one figure by hand:  .venv/bin/python tests/test_controls.py fog.FogFigure
+Every control of every chapter figure, as its notebook opens it, changes the picture there, or is greyed with its
+reason: moved from the opening state (all the others as the figure opens), some other position of it (16 positions
+of a slider, every option, the other state of a toggle, black and white for a colour) changes a visible number of
+pixels, at least 0.1 % of them by more than 24/255 (about a tenth of a channel's range) in some channel; a slider
+shows at least three visibly different pictures over its range (not a switch in disguise). A control the opening
+values make irrelevant is named by the figure's disabled(**values) with the reason, a sentence for the student.
+
+Check one figure by hand:   .venv/bin/python tests/test_controls.py fog.FogFigure
+Every control, every figure: .venv/bin/python tests/test_controls.py --controls [--size 512] [figure ...]
 """
 import importlib
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
 
-from glfx import viewer
+from glfx import blending, fog, i18n, intro, reflections, result, shadows, stencil, viewer
 
+ROOT = Path(__file__).resolve().parents[1]
 SIZE = (96, 96)
 POSITIONS = 50
 NEEDED = 0.9            # 44 of 49 steps (rounded: 5 of 6, 2 of 2)
@@ -40,6 +50,35 @@ FIGURES = [
     ("stencil.ScenarioFigure", {"size": SIZE}),
     ("result.ResultFigure", {"size": SIZE}),
 ]
+
+
+def _shadow_figure(name):
+    return lambda size: shadows.figure(name, size)
+
+
+def _swept():
+    """(id, factory(size)): every chapter figure as its notebook builds it (03's smaller ones by name)."""
+    return [
+        ("intro.IntroFigure", lambda size: intro.IntroFigure(size=size)),
+        ("fog.FogFigure", lambda size: fog.FogFigure(size=size, panel=size[0])),
+        ("fog.HeatFigure", lambda size: fog.HeatFigure(size=size)),
+        ("blending.ExplorerFigure", lambda size: blending.ExplorerFigure(cell=max(12, size[0] // 8), gap=2)),
+        ("blending.BillboardFigure", lambda size: blending.BillboardFigure(size)),
+        ("blending.GlassFigure", lambda size: blending.GlassFigure(size)),
+        ("shadows.ShadowFigure", lambda size: shadows.ShadowFigure(size)),
+        ("shadows.LightDragFigure", lambda size: shadows.LightDragFigure(size)),
+        *[(f"shadows.figure({name!r})", _shadow_figure(name)) for name in shadows.FIGURES],
+        ("reflections.FloorFigure", lambda size: reflections.FloorFigure(size)),
+        ("reflections.TiltedFigure", lambda size: reflections.TiltedFigure(size)),
+        ("reflections.FacingFigure", lambda size: reflections.FacingFigure(size)),
+        ("stencil.ExplorerFigure", lambda size: stencil.ExplorerFigure(size=size)),
+        ("stencil.ScenarioFigure", lambda size: stencil.ScenarioFigure(size=size)),
+        ("result.ResultFigure", lambda size: result.ResultFigure(size, scene=result.final_scene())),
+    ]
+
+
+SWEPT = _swept()
+SWEEP_SIZE = (96, 96)
 
 
 def make(name, kwargs):
@@ -159,27 +198,45 @@ def variants(specs) -> list:
     return out
 
 
-def _greys(name) -> bool:
-    module, cls = name.split(".")
-    return callable(getattr(getattr(importlib.import_module(f"glfx.{module}"), cls), "disabled", None))
+# The figures with a disabled(), as their notebooks build them. The fog figure is judged without its f(z) panel: the
+# panel draws the other modes' curves thin, so GL_FOG_START still moves the GL_LINEAR curve under GL_EXP (a greyed
+# slider cannot be dragged; what it must not change is the fog).
+GREYING = [(n, (lambda size: fog.FogFigure(size=size, panel=0)) if n == "fog.FogFigure" else f) for n, f in SWEPT
+           if n.startswith("shadows.figure") or
+           callable(getattr(getattr(globals()[n.split(".")[0]], n.split(".")[1]), "disabled", None))]
 
 
-GREYING = [(n, kw) for n, kw in FIGURES if _greys(n)]     # the figures with a disabled() (not a skip for the rest)
+def _opened(request, size):
+    """The figure of an (id, factory) parameter at this size, closed after its test."""
+    obj = request.param[1](size)
+    yield obj
+    obj.close()
 
 
 @pytest.fixture(params=GREYING, ids=[n for n, _ in GREYING])
 def greying(request):
-    yield from _built(request)
+    """A figure with a disabled(), as its notebook builds it, small."""
+    yield from _opened(request, SIZE)
 
 
-def test_every_name_disabled_returns_is_a_control(greying):
+def test_disabled_names_controls_each_with_a_reason_in_the_students_language(greying):
     figure = greying
     specs = {s["name"]: viewer.check_spec(s) for s in figure.controls()}
     base = {k: v for k, v in defaults(figure, specs).items() if k != "camera"}
     for change in variants(specs):
-        names = figure.disabled(**{**base, **change})
-        assert isinstance(names, (set, frozenset)), f"disabled({change}) returned {names!r}, not a set"
-        assert names <= set(specs), f"disabled({change}) named {sorted(names - set(specs))}, not controls"
+        reasons = figure.disabled(**{**base, **change})
+        assert isinstance(reasons, dict), f"disabled({change}) returned {reasons!r}, not {{control: reason}}"
+        assert set(reasons) <= set(specs), f"disabled({change}) named {sorted(set(reasons) - set(specs))}, not controls"
+        for name, why in reasons.items():
+            assert isinstance(why, str) and len(why) > 10, f"disabled({change}): {name!r} greyed without a reason"
+        before = i18n.language()
+        i18n.set_language("fr")
+        try:
+            french = figure.disabled(**{**base, **change})
+        finally:
+            i18n.set_language(before)
+        for name, why in reasons.items():
+            assert french[name] != why, f"disabled({change}): the reason for {name!r} is not translated: {why!r}"
 
 
 def other_values(spec) -> list:
@@ -200,7 +257,7 @@ def test_a_greyed_control_leaves_the_frame_as_it_is(greying):
     base = defaults(figure, specs)
     for change in variants(specs):
         values = {**base, **change}
-        greyed = figure.disabled(**{k: v for k, v in values.items() if k != "camera"}) - set(change)
+        greyed = set(figure.disabled(**{k: v for k, v in values.items() if k != "camera"})) - set(change)
         frame = np.asarray(figure.render(**values))
         for name in sorted(greyed):
             for v in other_values(specs[name]):
@@ -209,8 +266,188 @@ def test_a_greyed_control_leaves_the_frame_as_it_is(greying):
                                                      f"but {name}={v!r} changes the frame"
 
 
+# ---------------------------------------------------------------------------------------------------------------
+# Every control of every chapter figure, where the figure opens (issue 26, point 1)
+# ---------------------------------------------------------------------------------------------------------------
+VISIBLE_TOL = 24        # a channel moves by more than 24/255 (about a tenth of its range) on at least 0.1 % of
+VISIBLE_AREA = 0.001    # the pixels, or ...
+FAINT_TOL = 8           # ... by more than 8/255 on at least 1 % of them (a faint change over a wide area:
+FAINT_AREA = 0.01       # fog, a haze): a change a student sees
+SLIDER_POSITIONS = 16
+SLIDER_PICTURES = 3     # a slider shows at least three visibly different pictures over its range
+
+
+
+
+def sweep_values(spec) -> list:
+    """The positions a control is moved to: 16 of a slider (and its opening value), every option, both states of a
+    toggle, black and white for a colour."""
+    if spec["type"] in ("float", "int"):
+        vals = np.linspace(spec["min"], spec["max"], SLIDER_POSITIONS)
+        vals = sorted({*(int(round(v)) if spec["type"] == "int" else float(v) for v in vals), spec["value"]})
+        return vals
+    if spec["type"] == "choice":
+        return list(spec["options"])
+    if spec["type"] == "toggle":
+        return [False, True]
+    return [viewer.hex_to_rgb(c) for c in ("#000000", "#ffffff")]
+
+
+def changed_px(a, b, tol) -> int:
+    """How many pixels differ by more than tol in some channel (every pixel if the sizes differ)."""
+    a, b = np.asarray(a), np.asarray(b)
+    if a.shape != b.shape:
+        return max(a.shape[0] * a.shape[1], b.shape[0] * b.shape[1])
+    return int((np.abs(a.astype(np.int16) - b.astype(np.int16)).max(axis=-1) > tol).sum())
+
+
+def visibly(a, b) -> float:
+    """How visibly b differs from a: the larger of the two shares over their thresholds (>= 1 is visible)."""
+    total = np.asarray(a).shape[0] * np.asarray(a).shape[1]
+    return max(changed_px(a, b, VISIBLE_TOL) / (VISIBLE_AREA * total), changed_px(a, b, FAINT_TOL) / (FAINT_AREA * total))
+
+
+def pictures(frames) -> int:
+    """The visibly different pictures along a sweep: the first, then each frame that differs visibly from the last
+    one counted (so small steps add up, and a flat stretch counts once)."""
+    kept, n = frames[0], 1
+    for f in frames[1:]:
+        if visibly(kept, f) >= 1:
+            kept, n = f, n + 1
+    return n
+
+
+def control_table(obj) -> list:
+    """For each control of the figure, as it opens: (name, the reason it is greyed or None, the pixels it changes
+    by more than 24/255 and by more than 8/255 at its most visible position, that position, the pixels of the
+    frame, the visibly different pictures over its sweep, its type)."""
+    specs = {s["name"]: viewer.check_spec(s) for s in obj.controls()}
+    base = defaults(obj, specs)
+    greyed = obj.disabled(**{k: v for k, v in base.items() if k != "camera"}) if hasattr(obj, "disabled") else {}
+    opening = np.asarray(obj.render(**base))
+    total = opening.shape[0] * opening.shape[1]
+    rows = []
+    for name, spec in specs.items():
+        frames, best = [], (0.0, None, None)
+        for v in sweep_values(spec):
+            f = np.asarray(obj.render(**{**base, name: v}))
+            frames.append(f)
+            if visibly(opening, f) > best[0]:
+                best = (visibly(opening, f), v, f)
+        px = (changed_px(opening, best[2], VISIBLE_TOL), changed_px(opening, best[2], FAINT_TOL)) \
+            if best[2] is not None else (0, 0)
+        why = greyed.get(name) if isinstance(greyed, dict) else ("" if name in greyed else None)
+        rows.append((name, why, px, best[1], total, pictures(frames), spec["type"]))
+    return rows
+
+
+def control_verdicts(rows) -> list:
+    """What is wrong with each row of control_table: nothing for a control that changes the picture visibly
+    (a slider: in three pictures at least) or is greyed with a reason."""
+    bad = []
+    for name, why, (strong, faint), at, total, n, kind in rows:
+        if why is not None:
+            if not why:
+                bad.append(f"{name}: greyed without a reason")
+            continue
+        if strong < VISIBLE_AREA * total and faint < FAINT_AREA * total:
+            bad.append(f"{name}: changes {strong} of {total} px by more than {VISIBLE_TOL}/255 and {faint} by more "
+                       f"than {FAINT_TOL}/255 (at most, at {at!r}); {int(np.ceil(VISIBLE_AREA * total))} or "
+                       f"{int(np.ceil(FAINT_AREA * total))} needed, or grey it with its reason")
+        elif kind in ("float", "int") and n < SLIDER_PICTURES:
+            bad.append(f"{name}: {n} visibly different pictures over its range, {SLIDER_PICTURES} needed")
+    return bad
+
+
+@pytest.fixture(params=SWEPT, ids=[n for n, _ in SWEPT])
+def opened(request):
+    yield from _opened(request, SWEEP_SIZE)
+
+
+def test_every_control_changes_the_picture_where_the_figure_opens_or_is_greyed_with_its_reason(opened):
+    bad = control_verdicts(control_table(opened))
+    assert not bad, "; ".join(bad)
+
+
+def test_the_sweep_fails_a_dead_control_a_switch_in_disguise_and_a_reasonless_grey():
+    class Panel:
+        title, main, camera = "panel", "level", None
+
+        def controls(self):
+            return [viewer.slider("level", 0.0, 1.0, 0.5), viewer.slider("cliff", 0.0, 1.0, 0.2),
+                    viewer.toggle("dead", False), viewer.toggle("faint", False), viewer.toggle("why", False)]
+
+        def disabled(self, **_):
+            return {"why": ""}
+
+        def render(self, level, cliff, dead, faint, why):
+            img = np.zeros((100, 100, 4), np.uint8)
+            img[:20, :20] = round(250 * level)                # 4 % of the pixels, moved by level
+            img[50:60, 50:60] = 250 if cliff > 0.5 else 0     # 1 %, two pictures only
+            img[90, 90:95] = 250 if faint else 0              # five pixels: 0.05 %
+            return img
+
+    bad = control_verdicts(control_table(Panel()))
+    assert [b.split(":")[0] for b in bad] == ["cliff", "dead", "faint", "why"], bad
+    assert "2 visibly different pictures" in bad[0] and "greyed without a reason" in bad[3]
+
+
+def _notebook_figures() -> set:
+    """Every chapter figure the notebooks build: "module.Class" and shadows.figure('name')."""
+    import re
+
+    import nbformat
+
+    found = set()
+    for path in sorted((ROOT / "notebooks").glob("*.ipynb")):
+        for cell in nbformat.read(path, as_version=4).cells:
+            if cell.cell_type == "code":
+                found |= {f"{m}.{c}" for m, c in re.findall(r"\b(intro|fog|blending|shadows|reflections|stencil|"
+                                                           r"result)\.(\w+Figure)\(", cell.source)}
+                found |= {f"shadows.figure({n!r})" for n in re.findall(r"shadows\.figure\(\"(\w+)\"", cell.source)}
+    return found
+
+
+def test_the_sweep_covers_every_figure_the_notebooks_build():
+    from glfx import shadows
+
+    built = _notebook_figures()
+    assert {f"shadows.figure({n!r})" for n in shadows.FIGURES} <= built, "every smaller figure of 03 is shown"
+    missing = built - {n for n, _ in SWEPT}
+    assert not missing, f"figures the notebooks build that the sweep does not: {sorted(missing)}"
+
+
+def print_controls(names, size) -> None:
+    """The per-control table: what each control changes where its figure opens, or why it is greyed."""
+    chosen = [(n, f) for n, f in SWEPT if not names or n in names]
+    for fig_name, factory in chosen:
+        obj = factory(size)
+        try:
+            rows = control_table(obj)
+        finally:
+            obj.close()
+        print(f"{fig_name}  ({size[0]} px)")
+        for name, why, (strong, faint), at, total, n, kind in rows:
+            if why is not None:
+                print(f"  {name:18s} greyed: {why}")
+            else:
+                pics = f"; {n} pictures over its range" if kind in ("float", "int") else ""
+                print(f"  {name:18s} {strong:6d} px > 24/255 ({100 * strong / total:5.2f} %), {faint:6d} px > 8/255 "
+                      f"({100 * faint / total:5.2f} %) at {at!r}{pics}")
+        for b in control_verdicts(rows):
+            print(f"  ! {b}")
+
+
 if __name__ == "__main__":
-    for arg in sys.argv[1:] or [n for n, _ in FIGURES]:
+    args = sys.argv[1:]
+    if args and args[0] == "--controls":
+        args = args[1:]
+        size = SWEEP_SIZE
+        if args[:1] == ["--size"]:
+            size, args = (int(args[1]),) * 2, args[2:]
+        print_controls(args, size)
+        sys.exit(0)
+    for arg in args or [n for n, _ in FIGURES]:
         kw = dict(FIGURES)[arg]
         obj = make(arg, kw)
         try:
