@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import copy
+import re
 import sys
 from pathlib import Path
 
@@ -79,6 +80,24 @@ def shown_problems(nb) -> list:
                 img = Image.open(io.BytesIO(base64.b64decode(png)))
                 if "A" in img.getbands() and np.asarray(img.getchannel("A")).min() < 255:
                     found.append(f"cell {i} ({c.get('id')}): a PNG output with alpha < 255")
+    return found
+
+
+# numpy's repr of a scalar (numpy 2 prints np.float64(-0.0) inside a tuple or a list): a number shown as code
+NUMPY_SCALAR = re.compile(r"\bnp\.(?:float|int|uint|bool|complex|str|bytes|longdouble|half|single|double)\w*\(|"
+                          r"\bnp\.(?:True|False)_")
+
+
+def numpy_reprs(outputs) -> list:
+    """The lines of a cell's outputs (streams, text results) that print a numpy scalar's repr, np.float64(-0.0),
+    where a student should read the number."""
+    found = []
+    for o in outputs:
+        texts = [o.get("text", "")] + [(o.get("data") or {}).get(k, "") for k in ("text/plain", "text/html",
+                                                                              "text/markdown")]
+        for text in texts:
+            text = "".join(text) if isinstance(text, list) else str(text)
+            found += [line.strip() for line in text.splitlines() if NUMPY_SCALAR.search(line)]
     return found
 
 
