@@ -9,9 +9,11 @@ frame when more than 0.1 % of its pixels differ by more than 2/255 in some chann
 Every control of every chapter figure, as its notebook opens it, changes the picture there, or is greyed with its
 reason: moved from the opening state (all the others as the figure opens), some other position of it (16 positions
 of a slider, every option, the other state of a toggle, black and white for a colour) changes a visible number of
-pixels, at least 0.1 % of them by more than 24/255 (about a tenth of a channel's range) in some channel; a slider
-shows at least three visibly different pictures over its range (not a switch in disguise). A control the opening
-values make irrelevant is named by the figure's disabled(**values) with the reason, a sentence for the student.
+pixels: at least 0.1 % of them by more than 24/255 (about a tenth of a channel's range) in some channel, or 1 % of
+them by more than 8/255 (a faint change over a wide area: a haze); a slider shows at least three visibly different
+pictures over its range (not a switch in disguise). A control the opening values make irrelevant is named by the
+figure's disabled(**values) with the reason, a sentence for the student (translated), and moving it leaves the frame
+exactly as it is. The sweep renders at 96 px; `--controls --size 512` prints the table at the notebooks' size.
 
 Check one figure by hand:   .venv/bin/python tests/test_controls.py fog.FogFigure
 Every control, every figure: .venv/bin/python tests/test_controls.py --controls [--size 512] [figure ...]
@@ -62,7 +64,7 @@ def _swept():
         ("intro.IntroFigure", lambda size: intro.IntroFigure(size=size)),
         ("fog.FogFigure", lambda size: fog.FogFigure(size=size, panel=size[0])),
         ("fog.HeatFigure", lambda size: fog.HeatFigure(size=size)),
-        ("blending.ExplorerFigure", lambda size: blending.ExplorerFigure(cell=max(12, size[0] // 8), gap=2)),
+        ("blending.ExplorerFigure", lambda size: blending.ExplorerFigure(cell=min(32, max(12, size[0] // 8)), gap=2)),
         ("blending.BillboardFigure", lambda size: blending.BillboardFigure(size)),
         ("blending.GlassFigure", lambda size: blending.GlassFigure(size)),
         ("shadows.ShadowFigure", lambda size: shadows.ShadowFigure(size)),

@@ -522,7 +522,7 @@ def ignored_controls(values: dict, plane=(0.0, 1.0, 0.0, 0.0)) -> dict:
     slider under the lighting's darkness, the point light's distance for a sun, the offset's numbers unless offset
     is chosen, the lift unless raise is, the style for opaque objects, the anti-shadow guard while the light is
     above the floor (or lights nothing on it), back-face culling while the stencil darkens each pixel once (and a fix
-    against z-fighting is on)."""
+    against z-fighting is on). plane: the floor's (the demo scene's y = 0 by default)."""
     v = {**ShadowFigure.defaults(), **values}
     off = {}
     if not v["free_darkness"]:
@@ -629,7 +629,8 @@ class ShadowFigure(RendererFigure):
     def disabled(self, **values) -> dict:
         """The shown controls that the current values make irrelevant, with the reason (greyed by the viewer)."""
         shown = {sp["name"] for sp in self._specs}
-        return {k: why for k, why in ignored_controls({**self._base, **values}).items() if k in shown}
+        off = ignored_controls({**self._base, **values}, floor_plane(self.scene.floor))
+        return {k: why for k, why in off.items() if k in shown}
 
     def caption(self) -> str:
         """Why the last frame has no shadow pass, if it has none (eye below the floor, light level with it)."""
