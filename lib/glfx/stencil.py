@@ -448,11 +448,13 @@ class ExplorerFigure(_StencilFigure):
                                                                           changed=r["changed"])
 
 
-def _cross(image, x: int, y: int, arm: int = 6) -> np.ndarray:
-    """A copy of the image with a small red cross centred on pixel (x, y) (column, row from the top-left)."""
+def _cross(image, x: int, y: int) -> np.ndarray:
+    """A copy of the image with a red cross centred on pixel (x, y) (column, row from the top-left), sized to the
+    image (arms of 4 % of its width, at least 6 px; 3 px thick from 384 px up), so it stays easy to see."""
     out = np.array(image, np.uint8, copy=True)
     h, w = out.shape[:2]
+    arm, half = max(6, w // 25), max(1, w // 192) // 2
     x, y = min(max(x, 0), w - 1), min(max(y, 0), h - 1)
-    out[y, max(x - arm, 0):x + arm + 1] = (255, 40, 40, 255)
-    out[max(y - arm, 0):y + arm + 1, x] = (255, 40, 40, 255)
+    out[max(y - half, 0):y + half + 1, max(x - arm, 0):x + arm + 1] = (255, 40, 40, 255)
+    out[max(y - arm, 0):y + arm + 1, max(x - half, 0):x + half + 1] = (255, 40, 40, 255)
     return out
