@@ -89,7 +89,8 @@ class Mirror:
         self.surface = list(self.surface)
         if not self.surface or not all(isinstance(o, scene.Object) for o in self.surface):
             raise ValueError(_("a mirror's surface must be one or more glfx.scene.Object"))
-        self.plane = tuple(T.check_plane(self.plane, _("mirror plane")))
+        # plain numbers (+ 0.0: no -0.0), as a student reads them when printed
+        self.plane = tuple(float(v) + 0.0 for v in T.check_plane(self.plane, _("mirror plane")))
 
     @classmethod
     def of(cls, obj: scene.Object) -> "Mirror":
