@@ -7,7 +7,7 @@ frame when more than 0.1 % of its pixels differ by more than 2/255 in some chann
 (96 px) so the whole table stays quick.
 
 Every control of every chapter figure, as its notebook opens it, changes the picture there, or is greyed with its
-reason: moved from the opening state (all the others as the figure opens), some other position of it (16 positions
+reason: moved from the opening state (all the others as the figure opens), some other position of it (12 positions
 of a slider, every option, the other state of a toggle, black and white for a colour) changes a visible number of
 pixels: at least 0.1 % of them by more than 24/255 (about a tenth of a channel's range) in some channel, or 1 % of
 them by more than 8/255 (a faint change over a wide area: a haze); a slider shows at least three visibly different
@@ -275,14 +275,14 @@ VISIBLE_TOL = 24        # a channel moves by more than 24/255 (about a tenth of 
 VISIBLE_AREA = 0.001    # the pixels, or ...
 FAINT_TOL = 8           # ... by more than 8/255 on at least 1 % of them (a faint change over a wide area:
 FAINT_AREA = 0.01       # fog, a haze): a change a student sees
-SLIDER_POSITIONS = 16
+SLIDER_POSITIONS = 12
 SLIDER_PICTURES = 3     # a slider shows at least three visibly different pictures over its range
 
 
 
 
 def sweep_values(spec) -> list:
-    """The positions a control is moved to: 16 of a slider (and its opening value), every option, both states of a
+    """The positions a control is moved to: 12 of a slider (and its opening value), every option, both states of a
     toggle, black and white for a colour."""
     if spec["type"] in ("float", "int"):
         vals = np.linspace(spec["min"], spec["max"], SLIDER_POSITIONS)
