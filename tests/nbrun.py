@@ -124,33 +124,108 @@ def chapters():
     return sorted(p.name for p in NOTEBOOKS.glob("*.ipynb"))
 
 
-def trial_notebook(nb, wrong: dict):
-    """The notebook with, before each exercise's own solution and check, every wrong answer followed by the check.
+RECORD = "GLFX_CHECK_RECORD "
+# Run after each trial's check cell: what glfx.checks' core recorded for that check, printed as one JSON line, then
+# cleared: the points, each failure's text, and the numbers of its text that are an expected value of its case
+# ("leaks": equal to it at the precision printed) without being one of the answer's own inputs or outputs. Prints
+# nothing where glfx has no checks (an older checkout).
+RECORD_CELL = f"""
+import json as _json, re as _re
+import numpy as _np
+try:
+    from glfx.checks import core as _core
+except ImportError:
+    _core = None
 
-    Returns (notebook, trials): trials maps a cell index to ("wrong" | "right", exercise, answer name)."""
+
+def _glfx_shown(token, values):
+    x = float(token)
+    places = len(token.split(".")[1].split("e")[0]) if "." in token else 0
+    return any(_np.any(_np.isclose(_np.round(v, places), x, rtol=0, atol=1e-9 + 1e-3 * 10.0 ** -places)) for v in values
+               if v.size)
+
+
+def _glfx_leaks(failure):
+    found = []
+    words = " ".join((failure["came_out"], failure["hint"], failure["detail"]))
+    for token in _re.findall(r"-?\\d+(?:\\.\\d+)?(?:e-?\\d+)?", words):
+        x = float(token)
+        if x in (0.0, 1.0, 2.0, 0.5, 255.0, -1.0) or (x == int(x) and abs(x) < 10):
+            continue
+        if _glfx_shown(token, failure["expected"]) and not _glfx_shown(
+                token, failure["inputs"] + failure["outputs"] + [_np.array(_re.findall(r"-?\\d+\\.?\\d*", failure["case"]),
+                                                                             float)]):
+            found.append(token)
+    return found
+
+
+if _core is not None:
+    _r = _core.RECORD[-1] if _core.RECORD else None
+    if _r is not None:
+        _r = {{"answer": _r["answer"], "earned": _r["earned"], "points": _r["points"],
+              "failures": [{{k: f[k] for k in ("case", "kind", "came_out", "hint", "detail")}} | {{"leaks": _glfx_leaks(f)}}
+                           for f in _r["failures"]]}}
+    print("{RECORD}" + _json.dumps(_r))
+    _core.RECORD.clear()
+"""
+
+
+def trial_notebook(nb, wrong: dict, right: dict | None = None):
+    """The notebook with, before each exercise's own solution and check, every wrong answer (and every other right
+    answer) followed by the check and a RECORD_CELL.
+
+    Returns (notebook, trials): trials maps a cell index to (kind, exercise, answer name), kind one of
+    "wrong-answer", "wrong", "right-answer", "right", "record" (the record of the check cell just before)."""
     nb = copy.deepcopy(nb)
+    right = right or {}
     cells, trials, pending = [], {}, {}
+
+    def add(cell, kind, ex, name):
+        cells.append(cell)
+        trials[len(cells) - 1] = (kind, ex, name)
+
     for cell in nb.cells:
         tags = student.tags(cell)
         ex = exercise_id(cell)
-        if "solution" in tags and ex in wrong:
+        if "solution" in tags and (ex in wrong or ex in right):
             pending[ex] = cell
             continue
         if "check" in tags and ex in pending:
             sol = pending.pop(ex)
-            for name, answer in wrong[ex].items():
+            tried = [("wrong", n, a) for n, a in wrong.get(ex, {}).items()] + \
+                    [("right", n, a) for n, a in right.get(ex, {}).items()]
+            for kind, name, answer in tried:
                 bad = copy.deepcopy(sol)
                 bad.source = with_answer(sol.source, answer)
-                cells.append(bad)
-                trials[len(cells)] = ("wrong-answer", ex, name)
-                cells.append(copy.deepcopy(cell))
-                trials[len(cells)] = ("wrong", ex, name)
-            cells.append(sol)
-            trials[len(cells)] = ("right-answer", ex, "reference")
-            cells.append(cell)
-            trials[len(cells)] = ("right", ex, "reference")
+                add(bad, f"{kind}-answer", ex, name)
+                add(copy.deepcopy(cell), kind, ex, name)
+                add(nbformat.v4.new_code_cell(RECORD_CELL), "record", ex, name)
+            add(sol, "right-answer", ex, "reference")
+            add(cell, "right", ex, "reference")
+            add(nbformat.v4.new_code_cell(RECORD_CELL), "record", ex, "reference")
             continue
         cells.append(cell)
-    # indices were recorded one past the cell (len after append): shift them onto the cell itself
     nb.cells = cells
-    return nb, {i - 1: v for i, v in trials.items()}
+    return nb, trials
+
+
+def record_of(cell):
+    """The record a RECORD_CELL printed (None when the check made none, or glfx has no checks)."""
+    import json
+    for o in cell.get("outputs", []):
+        if o.get("output_type") == "stream" and RECORD in o.get("text", ""):
+            return json.loads(o["text"].split(RECORD, 1)[1].splitlines()[0])
+    return None
+
+
+def text_of(cell) -> str:
+    """Everything a code cell showed: its streams, results and error, as one text."""
+    out = []
+    for o in cell.get("outputs", []):
+        if o.get("output_type") == "stream":
+            out.append(o.get("text", ""))
+        elif o.get("output_type") in ("execute_result", "display_data"):
+            out.append(o.get("data", {}).get("text/plain", ""))
+        elif o.get("output_type") == "error":
+            out.append(f"{o.get('ename')}: {o.get('evalue')}")
+    return "\n".join(out)

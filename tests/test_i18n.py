@@ -78,7 +78,7 @@ def untranslated(source: str, filename: str = "<source>") -> list:
 
 
 def _module_offences():
-    return {p.stem: untranslated(p.read_text(), str(p)) for p in sorted(LIB.glob("*.py"))}
+    return {str(p.relative_to(LIB).with_suffix("")): untranslated(p.read_text(), str(p)) for p in sorted(LIB.rglob("*.py"))}
 
 
 def test_no_user_facing_literal_outside_the_catalogue():
@@ -127,7 +127,7 @@ def _shadowing(source: str) -> list:
 
 
 def test_no_function_rebinds_the_catalogue_function():
-    found = {p.name: _shadowing(p.read_text()) for p in sorted(LIB.glob("*.py"))}
+    found = {str(p.relative_to(LIB)): _shadowing(p.read_text()) for p in sorted(LIB.rglob("*.py"))}
     found = {k: v for k, v in found.items() if v}
     assert not found, f"these functions bind '_' (the catalogue's _()), use another throwaway name: {found}"
     assert _shadowing("from .i18n import _\ndef f(pairs):\n    for _, x in pairs:\n        pass\n") == [3]
@@ -273,13 +273,25 @@ def test_the_notebook_extraction_refuses_an_f_string(tmp_path):
 
 def test_a_real_notebook_message_comes_out_french(french):
     from glfx.i18n import tr
-    message = "exercise 4: correct"
+    message = "shading + cast shadows"
     assert message in po_tool.notebook_messages(NOTEBOOKS / "03_shadows.ipynb")
-    assert tr(message) == "exercice 4 : correct"
-    hint = "a fraction is between 0 and 1; you gave {value}"
-    assert tr(hint).format(value=1.5) == "une fraction est comprise entre 0 et 1 ; vous avez donné 1.5"
+    assert tr(message) == "ombrage + ombres portées"
     glfx.set_language("en")
     assert tr(message) == message
+
+
+def test_an_exercise_check_speaks_french(french):
+    """A check's failure comes from the library's catalogue: French in the French edition, English again after."""
+    from glfx import checks
+    with pytest.raises(AssertionError, match=r"my_pixel est encore \.\.\. : écrivez votre prédiction dans la cellule "
+                                             r"ci-dessus d'abord"):
+        checks.fog.pixel(...)
+    with pytest.raises(AssertionError, match=r"ressemble à une erreur de signe"):
+        checks.shadows.sun_ray(lambda tip, shadow: -(__import__("numpy").subtract(shadow, tip)
+                                                     / __import__("numpy").linalg.norm(__import__("numpy").subtract(shadow, tip))))
+    glfx.set_language("en")
+    with pytest.raises(AssertionError, match=r"my_pixel is still \.\.\.: write your prediction"):
+        checks.fog.pixel(...)
 
 
 # English notebooks whose code cells a later round routes through tr() (the lead empties this set then; an entry no

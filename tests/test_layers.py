@@ -11,7 +11,10 @@ import pytest
 import glfx
 
 LIB = pathlib.Path(glfx.__file__).parent
-MODULES = sorted(p.stem for p in LIB.glob("*.py") if p.stem != "__init__")
+PACKAGES = ("checks",)          # subpackages: their modules are named "checks.core", the package itself "checks"
+MODULES = sorted([p.stem for p in LIB.glob("*.py") if p.stem != "__init__"]
+                 + [pkg for pkg in PACKAGES]
+                 + [f"{pkg}.{p.stem}" for pkg in PACKAGES for p in (LIB / pkg).glob("*.py") if p.stem != "__init__"])
 
 # The layer table (README "The library"): a module may import modules of lower layers only.
 LAYERS = {
@@ -23,6 +26,9 @@ LAYERS = {
     4: {"viewer", "figures"},                      # the figure: takes objects, imports no chapter; their base
     5: {"intro", "fog", "blending", "shadows", "reflections", "stencil"},  # chapters: not each other
     6: {"result"},                                               # the lab scene: composes the chapters
+    7: {"checks", "checks.core"},                  # the exercises' checks: their shared core (cases, verdicts)
+    8: {"checks.intro", "checks.fog", "checks.blending", "checks.shadows", "checks.reflections", "checks.stencil",
+        "checks.result"},                          # one per chapter: they may use every chapter module
 }
 LAYER_OF = {m: k for k, names in LAYERS.items() for m in names}
 
@@ -39,8 +45,17 @@ LONG_ALLOWED: set = set()
 FUNCTION_IMPORTS_ALLOWED: set = set()
 
 
+def _path(module: str) -> pathlib.Path:
+    return LIB / module / "__init__.py" if module in PACKAGES else LIB / (module.replace(".", "/") + ".py")
+
+
 def _tree(module: str) -> ast.Module:
-    return ast.parse((LIB / f"{module}.py").read_text(), filename=f"glfx/{module}.py")
+    return ast.parse(_path(module).read_text(), filename=f"glfx/{module}")
+
+
+def _package(module: str) -> str:
+    """The package a module's relative imports start from: "" for glfx's own modules, "checks" for checks.x."""
+    return module if module in PACKAGES else module.rpartition(".")[0]
 
 
 def _imports(module: str) -> dict:
@@ -49,13 +64,20 @@ def _imports(module: str) -> dict:
     for node in ast.walk(_tree(module)):
         names = []
         if isinstance(node, ast.ImportFrom):
-            parts = (node.module or "").split(".")
-            if node.level == 1:
-                names = [parts[0]] if node.module else [a.name for a in node.names]
-            elif parts[0] == "glfx":
-                names = parts[1:2] or [a.name for a in node.names]
+            if node.level:
+                base = _package(module).split(".")[: max(0, len(_package(module).split(".")) - node.level + 1)] \
+                    if _package(module) else []
+                base = [b for b in base if b]
+                if node.module:
+                    names = [".".join(base + node.module.split(".")[:1])]
+                    names += [".".join(base + node.module.split(".") + [a.name]) for a in node.names]
+                else:
+                    names = [".".join(base + [a.name]) for a in node.names]
+            elif (node.module or "").startswith("glfx"):
+                parts = node.module.split(".")[1:]
+                names = [".".join(parts[:k]) for k in (1, 2) if len(parts) >= k] or [a.name for a in node.names]
         elif isinstance(node, ast.Import):
-            names = [a.name.split(".")[1] for a in node.names if a.name.startswith("glfx.")]
+            names = [a.name.split(".", 1)[1] for a in node.names if a.name.startswith("glfx.")]
         for n in names:
             if n in MODULES and n != module:
                 found.setdefault(n, node.lineno)
@@ -191,9 +213,15 @@ def test_no_module_reaches_into_another_modules_private_names():
 
 def test_every_submodule_imports():
     assert "plots" not in glfx._SUBMODULES
-    assert set(glfx._SUBMODULES) == set(MODULES), sorted(set(MODULES) ^ set(glfx._SUBMODULES))
+    top = {m for m in MODULES if "." not in m}
+    assert set(glfx._SUBMODULES) == top, sorted(top ^ set(glfx._SUBMODULES))
     for name in glfx._SUBMODULES:
         assert getattr(glfx, name) is importlib.import_module(f"glfx.{name}")
+    from glfx import checks
+    inner = {m.split(".", 1)[1] for m in MODULES if m.startswith("checks.")}
+    assert set(checks._SUBMODULES) == inner, sorted(inner ^ set(checks._SUBMODULES))
+    for name in checks._SUBMODULES:
+        assert getattr(checks, name) is importlib.import_module(f"glfx.checks.{name}")
 
 
 def test_pinned_names_stay_importable():

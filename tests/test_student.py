@@ -46,10 +46,13 @@ def test_two_predict_then_reveal_moments_per_chapter(name):
 
 
 def test_givens_stay_in_the_student_edition():
-    """04's exercise 3 needs MARK and cam: they are outside the answer, so the student edition keeps them."""
+    """04's exercise 3 needs MARK and cam: they are outside the answer, so the student edition keeps them (and the
+    check's marker is the same point)."""
+    from glfx import checks
+    assert list(checks.reflections.MARK) == [0.8, 0.35, 0.3]
     stud = student.student_edition(nbrun.read("04_reflections.ipynb"))
     cell = next(c for c in stud.cells if nbrun.grade_id(c) == "04_ex3_answer")
-    assert "MARK = np.array([0.2, 0.6, -0.5])" in cell.source and "cam = sc.camera" in cell.source
+    assert "MARK = np.array([0.8, 0.35, 0.3])" in cell.source and "cam = sc.camera" in cell.source
     assert "my_pixel = ...  " in cell.source and "ndc" not in cell.source
     assert "raise NotImplementedError()" in cell.source
 

@@ -11,7 +11,7 @@ __version__ = "0.1.0"
 
 _SUBMODULES = ("gpu", "rawgl", "target", "transforms", "meshes", "enums", "stencil_state", "images", "encode",
                "scene", "switches", "figures", "flipbook", "viewport", "viewer", "intro", "fog", "blending", "shadows",
-               "reflections", "stencil", "result", "jupyter", "i18n")
+               "reflections", "stencil", "result", "jupyter", "i18n", "checks")
 
 
 def __getattr__(name):

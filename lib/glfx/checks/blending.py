@@ -4,10 +4,11 @@ from __future__ import annotations
 import numpy as np
 
 from .. import blending, enums, scene, transforms as T
-from ..i18n import _
+from ..i18n import N_, _
 from . import core
 from .core import Mistake
 
+PANES = (N_("green pane"), N_("blue pane"), N_("red pane"))     # blending.glass_scene's names, shown translated
 LIBRARY_BLENDS = (blending.blend, blending.gpu_blend, blending.over, blending.factor, blending.reference_grid)
 GPU_TOLERANCE = 1.5 / 255
 
@@ -86,7 +87,8 @@ def over_premultiplied(over_premultiplied):
     straight = rng.random((64, 4))
     d = blending.premultiply(rng.random((64, 4)))
     with check.case(_("the same RGB as straight alpha with SRC_ALPHA, ONE_MINUS_SRC_ALPHA")) as case:
-        mine = case.array(case.call(blending.premultiply(straight), d), _("over_premultiplied(src, dst)"), (64, 4))
+        mine = case.array(case.call(blending.premultiply(straight), d), _("over_premultiplied(src, dst)"), (64, 4),
+                          hint=_("one RGBA colour per input colour: the shape of src"))
         want = blending.blend(straight, d, "SRC_ALPHA", "ONE_MINUS_SRC_ALPHA")[..., :3]
         case.compare(mine[..., :3], want, atol=1e-9, came_out=_("the RGB differs on {n} of 64 colours").format(
             n=int((np.abs(mine[..., :3] - want).max(axis=-1) > 1e-9).sum())), hint=hint)
@@ -177,7 +179,7 @@ def back_to_front(back_to_front):
                 if mine != want:
                     m = core.recognise(mine, _orders(gs.translucent, cam))
                     case.fail(m.kind if m else "wrong", detail=m.detail if m else "",
-                              came_out=_("you give {mine}").format(mine=", ".join(mine)), hint=hint)
+                              came_out=_("you give {mine}").format(mine=", ".join(_(name) for name in mine)), hint=hint)
     with check.case(_("the glass scene drawn in your order, against the per-pixel reference")) as case:
         r = core.renderer((128, 128))
         reference = blending.sorted_reference(blending.layers(r, gs))

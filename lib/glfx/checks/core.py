@@ -36,7 +36,7 @@ from ..i18n import N_, _
 KINDS = {
     "sign": N_("a sign error"),
     "factor": N_("a wrong factor"),
-    "order": N_("the right parts in the wrong order"),
+    "order": N_("an order mistake"),
     "missing": N_("a missing term"),
     "hardcoded": N_("a hard-coded value"),
     "complement": N_("the complement, one minus the right quantity"),
@@ -404,7 +404,7 @@ class Check:
         n, bad = len(self.results), len(self.failures)
         lines = [_("{name}: {bad} of {n} cases wrong.").format(name=self.name, bad=bad, n=n) if n > 1
                  else _("{name}: wrong.").format(name=self.name)]
-        if self.same_everywhere():
+        if self.same_everywhere() and not any(f.looks() for f in self.failures):
             lines.append(_("Your answer gives the same result in every case: it looks like {kind}, which fits one "
                            "case at most.").format(kind=_(KINDS["hardcoded"])))
         shown = self.failures[:MAX_SHOWN]

@@ -59,7 +59,7 @@ def _pixel_mistakes(point, camera, size):
     return (Mistake("missing", _("no divide by w"), (int((1 - clip[1]) / 2 * h), int((clip[0] + 1) / 2 * w))),
             Mistake("sign", _("y not flipped: the rows of a top-down image go down"), (int((ndc[1] + 1) / 2 * h),
                                                                                      int(col))),
-            Mistake("order", _("(x, y), that is (column, row), instead of (row, column)"), (int(col), int(row))),
+            Mistake("order", _("the column first and the row second"), (int(col), int(row))),
             Mistake("order", _("width and height swapped in the aspect ratio"),
                     (int((1 - sq[1]) / 2 * h), int((sq[0] + 1) / 2 * w))))
 
@@ -124,7 +124,8 @@ def floor_fraction(floor_fraction):
         case.expect(coverage)
         mine = float(case.array(floor_fraction, "floor_fraction", (), hint=_("one number between 0 and 1")))
         if not 0.0 <= mine <= 1.0:
-            case.fail("shape", came_out=_("floor_fraction = {value:.4g}, not between 0 and 1").format(value=mine),
+            case.fail("factor", detail=_("a fraction lies between 0 and 1"),
+                      came_out=_("floor_fraction = {value:.6g}").format(value=mine),
                       hint=_("a fraction: the pixels where the stencil is 1, divided by all the pixels"))
         mistakes = (Mistake("complement", _("the part of the image without floor"), float((st == 0).mean())),
                     Mistake("wrong", _("one row of the image only"), float((st[st.shape[0] // 2] == 1).mean())),

@@ -146,7 +146,7 @@ def _marker_mistakes():
     return (Mistake("missing", _("the marker itself: the point was not mirrored"), px(MARK)),
             Mistake("sign", _("y not flipped: image rows go down"), px(mirrored, flip=False)),
             Mistake("missing", _("no divide by w"), px(mirrored, divide=False)),
-            Mistake("order", _("(y, x) instead of (x, y)"), right[::-1]),
+            Mistake("order", _("y first and x second"), right[::-1]),
             Mistake("wrong", _("x mirrored instead of y"), px(MARK * [-1, 1, 1])),
             Mistake("factor", _("the viewport's scale: ndc from −1..1 maps onto 0..128"), (right - 64) * 2 + 64))
 
@@ -155,13 +155,13 @@ def _marker_mistakes():
 def marker_pixel(my_pixel):
     """Exercise 3: the predicted pixel (x, y) of MARK's reflection, against the GPU's drawing of it."""
     check = core.Check("my_pixel", my_pixel, unanswered=_("your prediction"))
-    with check.case(_("the marker at {mark}, in the 128×128 image of cam").format(mark=tuple(MARK))) as case:
+    with check.case(_("the marker at {mark}, in the 128×128 image of cam").format(mark=core.show(MARK))) as case:
         mine = case.array(my_pixel, "my_pixel", (2,), hint=_("two numbers, (x, y)"))
         gpu = np.array(marker_centre())
         if np.hypot(*(mine - gpu)) >= 1.0:
             case.compare(mine, gpu, atol=1.0, rtol=0, mistakes=_marker_mistakes(),
-                         came_out=_("you predicted {mine}, {off:.0f} pixels from where the GPU drew it").format(
-                             mine=core.show(mine, 4), off=float(np.hypot(*(mine - gpu)))),
+                         came_out=_("you predicted {mine}, more than a pixel from where the GPU drew it").format(
+                             mine=core.show(mine, 4)),
                          hint=_("mirror the point first, then view, projection, divide by w and the viewport; "
                                 "y grows downwards"))
     return check.verdict(_("The GPU drew the reflection there."))
@@ -204,7 +204,7 @@ def _answer_pair(case, answer):
                   hint=_("return a pair (length, X): a number, then a 3-vector"))
     first, second = (np.asarray(v) if not isinstance(v, (int, float)) else np.asarray(float(v)) for v in answer)
     if first.shape == (3,) and second.size == 1:
-        case.fail("order", detail=_("(X, length) instead of (length, X)"),
+        case.fail("order", detail=_("X first and the length second"),
                   came_out=_("my_path returned a 3-vector, then a number"), hint=_("return (length, X): the length "
                                                                                   "first, then the point X"))
     if first.size != 1 or second.shape != (3,):

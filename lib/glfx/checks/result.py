@@ -123,7 +123,7 @@ def guard(guard):
                     mine, want = answers[(start, n)][index], runs[(start, n)][index]
                     case.expect(want)
                     if mine != want:
-                        case.fail("wrong", came_out=_("for {n} fragments you say {mine}").format(n=n, mine=mine),
+                        case.fail("wrong", came_out=_("for n = {n} you say {mine}").format(n=n, mine=mine),
                                   hint=hint)
     return check.verdict()
 

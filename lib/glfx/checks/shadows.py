@@ -22,7 +22,7 @@ def _unit(v):
 
 def _ray_mistakes(tip, shadow):
     tip, shadow = np.asarray(tip, float), np.asarray(shadow, float)
-    return (Mistake("sign", _("towards the sun (GL_POSITION's direction), not the way the rays travel"),
+    return (Mistake("sign", _("towards the sun, GL_POSITION's direction, not the way the rays travel"),
                     _unit(tip - shadow)),
             Mistake("factor", _("the ray from the tip to the shadow, not normalised"), shadow - tip),
             Mistake("missing", _("the horizontal part only"), _unit((shadow - tip) * [1, 0, 1])),
