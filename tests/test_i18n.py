@@ -282,16 +282,21 @@ def test_a_real_notebook_message_comes_out_french(french):
 
 def test_an_exercise_check_speaks_french(french):
     """A check's failure comes from the library's catalogue: French in the French edition, English again after."""
+    import numpy as np
     from glfx import checks
-    with pytest.raises(AssertionError, match=r"my_pixel est encore \.\.\. : écrivez votre prédiction dans la cellule "
-                                             r"ci-dessus d'abord"):
+
+    def towards_the_sun(tip, shadow):                 # exercise 3.1's classic sign error
+        ray = np.subtract(tip, shadow)
+        return ray / np.linalg.norm(ray)
+
+    with pytest.raises(AssertionError, match=r"my_pixel est encore \.\.\. : écrivez votre prévision dans la "
+                                             r"cellule ci-dessus d'abord"):
         checks.fog.pixel(...)
-    with pytest.raises(AssertionError, match=r"ressemble à une erreur de signe"):
-        checks.shadows.sun_ray(lambda tip, shadow: -(__import__("numpy").subtract(shadow, tip)
-                                                     / __import__("numpy").linalg.norm(__import__("numpy").subtract(shadow, tip))))
+    with pytest.raises(AssertionError, match=r"ressemble à une erreur de signe \(vers le soleil"):
+        checks.shadows.sun_ray(towards_the_sun)
     glfx.set_language("en")
-    with pytest.raises(AssertionError, match=r"my_pixel is still \.\.\.: write your prediction"):
-        checks.fog.pixel(...)
+    with pytest.raises(AssertionError, match=r"looks like a sign error \(towards the sun"):
+        checks.shadows.sun_ray(towards_the_sun)
 
 
 # English notebooks whose code cells a later round routes through tr() (the lead empties this set then; an entry no

@@ -38,7 +38,7 @@ def blend_pixel(predict_blend):
     for S, D in CASES_1:
         with check.case(_("S = {S} over D = {D}").format(S=S, D=D)) as case:
             gpu = blending.gpu_blend(S, D, "SRC_ALPHA", "ONE_MINUS_SRC_ALPHA")[0, 0, :3]
-            mine = case.array(case.call(np.array(S), np.array(D)), _("predict_blend(S, D)"), (3,),
+            mine = case.array(case.call(np.array(S), np.array(D)), "predict_blend(S, D)", (3,),
                               hint=_("return the three numbers R, G, B in 0..1 (not the alpha)"))
             if np.abs(mine - gpu).max() > GPU_TOLERANCE:
                 case.compare(mine, gpu, atol=GPU_TOLERANCE, rtol=0, mistakes=_over_mistakes(np.array(S), np.array(D)),
@@ -74,7 +74,7 @@ def over_premultiplied(over_premultiplied):
     hint = _("a premultiplied source is already weighted by its alpha; whose alpha weighs the destination?")
     for label, s, d in cases:
         with check.case(label) as case:
-            mine = case.array(case.call(s.copy(), d.copy()), _("over_premultiplied(src, dst)"), s.shape,
+            mine = case.array(case.call(s.copy(), d.copy()), "over_premultiplied(src, dst)", s.shape,
                               hint=_("one RGBA colour per input colour: the shape of src"))
             want = blending.blend(s, d, "ONE", "ONE_MINUS_SRC_ALPHA")
             bad = np.abs(mine - want).max(axis=-1) > 1e-9
@@ -87,7 +87,7 @@ def over_premultiplied(over_premultiplied):
     straight = rng.random((64, 4))
     d = blending.premultiply(rng.random((64, 4)))
     with check.case(_("the same RGB as straight alpha with SRC_ALPHA, ONE_MINUS_SRC_ALPHA")) as case:
-        mine = case.array(case.call(blending.premultiply(straight), d), _("over_premultiplied(src, dst)"), (64, 4),
+        mine = case.array(case.call(blending.premultiply(straight), d), "over_premultiplied(src, dst)", (64, 4),
                           hint=_("one RGBA colour per input colour: the shape of src"))
         want = blending.blend(straight, d, "SRC_ALPHA", "ONE_MINUS_SRC_ALPHA")[..., :3]
         case.compare(mine[..., :3], want, atol=1e-9, came_out=_("the RGB differs on {n} of 64 colours").format(

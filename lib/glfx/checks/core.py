@@ -86,7 +86,8 @@ class Failure:
         """The case's line; "the same mistake" when the line before said the same."""
         looks = _("the same mistake") if same_as_before else self.looks()
         parts = [p for p in (looks, self.came_out) if p]
-        return _("✗ {case}: {what}").format(case=self.case, what="; ".join(parts)) + "."
+        sep = _("; ")     # between the phrases of a line (French: a space before the semicolon)
+        return _("✗ {case}: {what}").format(case=self.case, what=sep.join(parts)) + "."
 
 
 @dataclass(frozen=True)
@@ -110,7 +111,7 @@ class Score(float):
         return f"{float(self):g}"
 
     def _repr_markdown_(self) -> str:     # what JupyterLab shows
-        return _("**{earned} of {out_of} points**").format(earned=points_text(self), out_of=points_text(self.out_of))
+        return _("**Points earned: {earned} of {out_of}**").format(earned=points_text(self), out_of=points_text(self.out_of))
 
 
 def points_text(x: float) -> str:
@@ -438,7 +439,7 @@ class Check:
         if earned > 0:
             print(self.message())
             right = [p for p in self.parts if p not in {f_p for f_p, ok, _l, _v in self.results if not ok}]
-            print(_("Right: {parts}. {earned} of {points} points.").format(
+            print(_("Right: {parts}. Points earned: {earned} of {points}.").format(
                 parts=", ".join(right), earned=points_text(earned), points=points_text(self.points)))
             return Score(earned, self.points)
         raise AssertionError(self.message())

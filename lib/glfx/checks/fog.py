@@ -43,7 +43,7 @@ def exp2(my_exp2):
             eye_z = fog.fog_coordinate(fog.eye_from_depth(r.target.read_depth(), cam), "eye")
             seen = np.isfinite(gpu_f)
             z = eye_z[seen]
-            mine = case.array(case.call(z, density), _("my_exp2(z, density)"), z.shape,
+            mine = case.array(case.call(z, density), "my_exp2(z, density)", z.shape,
                               hint=_("return one f per distance: an array of the same shape as z"))
             off = np.abs(mine - gpu_f[seen])
             if off.max() > TOLERANCE:
@@ -54,7 +54,7 @@ def exp2(my_exp2):
     for density, z in ((0.5, np.array([0.0, 0.5, 1.0, 2.0, 4.0, 1e3])), (3.0, np.array([[0.0, 0.1], [0.3, 50.0]]))):
         with check.case(_("density {density} at the distances {z}").format(density=density, z=core.show(z))) as case:
             want = fog.fog_factor(z, "exp2", density=density)
-            mine = case.array(case.call(z, density), _("my_exp2(z, density)"), z.shape,
+            mine = case.array(case.call(z, density), "my_exp2(z, density)", z.shape,
                               hint=_("return one f per distance: an array of the same shape as z"))
             case.compare(mine, want, atol=1e-6, rtol=1e-6, mistakes=_exp2_mistakes(z, density),
                          came_out=_("my_exp2 gives {mine}").format(mine=core.show(mine)), hint=hint)
@@ -141,7 +141,7 @@ def radial(my_radial):
             gpu = fog.fog_coordinate(fog.eye_from_depth(r.target.read_depth(), cam), "radial")
             xs = ((np.arange(w) + 0.5) / w * 2 - 1)[None, :]
             ys = (1 - (np.arange(h) + 0.5) / h * 2)[:, None]
-            mine = case.array(case.call(xs, ys, depth, fovy, aspect), _("my_radial(x, y, d, fovy, aspect)"),
+            mine = case.array(case.call(xs, ys, depth, fovy, aspect), "my_radial(x, y, d, fovy, aspect)",
                               gpu.shape, hint=_("x is a row of {w} values and y a column of {h}: numpy broadcasts "
                                                 "them to one distance per pixel, shape {shape}").format(
                                                     w=w, h=h, shape=gpu.shape))

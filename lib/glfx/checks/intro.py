@@ -32,14 +32,14 @@ def window_depth(window_depth):
             gpu = float(r.target.read_depth()[16, 16])
             clip = top.projection(1.0) @ top.view() @ np.array([0.0, 0.0, 0.0, 1.0])
             z = clip[2] / clip[3]
-            mine = float(case.array(case.call(z), _("window_depth(z_ndc)"), (), hint=_("return one number")))
+            mine = float(case.array(case.call(z), "window_depth(z_ndc)", (), hint=_("return one number")))
             if abs(mine - gpu) >= 1e-4:
                 case.compare(mine, gpu, atol=1e-4, rtol=0, mistakes=_depth_mistakes(z),
                              came_out=_("for z_ndc = {z:.4f} window_depth gives {mine:.4f}").format(z=z, mine=mine),
                              hint=hint)
     z = np.array([[-1.0, -0.5], [0.25, 1.0]])
     with check.case(_("an array of depths {z}").format(z=core.show(z))) as case:
-        mine = case.array(case.call(z), _("window_depth(z_ndc)"), z.shape,
+        mine = case.array(case.call(z), "window_depth(z_ndc)", z.shape,
                           hint=_("numpy arithmetic works on the whole array: return an array of the same shape"))
         case.compare(mine, (z + 1) / 2, atol=1e-9, mistakes=_depth_mistakes(z),
                      came_out=_("window_depth gives {mine}").format(mine=core.show(mine)), hint=hint)
@@ -87,7 +87,7 @@ def to_pixel(to_pixel):
                 rows, cols = np.nonzero(probe.read()[..., 0] > 128)
                 case.expect(rows.mean(), cols.mean(), rows.min(), rows.max(), cols.min(), cols.max())
                 got = case.call(point, camera, size)
-                rc = case.array(got, _("to_pixel(point, camera, size)"), (2,),
+                rc = case.array(got, "to_pixel(point, camera, size)", (2,),
                                 hint=_("return two numbers, (row, column)"))
                 r, c = rc
                 inside = rows.min() - 1 <= r <= rows.max() + 1 and cols.min() - 1 <= c <= cols.max() + 1

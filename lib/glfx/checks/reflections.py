@@ -49,7 +49,7 @@ def mirror_matrix(my_reflection):
     for label, planes in groups:
         with check.case(label) as case:
             for plane in planes:
-                mine = case.array(case.call(plane.copy()), _("my_reflection(plane)"), (4, 4),
+                mine = case.array(case.call(plane.copy()), "my_reflection(plane)", (4, 4),
                                   hint=_("a 4×4 matrix"))
                 want = reflections.reflection_matrix(plane)
                 if not core.close(mine, want, atol=1e-9):

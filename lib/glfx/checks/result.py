@@ -36,7 +36,7 @@ def darkened_twice(darkened_twice):
                                                        "ZERO", "SRC_ALPHA"))
             want = np.round(ref[:, :3] * 255)
             D = np.stack([levels] * 3, axis=-1)
-            mine = case.array(case.call(D.copy(), a), _("darkened_twice(D, a)"), D.shape,
+            mine = case.array(case.call(D.copy(), a), "darkened_twice(D, a)", D.shape,
                               hint=_("one RGB per floor colour: the shape of D"))
             tie = lambda x: np.abs(x - np.floor(x) - 0.5) < 1e-6  # noqa: E731 -- .5 may round either way on a GPU
             clear = ~(tie(levels * a) | tie(np.round(levels * a) * a))
@@ -54,7 +54,7 @@ def darkened_twice(darkened_twice):
         twice = result.final_frame(r, sc, stencil_once=False, shadow_alpha=0.5)
         visible = (twice.image != lit.image).any(-1)
         y, x = np.argwhere(twice.masks["shadow_twice"] & twice.masks["floor"] & visible)[0]
-        mine = case.array(case.call(lit.image[y, x, :3].copy(), 0.5), _("darkened_twice(D, a)"), (3,))
+        mine = case.array(case.call(lit.image[y, x, :3].copy(), 0.5), "darkened_twice(D, a)", (3,))
         if np.abs(mine - twice.image[y, x, :3]).max() > 1:
             case.compare(mine, twice.image[y, x, :3].astype(float), atol=1.01, rtol=0,
                          mistakes=_twice_mistakes(lit.image[y, x, :3], 0.5),
@@ -157,7 +157,7 @@ def mirror_light(mirror_light):
         with check.case(_("{kind}, 12 planes").format(kind=part), part=part) as case:
             for plane in planes:
                 light = np.r_[rng.normal(size=3), w]
-                mine = case.array(case.call(light.copy(), plane.copy()), _("mirror_light(vector, plane)"), (4,),
+                mine = case.array(case.call(light.copy(), plane.copy()), "mirror_light(vector, plane)", (4,),
                                   hint=_("a 4-vector (x, y, z, w)"))
                 want = reflections.reflection_matrix(plane) @ light
                 if not np.allclose(mine, want):
@@ -303,7 +303,7 @@ def lab(lab_frame):
         with check.case(label(2), part=names[2]) as case:
             run = mine if ok1 else _run(case, lab_frame, r, sc, {1: _reference(1)[1]})
             colour, marks = run.after[1]
-            _judge_picture(case, colour, ref.after[1][0], floor, _("reflection"),
+            _judge_picture(case, colour, ref.after[1][0], floor,
                            _("step 2 must draw the reflections where step 1 marked the floor, and nowhere else"))
             on = np.unique(marks[floor])
             if on.size != 1 or on[0] != v or np.any(marks[~floor] != 0):
@@ -316,13 +316,15 @@ def lab(lab_frame):
             fix = {} if ok1 else {1: refs[1]}
             fix.update({} if ok2 else {2: refs[2]})
             run = _run(case, lab_frame, r, sc, fix) if fix else mine
-            _judge_picture(case, run.after[3][0], ref.after[3][0], floor, _("shadow"),
+            _judge_picture(case, run.after[3][0], ref.after[3][0], floor,
                            _("step 4 must darken each floor pixel under a shadow once, and nothing off the floor"),
                            darker=True)
     return check.verdict()
 
 
-def _judge_picture(case, colour, want, floor, what, hint, darker=False):
+def _judge_picture(case, colour, want, floor, hint, darker=False):
+    """Fail unless the colour buffer is the reference's: where it differs, off the floor or on it (darker: a shadow
+    pass, whose floor pixels can be darkened too often or not at all)."""
     off = _colour_off(colour, want)
     if not off.any():
         return
@@ -334,7 +336,7 @@ def _judge_picture(case, colour, want, floor, what, hint, darker=False):
                  _("{n} floor pixels are darkened more than once").format(n=twice) if twice else "",
                  _("{n} floor pixels miss their shadow").format(n=missing) if missing else ""]
     else:
-        words = [_("the {what} spills off the floor on {n} pixels").format(what=what, n=spill) if spill else "",
-                 _("the {what} is missing or wrong on {n} floor pixels").format(what=what, n=int((off & floor).sum()))
+        words = [_("the reflection spills off the floor on {n} pixels").format(n=spill) if spill else "",
+                 _("the reflection is missing or wrong on {n} floor pixels").format(n=int((off & floor).sum()))
                  if (off & floor).any() else ""]
     case.fail("wrong", came_out="; ".join(w for w in words if w), hint=hint)

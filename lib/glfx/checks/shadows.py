@@ -37,7 +37,7 @@ def sun_ray(sun_ray):
     for tip, shadow in POLES:
         with check.case(_("a pole tip at {tip}, its shadow's tip at {shadow}").format(tip=tip, shadow=shadow)) as case:
             case.expect(_unit(np.subtract(shadow, tip)))
-            D = case.array(case.call(tip, shadow), _("sun_ray(tip, shadow)"), (3,), hint=_("return a 3-vector"))
+            D = case.array(case.call(tip, shadow), "sun_ray(tip, shadow)", (3,), hint=_("return a 3-vector"))
             m = core.recognise(D, _ray_mistakes(tip, shadow), atol=1e-9)
             if m:
                 case.fail(m.kind, detail=m.detail, came_out=_("your D = {D}").format(D=core.show(D, 3)), hint=hint)
@@ -83,7 +83,7 @@ def point_shadow(point_shadow):
         want, w = shadows.transform_with_w(pts, shadows.shadow_matrix(plane, (*lamp, 1.0)))
         label = _("the plane {plane} and a lamp at {lamp}").format(plane=plane, lamp=lamp)
         with check.case(label) as case:
-            mine = case.array(case.call(pts.copy(), np.array(plane), np.array(lamp)), _("point_shadow(...)"),
+            mine = case.array(case.call(pts.copy(), np.array(plane), np.array(lamp)), "point_shadow(...)",
                               pts.shape, hint=_("one shadow point per point: an (N, 3) array"))
             off = np.linalg.norm(mine - want, axis=1)
             if off.max() >= 1e-9:
@@ -129,7 +129,7 @@ def shadowed(predict_shadowed):
             got = _shadow_frame(r, demo, light, darkness)
             px = shadows.darkened(got, ref, threshold=2)
             floor_rgb = ref[px][:, :3].astype(int)
-            mine = case.array(case.call(floor_rgb.copy(), darkness), _("predict_shadowed(floor_rgb, darkness)"),
+            mine = case.array(case.call(floor_rgb.copy(), darkness), "predict_shadowed(floor_rgb, darkness)",
                               floor_rgb.shape, hint=_("one RGB per floor colour: the shape of floor_rgb"))
             gpu = got[px][:, :3].astype(float)
             diff = np.abs(mine - gpu).max(axis=-1)

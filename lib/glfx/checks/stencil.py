@@ -55,18 +55,18 @@ def stencil_test(my_stencil_test):
         with check.case(_("{func} with the references 0, 5 and 255, mask 0xFF").format(func=func), part=part_f) as case:
             for ref in (0, 5, 255):
                 mine = _bool_array(case, case.call(func, ref, 0xFF, stored.copy()),
-                                   _("my_stencil_test(...)"), stored.shape)
+                                   "my_stencil_test(...)", stored.shape)
                 want = COMPARE[func](ref, stored)
                 if not np.array_equal(mine, want):
                     wrong = stored[mine != want]
                     case.compare(mine, want, mistakes=(Mistake("order", _("the comparison the wrong way round"),
                                                                COMPARE[func](stored, ref)),),
-                                 came_out=_("reference {ref}: wrong for {n} stored values, e.g. {v}").format(
+                                 came_out=_("reference {ref}: wrong for {n} of the 256 stored values, e.g. {v}").format(
                                      ref=ref, n=wrong.size, v=int(wrong[0])), hint=hint_f)
     hint_m = _("the mask applies to both sides: (ref & mask) func (stored & mask)")
     small = np.arange(8)
     with check.case(_("glStencilFunc(GL_LEQUAL, 6, 0x03) on the stored values 0..7, on the GPU"), part=part_m) as case:
-        mine = _bool_array(case, case.call(*TASK_TEST, small.copy()), _("my_stencil_test(...)"), small.shape)
+        mine = _bool_array(case, case.call(*TASK_TEST, small.copy()), "my_stencil_test(...)", small.shape)
         gpu = _gpu_columns(*TASK_TEST)
         if not np.array_equal(mine, gpu):
             case.compare(mine, gpu, mistakes=_test_mistakes(*TASK_TEST, small),
@@ -75,8 +75,8 @@ def stencil_test(my_stencil_test):
     for func, ref, mask in (("EQUAL", 1, 0x01), ("GREATER", 0x30, 0xF0), ("NOTEQUAL", 0xA5, 0x0F)):
         with check.case(_("glStencilFunc(GL_{func}, {ref:#04x}, {mask:#04x}) on 0..255").format(
                 func=func, ref=ref, mask=mask), part=part_m) as case:
-            mine = _bool_array(case, case.call(func, ref, mask, stored.copy()), _("my_stencil_test(...)"), stored.shape)
-            own = _bool_array(case, case.call(func, ref & mask, 0xFF, stored & mask), _("my_stencil_test(...)"),
+            mine = _bool_array(case, case.call(func, ref, mask, stored.copy()), "my_stencil_test(...)", stored.shape)
+            own = _bool_array(case, case.call(func, ref & mask, 0xFF, stored & mask), "my_stencil_test(...)",
                               stored.shape)        # your own comparison, the masking done for you
             if not np.array_equal(mine, own):
                 case.compare(mine, own, mistakes=_test_mistakes(func, ref, mask, stored),
@@ -139,13 +139,13 @@ def stencil_op(my_stencil_op):
     for op in stencil_state.OPERATIONS:
         with check.case(_("{op} with the references 0, 1, 200 and 255").format(op=op), part=part_o) as case:
             for ref in (0, 1, 200, 255):
-                mine = _stencil_values(case, case.call(op, vals.copy(), ref, 0xFF), _("my_stencil_op(...)"), vals.shape)
+                mine = _stencil_values(case, case.call(op, vals.copy(), ref, 0xFF), "my_stencil_op(...)", vals.shape)
                 want = stencil_state.stencil_op(op, vals, ref).astype(np.int64)
                 if not np.array_equal(mine, want):
                     bad = np.nonzero(mine != want)[0]
                     case.compare(mine, want, mistakes=_op_mistakes(op, vals, ref),
-                                 came_out=_("reference {ref}: {n} of 256 values wrong, e.g. stored {stored} becomes "
-                                            "{mine}").format(ref=ref, n=bad.size, stored=int(bad[0]),
+                                 came_out=_("reference {ref}: wrong for {n} of the 256 values, e.g. stored {stored} "
+                                            "becomes {mine}").format(ref=ref, n=bad.size, stored=int(bad[0]),
                                                              mine=int(mine[bad[0]])), hint=hint_o)
     buffer = np.arange(256, dtype=np.uint8)        # what read_stencil() gives: 8-bit integers
     with check.case(_("INCR, DECR, INVERT and DECR_WRAP on a uint8 buffer, as read_stencil() returns it"),
@@ -153,7 +153,7 @@ def stencil_op(my_stencil_op):
         for op in ("INCR", "DECR", "INVERT", "DECR_WRAP"):
             got = case.call(op, buffer.copy(), 3, 0xFF, error_hint=_(
                 "a uint8 array holds 0..255 only, so 256 or −1 do not fit: work on np.asarray(value, np.int64)"))
-            mine = _stencil_values(case, got, _("my_stencil_op(...)"), buffer.shape)
+            mine = _stencil_values(case, got, "my_stencil_op(...)", buffer.shape)
             want = stencil_state.stencil_op(op, buffer, 3).astype(np.int64)
             if not np.array_equal(mine, want):
                 bad = np.nonzero(mine != want)[0]
@@ -169,8 +169,8 @@ def stencil_op(my_stencil_op):
     for wm in (0x0F, 0xA5, 0x00):
         with check.case(_("the write mask {wm:#04x}, every operation").format(wm=wm), part=part_w) as case:
             for op in stencil_state.OPERATIONS:
-                mine = _stencil_values(case, case.call(op, vals.copy(), 200, wm), _("my_stencil_op(...)"), vals.shape)
-                full = _stencil_values(case, case.call(op, vals.copy(), 200, 0xFF), _("my_stencil_op(...)"),
+                mine = _stencil_values(case, case.call(op, vals.copy(), 200, wm), "my_stencil_op(...)", vals.shape)
+                full = _stencil_values(case, case.call(op, vals.copy(), 200, 0xFF), "my_stencil_op(...)",
                                        vals.shape)     # your own operation, unmasked
                 want = (vals & ~wm) | (full & wm)
                 if not np.array_equal(mine, want):
@@ -283,7 +283,7 @@ def hidden(hidden):
             if a.shape != want.shape:
                 case.fail("shape", came_out=_("hidden returned shape {got}").format(got=a.shape),
                           hint=_("return the stencil buffer, renderer.target.read_stencil()"))
-            mine = case.array(a, _("hidden(...)"), want.shape).astype(int)
+            mine = case.array(a, "hidden(...)", want.shape).astype(int)
             case.got(mine.sum())
             if not np.array_equal(mine, want):
                 mistakes = (Mistake("wrong", _("zpass counts the fragments that passed, not the hidden ones"), passed),
