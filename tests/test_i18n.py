@@ -289,8 +289,8 @@ def test_an_exercise_check_speaks_french(french):
         ray = np.subtract(tip, shadow)
         return ray / np.linalg.norm(ray)
 
-    with pytest.raises(AssertionError, match=r"my_pixel est encore \.\.\. : écrivez votre prévision dans la "
-                                             r"cellule ci-dessus d'abord"):
+    with pytest.raises(AssertionError, match=r"my_pixel : encore \.\.\. dans la cellule ci-dessus ; écrivez-y "
+                                             r"d'abord votre prévision"):
         checks.fog.pixel(...)
     with pytest.raises(AssertionError, match=r"ressemble à une erreur de signe \(vers le soleil"):
         checks.shadows.sun_ray(towards_the_sun)

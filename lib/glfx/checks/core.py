@@ -371,7 +371,7 @@ class Check:
         __tracebackhide__ = True
         parts = self.answer if isinstance(self.answer, tuple) else (self.answer,)
         if self.unanswered and any(a is Ellipsis for a in parts):
-            raise AssertionError(_("{name} is still ...: write {what} in the cell above first").format(
+            raise AssertionError(_("{name}: still ... in the cell above; write {what} there first").format(
                 name=self.name, what=self.unanswered))
 
     @contextmanager
