@@ -30,7 +30,7 @@ CASES_1 = (((0.9, 0.3, 0.1, 0.25), (0.2, 0.4, 0.8, 1.0)),       # the task's pix
            ((0.2, 0.1, 0.9, 1.0), (0.7, 0.7, 0.2, 0.5)))
 
 
-@core.quiet
+@core.contained
 def blend_pixel(predict_blend):
     """Exercise 1: predict_blend(S, D) for glBlendFunc(SRC_ALPHA, ONE_MINUS_SRC_ALPHA), against the GPU."""
     check = core.Check("predict_blend", predict_blend, forbid=LIBRARY_BLENDS,
@@ -59,7 +59,7 @@ def _premultiplied_mistakes(s, d):
                     np.concatenate([np.clip(s[..., :3] + (1 - a) * d[..., :3], 0, 1), s[..., 3:]], axis=-1)))
 
 
-@core.quiet
+@core.contained
 def over_premultiplied(over_premultiplied):
     """Exercise 2: over_premultiplied(src, dst) = glBlendFunc(ONE, ONE_MINUS_SRC_ALPHA) on every channel."""
     check = core.Check("over_premultiplied", over_premultiplied, forbid=LIBRARY_BLENDS,
@@ -120,7 +120,7 @@ def _factor_pair(case, value):
         case.fail("shape", came_out=str(e)[:200], hint=_("use glBlendFunc's factor names, with or without GL_"))
 
 
-@core.quiet
+@core.contained
 def multiply(multiply_factors):
     """Exercise 3: a glBlendFunc pair giving C = S·D, tried in numpy and on the GPU on random colours."""
     check = core.Check("multiply_factors", multiply_factors, unanswered=_("two factors"))
@@ -162,7 +162,7 @@ def _objects(case, got) -> list:
     return list(got)
 
 
-@core.quiet
+@core.contained
 def back_to_front(back_to_front):
     """Exercise 4: back_to_front(objects, camera) from eight cameras, then the glass drawn in that order."""
     check = core.Check("back_to_front", back_to_front,

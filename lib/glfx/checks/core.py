@@ -119,14 +119,21 @@ def points_text(x: float) -> str:
     return f"{float(x):.2f}".rstrip("0").rstrip(".")
 
 
-def quiet(check):
-    """A check function that prints no warning: nbgrader gives 0 to a grade cell with anything on stderr."""
+def contained(check):
+    """A check function that prints no warning (nbgrader gives 0 to a grade cell with anything on stderr) and
+    releases the renderers it drew with (running a chapter again leaves no OpenGL object behind)."""
     @functools.wraps(check)
     def run(*args, **kwargs):
         __tracebackhide__ = True
-        with warnings.catch_warnings(), np.errstate(all="ignore"):
-            warnings.simplefilter("ignore")
-            return check(*args, **kwargs)
+        pool = _RENDERERS.setdefault("open", [])
+        before = len(pool)
+        try:
+            with warnings.catch_warnings(), np.errstate(all="ignore"):
+                warnings.simplefilter("ignore")
+                return check(*args, **kwargs)
+        finally:
+            while len(pool) > before:
+                pool.pop().close()
     return run
 
 
@@ -449,9 +456,12 @@ _RENDERERS: dict = {}
 
 
 def renderer(size):
-    """A small renderer the checks share, one per size (made once, kept open: a check draws a few frames)."""
+    """A small renderer for the check that is running, one per size; the check closes it when it ends."""
     size = (int(size[0]), int(size[1]))
-    r = _RENDERERS.get(size)
-    if r is None or r.closed:
-        r = _RENDERERS[size] = scene.Renderer(size)
+    pool = _RENDERERS.setdefault("open", [])
+    for r in pool:
+        if r.size == size:
+            return r
+    r = scene.Renderer(size)
+    pool.append(r)
     return r

@@ -28,7 +28,7 @@ def _exp2_mistakes(z, density):
             Mistake("factor", _("density squared but not z"), np.exp(-(density ** 2) * z)))
 
 
-@core.quiet
+@core.contained
 def exp2(my_exp2):
     """Exercise 1: my_exp2(z, density) against the GPU's GL_EXP2 fog on a white floor, and at a few distances."""
     check = core.Check("my_exp2", my_exp2, forbid=(fog.fog_factor, fog.fog_image, fog.fogged_color),
@@ -80,7 +80,7 @@ def _half_mistakes(mode, density, start, end):
     return out
 
 
-@core.quiet
+@core.contained
 def half_distance(my_half_distance):
     """Exercise 2: my_half_distance(mode, density, start, end) put back into the equations; one part per mode."""
     names = {"linear": "GL_LINEAR", "exp": "GL_EXP", "exp2": "GL_EXP2"}
@@ -123,7 +123,7 @@ def _radial_mistakes(x, y, d, fovy, aspect):
                     d * np.sqrt((x / aspect * t) ** 2 + (y * t) ** 2 + 1)))
 
 
-@core.quiet
+@core.contained
 def radial(my_radial):
     """Exercise 3: my_radial(x, y, d, fovy, aspect) against the GPU's radial distance, for three cameras."""
     check = core.Check("my_radial", my_radial, forbid=(fog.fog_coordinate, fog.eye_from_depth, fog.world_from_eye),
@@ -170,7 +170,7 @@ def _pixel_mistakes():
             Mistake("missing", _("the surface's term is missing"), 255 * (1 - f) * np.array(FOG_COLOUR)))
 
 
-@core.quiet
+@core.contained
 def pixel(my_pixel):
     """Exercise 4: the predicted RGB (0..255) of a flat card at depth 8 under GL_EXP fog, against the GPU's pixel."""
     check = core.Check("my_pixel", my_pixel, unanswered=_("your prediction"))

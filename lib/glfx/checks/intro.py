@@ -18,7 +18,7 @@ def _depth_mistakes(z):
             Mistake("wrong", _("shifted by 1/2 after halving, not before"), z / 2 + 1))
 
 
-@core.quiet
+@core.contained
 def window_depth(window_depth):
     """Exercise 1: window_depth(z_ndc) against the depth buffer under a floor seen from three heights."""
     check = core.Check("window_depth", window_depth)
@@ -70,7 +70,7 @@ def _where(rows, cols, r, c) -> str:
     return _("the GPU drew the point {up} and to the {left} of your pixel").format(up=up, left=left)
 
 
-@core.quiet
+@core.contained
 def to_pixel(to_pixel):
     """Exercise 2: to_pixel(point, camera, size) against tiny white cubes drawn at known points, two image sizes."""
     check = core.Check("to_pixel", to_pixel, forbid=(T.to_screen,),
@@ -110,7 +110,7 @@ def _floor_stencil(demo, size=(384, 384)):
     return np.array(r.target.read_stencil(), copy=True)
 
 
-@core.quiet
+@core.contained
 def floor_fraction(floor_fraction):
     """Exercise 3: the floor's share of chapter 00's picture, against the floor drawn alone in white."""
     check = core.Check("floor_fraction", floor_fraction, unanswered=_("your answer"))

@@ -34,7 +34,7 @@ def _mirror_mistakes(plane):
                     matrix(2 * np.outer(n, n) / nn, -2 * d * n / np.sqrt(nn))))
 
 
-@core.quiet
+@core.contained
 def mirror_matrix(my_reflection):
     """Exercise 1: my_reflection(plane), the 4x4 mirror, on the floor, on planes off the origin and on random planes."""
     check = core.Check("my_reflection", my_reflection, forbid=MIRROR_FUNCTIONS,
@@ -91,7 +91,7 @@ def _face_strategies():
                     rule(lambda m: "CCW" if np.allclose(m, np.eye(4)) else "CW")))
 
 
-@core.quiet
+@core.contained
 def front_face(my_front_face):
     """Exercise 2: my_front_face(matrix) for mirrors, products of mirrors, rotations, stretches and squashes."""
     check = core.Check("my_front_face", my_front_face, forbid=(reflections.front_face_for,),
@@ -151,7 +151,7 @@ def _marker_mistakes():
             Mistake("factor", _("the viewport's scale: ndc from −1..1 maps onto 0..128"), (right - 64) * 2 + 64))
 
 
-@core.quiet
+@core.contained
 def marker_pixel(my_pixel):
     """Exercise 3: the predicted pixel (x, y) of MARK's reflection, against the GPU's drawing of it."""
     check = core.Check("my_pixel", my_pixel, unanswered=_("your prediction"))
@@ -213,7 +213,7 @@ def _answer_pair(case, answer):
     return float(first), second.astype(float)
 
 
-@core.quiet
+@core.contained
 def light_path(my_path):
     """Exercise 4: my_path(eye, plane, point) -> (length, X); X (on the mirror, angle in = angle out) and the length
     are graded apart, on mirrors through the origin and off it."""

@@ -21,7 +21,7 @@ def _twice_mistakes(D, a):
             Mistake("factor", _("the colour left in 0..1"), D / 255 * a * a))
 
 
-@core.quiet
+@core.contained
 def darkened_twice(darkened_twice):
     """Exercise 1: darkened_twice(D, a) on every 8-bit level for two alphas, then on a pixel of the final scene."""
     check = core.Check("darkened_twice", darkened_twice, forbid=(blending.blend, blending.gpu_blend),
@@ -103,7 +103,7 @@ def _guard_answer(case, answer, n):
     return drawn, values
 
 
-@core.quiet
+@core.contained
 def guard(guard):
     """Exercise 2: guard(n, start) -> (drawn, values) against the GPU, for three start values and 1, 3, 5 fragments;
     which fragments are drawn and the stencil values are graded apart."""
@@ -143,7 +143,7 @@ def _light_mistakes(v, p):
                     v - k * np.r_[p[:3], 0.0]))
 
 
-@core.quiet
+@core.contained
 def mirror_light(mirror_light):
     """Exercise 3: mirror_light(vector, plane) for suns and for point lights, graded apart, across random planes."""
     part_s, part_p = _("directional lights (w = 0)"), _("point lights (w = 1)")
@@ -182,7 +182,7 @@ def _fog_mistakes(eye, point, density):
             Mistake("missing", _("density is not squared with the distance"), np.exp(-density * path ** 2)))
 
 
-@core.quiet
+@core.contained
 def reflection_fog(reflection_fog_factor):
     """Exercise 4: reflection_fog_factor(eye, point, density) along camera -> floor -> point, three eyes, two fogs."""
     check = core.Check("reflection_fog_factor", reflection_fog_factor,
@@ -262,7 +262,7 @@ def _colour_off(a, b) -> np.ndarray:
     return np.abs(a[..., :3].astype(int) - b[..., :3]).max(axis=-1) > 1
 
 
-@core.quiet
+@core.contained
 def lab(lab_frame):
     """Exercise 5: lab_frame's three stencil passes, a point each. Each pass is judged on its own (after right
     passes, or after the reference's where yours are wrong), by the picture it leaves and by what the stencil means

@@ -29,7 +29,7 @@ def _ray_mistakes(tip, shadow):
             Mistake("wrong", _("the shadow's position taken as a direction"), _unit(shadow)))
 
 
-@core.quiet
+@core.contained
 def sun_ray(sun_ray):
     """Exercise 1: sun_ray(tip, shadow), the unit direction D of the rays, sent back through the slide's matrix P."""
     check = core.Check("sun_ray", sun_ray)
@@ -71,7 +71,7 @@ def _point_mistakes(P, plane, light):
                     P - ((P @ n + d) / (n @ n))[:, None] * n))
 
 
-@core.quiet
+@core.contained
 def point_shadow(point_shadow):
     """Exercise 2: point_shadow(points, plane, light_pos) by solving for alpha, with the library's matrices unavailable."""
     check = core.Check("point_shadow", point_shadow, forbid=SHADOW_MATRICES,
@@ -114,7 +114,7 @@ def _shadowed_mistakes(rgb, darkness):
             Mistake("factor", _("darkened twice, by α²"), np.round(rgb * (1 - darkness) ** 2)))
 
 
-@core.quiet
+@core.contained
 def shadowed(predict_shadowed):
     """Exercise 3: predict_shadowed(floor_rgb, darkness) against every shadow pixel the GPU drew, three darknesses."""
     check = core.Check("predict_shadowed", predict_shadowed, forbid=(blending.blend, blending.gpu_blend,
@@ -164,7 +164,7 @@ def _stencil_state(case, value):
         case.fail("shape", came_out=str(e)[:200], hint=_("the functions and operations are OpenGL's names"))
 
 
-@core.quiet
+@core.contained
 def stencil_once(MY_STENCIL):
     """Exercise 4: MY_STENCIL for the shadow pass, under two suns, over a stencil where other passes left 1..4."""
     check = core.Check("MY_STENCIL", MY_STENCIL, unanswered=_("the stencil state"))

@@ -42,7 +42,7 @@ def _bool_array(case, value, what, shape):
     return a.astype(bool)
 
 
-@core.quiet
+@core.contained
 def stencil_test(my_stencil_test):
     """Exercise 1: my_stencil_test(func, ref, mask, stored), the exercise's case on the GPU, then every function
     (part 1, mask 0xFF) and the mask (part 2, judged against your own unmasked test)."""
@@ -126,7 +126,7 @@ def _stencil_values(case, value, what, shape):
     return a.astype(np.int64) & 0xFF
 
 
-@core.quiet
+@core.contained
 def stencil_op(my_stencil_op):
     """Exercise 2: my_stencil_op(op, value, ref, writemask); the 8 operations (part 1, write mask 0xFF, on int and
     on uint8 buffers) and the write mask (part 2, judged against your own unmasked operation)."""
@@ -195,7 +195,7 @@ def _odd_state(case, func, ref, mask):
                                                          "a mask"))
 
 
-@core.quiet
+@core.contained
 def odd_bars(func3, ref3, mask3):
     """Exercise 3: glStencilFunc(func3, ref3, mask3) over the bars pattern (0..3) and over columns of 0..7."""
     check = core.Check("func3, ref3, mask3", (func3, ref3, mask3),
@@ -262,7 +262,7 @@ def _counts(depths):
     return hidden, passed, total
 
 
-@core.quiet
+@core.contained
 def hidden(hidden):
     """Exercise 4: hidden(renderer, objects, camera) for three objects in a row, in three drawing orders."""
     check = core.Check("hidden", hidden)
