@@ -72,13 +72,13 @@ def test_autograde_gives_full_marks_to_the_solution_and_zero_to_the_unsolved(cou
 import test_exercises  # noqa: E402  (the wrong answers, and their points, are test_exercises.WRONG's)
 
 PARTIAL = {
-    "03_shadows.ipynb": ("ch03", {
+    "03_shadows.ipynb": ({
         "03_ex1": None,                                                # the instructor's answer: right
         "03_ex2": test_exercises.LIB + " (ray_hits)",                  # the library's own function: 0
         "03_ex3": None,
         "03_ex4": "EQUAL 5, KEEP (no guard)",                          # darkens twice: 0
     }, {"03_ex1": 1, "03_ex2": 0, "03_ex3": 1, "03_ex4": 0}),
-    "06_result.ipynb": ("ch06", {
+    "06_result.ipynb": ({
         "06_ex1": None,
         "06_ex2": "drawn right, every fragment incrementing",          # one part of two: 0.5
         "06_ex3": "d ignored (points mirrored across the plane through the origin)",   # suns right: 0.5
@@ -86,6 +86,7 @@ PARTIAL = {
         "06_ex5": "step 1 keeps the stencil (KEEP, not REPLACE)",      # passes 2 and 4 right: 2 of 3
     }, {"06_ex1": 1, "06_ex2": 0.5, "06_ex3": 0.5, "06_ex4": 0, "06_ex5": 2}),
 }
+PARTIAL_ASSIGNMENT = "partial"      # one assignment of both chapters: one generate_assignment, one autograde
 
 
 def _answered(released, source, answers, chapter):
@@ -116,16 +117,16 @@ def _answered(released, source, answers, chapter):
 def partial_course(tmp_path_factory):
     course = tmp_path_factory.mktemp("partial")
     shutil.copy(ROOT / "tools" / "nbgrader_config.py", course / "nbgrader_config.py")
-    for chapter, (assignment, answers, _points) in PARTIAL.items():
-        (course / "source" / assignment).mkdir(parents=True)
-        shutil.copy(ROOT / "notebooks" / chapter, course / "source" / assignment / chapter)
-        nbgrader(course, "generate_assignment", assignment, "--force")
-        folder = course / "submitted" / "partial" / assignment
-        folder.mkdir(parents=True)
-        nb = _answered(course / "release" / assignment / chapter, course / "source" / assignment / chapter,
-                       answers, chapter)
+    source, folder = course / "source" / PARTIAL_ASSIGNMENT, course / "submitted" / "partial" / PARTIAL_ASSIGNMENT
+    source.mkdir(parents=True)
+    folder.mkdir(parents=True)
+    for chapter in PARTIAL:
+        shutil.copy(ROOT / "notebooks" / chapter, source / chapter)
+    nbgrader(course, "generate_assignment", PARTIAL_ASSIGNMENT, "--force")
+    for chapter, (answers, _points) in PARTIAL.items():
+        nb = _answered(course / "release" / PARTIAL_ASSIGNMENT / chapter, source / chapter, answers, chapter)
         nbrun.nbformat.write(nb, folder / chapter)
-        nbgrader(course, "autograde", assignment, "--force")
+    nbgrader(course, "autograde", PARTIAL_ASSIGNMENT, "--force")
     return course
 
 
@@ -135,9 +136,9 @@ def test_autograde_gives_a_partial_submission_the_points_a_teacher_would(partial
     function in exercise 4, and two of the lab's three passes right: nbgrader's scores, exercise by exercise."""
     from nbgrader.api import Gradebook
 
-    assignment, _answers, points = PARTIAL[chapter]
+    _answers, points = PARTIAL[chapter]
     with Gradebook(f"sqlite:///{partial_course / 'gradebook.db'}") as gb:
-        nb = gb.find_submission_notebook(chapter.removesuffix(".ipynb"), assignment, "partial")
+        nb = gb.find_submission_notebook(chapter.removesuffix(".ipynb"), PARTIAL_ASSIGNMENT, "partial")
         scores = {g.name.rsplit("_", 1)[0]: g.score for g in nb.grades}
         print(f"\n{chapter}: {scores}, total {nb.score} of {nb.max_score}")
         assert scores == pytest.approx(points), scores
