@@ -2,7 +2,8 @@
 the instructor notebook and zero to an unsolved one (chapter 00), and to partial submissions of 03 and 06 the
 points a teacher would (a point per right pass of the lab, half a point per right part).
 
-Needs the grading extra (`pip install -e '.[grading]'`; `make venv` installs it); skipped without nbgrader.
+Needs the grading extra: the instructor's route (`make instructor`, which CI takes) installs it; the students'
+install (`make venv`) has no nbgrader, and there this test is skipped.
 """
 import os
 import shutil
@@ -16,7 +17,7 @@ import pytest
 import nbrun
 import student
 
-pytest.importorskip("nbgrader")
+pytest.importorskip("nbgrader", reason="nbgrader is the instructor's route: make instructor installs it")
 
 ROOT = Path(__file__).resolve().parents[1]
 CHAPTER = "00_introduction.ipynb"          # the quickest chapter to execute; the metadata is the same in all
