@@ -10,7 +10,6 @@ import nbrun
 from glfx import checks, fog
 from glfx.checks import core
 
-nbgrader_utils = pytest.importorskip("nbgrader.utils")
 
 
 def _check(answer, parts=(), points=1.0, cases=(("a", None, True), ("b", None, True))):
@@ -37,6 +36,7 @@ def test_nothing_right_raises_with_every_case_and_the_hint():
 
 
 def test_a_part_right_returns_the_points_as_a_number_nbgrader_reads(capsys):
+    nbgrader_utils = pytest.importorskip("nbgrader.utils")      # the instructor's install
     score = _check(None, parts=("p", "q", "r"), points=3,
                    cases=(("a", "p", True), ("b", "q", False), ("c", "r", True))).verdict()
     assert isinstance(score, core.Score) and score == 2.0 and repr(score) == "2"

@@ -6,7 +6,7 @@ plausible wrong answers (sign errors, a forgotten term, a transposed or mis-scal
 hard-coded value that fits one case, the library's own function where the task says write it, malformed answers),
 and RIGHT a few other right answers (chapter 03's ZERO guard in the lab, ...). Each replaces the solution's BEGIN/END
 SOLUTION region, then the check runs. What it earns is read from the executed check cell with nbgrader's own
-`determine_grade`, as `nbgrader autograde` reads it: a wrong answer earns nothing, or, in an exercise of several
+`determine_grade` (its documented rule where nbgrader is not installed), as `nbgrader autograde` reads it: a wrong answer earns nothing, or, in an exercise of several
 parts, exactly the parts it gets right (the score given with it); a right one earns the cell's points.
 
 Each chapter is executed once, in a kernel, with every trial run just before the notebook's own solution and
@@ -22,7 +22,10 @@ import pytest
 import nbrun
 import student
 
-nbgrader_utils = pytest.importorskip("nbgrader.utils")
+try:                                     # nbgrader's own reading of a grade cell (the instructor's install)
+    from nbgrader.utils import determine_grade
+except ImportError:                      # a student's install: the same rule, as nbgrader 0.9.6 documents and codes it
+    determine_grade = None
 
 LIB = "the library's own function"      # the label of every write-it-yourself trial (point 3 of issue 23)
 LAB = ("floor_into_stencil = stencil.state({0})\nreflections_on_floor = stencil.state({1})\n"
@@ -584,8 +587,20 @@ def run(name):
 
 
 def _score(cell):
-    earned, points = nbgrader_utils.determine_grade(cell)
-    return earned, points
+    """(points earned, points) of an executed check cell, as nbgrader autograde reads them: an error or anything on
+    stderr earns 0, a numeric result is partial credit, anything else the cell's points."""
+    if determine_grade is not None:
+        return determine_grade(cell)
+    points = float(cell.metadata["nbgrader"]["points"])
+    for o in cell.outputs:
+        if o.output_type == "error" or (o.output_type == "stream" and o.name == "stderr"):
+            return 0, points
+        if o.output_type == "execute_result":
+            try:
+                return float(o["data"]["text/plain"]), points
+            except (KeyError, ValueError):
+                return points, points
+    return points, points
 
 
 @pytest.mark.parametrize("name", CHAPTERS)
