@@ -71,3 +71,21 @@ def test_rgb_target_has_opaque_alpha_and_resize():
     assert t.read().shape == (6, 12, 4)
     with pytest.raises(ValueError):
         t.resize((0, 5))
+
+
+def test_closing_a_bound_target_leaves_no_gl_error_behind(ctx):
+    """moderngl binds its last framebuffer again after making a new one: a Target closed while bound must not leave
+    moderngl a deleted name to bind (GL_INVALID_OPERATION, which the next PyOpenGL call would raise)."""
+    from OpenGL.raw.GL.VERSION.GL_1_0 import glGetError
+
+    assert glGetError() == 0
+    t = target.Target((8, 8))
+    t.clear()
+    t.close()
+    tex = ctx.depth_texture((8, 8))
+    fbo = ctx.framebuffer(depth_attachment=tex)
+    try:
+        assert glGetError() == 0
+    finally:
+        fbo.release()
+        tex.release()

@@ -170,7 +170,6 @@ class ShadowMap(gpu.Closable):
         # every framebuffer, which moderngl refuses for one with no colour attachment at all
         self._color = self.ctx.renderbuffer((res, res), components=1, dtype="f1")
         self.fbo = self.ctx.framebuffer(color_attachments=[self._color], depth_attachment=self.texture)
-        _forget_gl_error()       # see below: moderngl rebinding a framebuffer a closed Target deleted
         self.resolution = res
 
     def _release_all(self) -> None:
@@ -197,20 +196,6 @@ class ShadowMap(gpu.Closable):
 
 DEPTH_STATE = scene.RenderState(color_mask=(False,) * 4, lighting=False)
 MAP_UNIT = 1     # the texture unit the comparison pass reads the map from (unit 0 is the objects' own texture)
-
-
-# moderngl's ctx.framebuffer(...) ends by binding again the framebuffer moderngl last bound. When that was a glfx
-# Target closed since (target.py deletes its framebuffer with raw GL, behind moderngl's back), the bind fails with
-# GL_INVALID_OPERATION; the new framebuffer stays bound, which is harmless (every pass binds its own), but the error
-# flag would make the next PyOpenGL call raise. ShadowMap.resize clears it.
-
-
-def _forget_gl_error() -> int:
-    """glGetError without PyOpenGL's checking: reads and clears the flag a moderngl call left (0 if none)."""
-    rawgl.GL()
-    from OpenGL.raw.GL.VERSION.GL_1_0 import glGetError
-
-    return int(glGetError())
 
 
 def unbind_unit(unit: int) -> None:
