@@ -89,3 +89,30 @@ def test_closing_a_bound_target_leaves_no_gl_error_behind(ctx):
     finally:
         fbo.release()
         tex.release()
+
+
+def test_a_renderer_draws_into_a_framebuffer_with_depth_only(ctx):
+    """A depth map's framebuffer has no colour attachment at all: the renderer's state (colour mask included) is
+    set on it without complaint, the depth lands in the texture, and a Target's colour mask is still applied."""
+    from glfx import meshes, scene
+
+    r = scene.Renderer((16, 16))
+    tex = ctx.depth_texture((16, 16))
+    fbo = ctx.framebuffer(depth_attachment=tex)
+    try:
+        cam = scene.Camera(eye=(0, 0, 3), target=(0, 0, 0))
+        quad = scene.Object(meshes.quad(4.0, 4.0), np.eye(4), name="quad")     # facing the camera, filling the view
+        r.clear(framebuffer=fbo, depth=1.0)
+        r.draw([quad], cam, (), state=scene.RenderState(color_mask=(False,) * 4, lighting=False, cull=None),
+               framebuffer=fbo)
+        depth = np.frombuffer(fbo.read(attachment=-1, components=1, dtype="f4"), np.float32)
+        assert depth.min() < 1.0, "the quad's depth reached the depth-only framebuffer"
+        r.clear((0, 0, 0, 1))
+        r.draw([quad], cam, (), state=scene.RenderState(color_mask=(True, False, False, False), lighting=False,
+                                                        cull=None, color_override=(1, 1, 1, 1)))
+        centre = r.read()[8, 8]
+        assert centre[0] == 255 and centre[1] == 0, "the Target's colour mask still holds"
+    finally:
+        fbo.release()
+        tex.release()
+        r.close()

@@ -327,8 +327,12 @@ def _bind(ctx, framebuffer):
 
 
 def _set_masks(fbo, color_mask, depth_write) -> None:
-    n = len(fbo.color_attachments or ())  # a detected framebuffer (a Target) lists none
-    fbo.color_mask = tuple(color_mask) if n <= 1 else (tuple(color_mask),) * n
+    attached = fbo.color_attachments      # None for a detected framebuffer (a Target's); () for one with no colour
+    if attached is None or len(attached) == 1:
+        fbo.color_mask = tuple(color_mask)
+    elif attached:
+        fbo.color_mask = (tuple(color_mask),) * len(attached)
+    # no colour attachment at all (a depth map's framebuffer): there is no colour to mask
     fbo.depth_mask = bool(depth_write)
 
 

@@ -152,7 +152,7 @@ class ShadowMap(gpu.Closable):
 
     def __init__(self, resolution: int = 1024):
         self.ctx = gpu.context()
-        self.texture = self.fbo = self._color = None
+        self.texture = self.fbo = None
         self.resolution = 0
         self.resize(resolution)
 
@@ -166,17 +166,14 @@ class ShadowMap(gpu.Closable):
         self.texture = self.ctx.depth_texture((res, res))
         self.texture.filter = (moderngl.NEAREST, moderngl.NEAREST)
         self.texture.repeat_x = self.texture.repeat_y = False
-        # a one-byte colour buffer it never writes (colour mask off): scene.apply_state sets a colour mask on
-        # every framebuffer, which moderngl refuses for one with no colour attachment at all
-        self._color = self.ctx.renderbuffer((res, res), components=1, dtype="f1")
-        self.fbo = self.ctx.framebuffer(color_attachments=[self._color], depth_attachment=self.texture)
+        self.fbo = self.ctx.framebuffer(depth_attachment=self.texture)     # depth only: no colour buffer at all
         self.resolution = res
 
     def _release_all(self) -> None:
-        for obj in (self.fbo, self.texture, self._color):
+        for obj in (self.fbo, self.texture):
             if obj is not None:
                 obj.release()
-        self.texture = self.fbo = self._color = None
+        self.texture = self.fbo = None
         self.resolution = 0
 
     def render(self, renderer: scene.Renderer, objects, view: LightView) -> None:
