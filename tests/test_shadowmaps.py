@@ -56,6 +56,22 @@ def test_the_depth_map_matches_numpy_within_its_tolerance(world, light, res):
     assert 0.1 < (got < 1).mean() < 0.95, "the scene fills part of the map"
 
 
+def test_the_map_read_right_after_its_pass_is_that_pass(world):
+    """ShadowMap.read() with no glFinish: after each of a sweep of sun positions the map read back is the one just
+    drawn (numpy's, within its tolerance), never the previous position's; the texture read the same way agrees."""
+    r, smap, sc = world
+    res = 64
+    for azimuth in range(-180, 180, 45):
+        sun = scene.Light.directional(T.orbit_eye(azimuth, 40.0, 1.0))
+        fr = SM.draw_frame(r, smap, sc.everything, sc.everything, sc.camera, sun, SM.Settings(resolution=res))
+        got = smap.read()
+        ref = SM.depth_map_reference(sc.everything, fr.view, res)
+        ok = ~ref.unsure
+        assert not ((np.abs(got - ref.depth) > ref.tolerance()) & ok).any(), f"the map at azimuth {azimuth}"
+        texture = np.frombuffer(smap.texture.read(), np.float32).reshape(res, res)[::-1]
+        assert np.array_equal(got, texture)
+
+
 COMPARE = [dict(bias=0.0, slope=0.0), dict(), dict(pcf=3), dict(pcf=5, resolution=64), dict(bias=-1.0),
            dict(bias=30.0, slope=0.0)]
 

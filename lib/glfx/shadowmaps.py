@@ -154,6 +154,7 @@ class ShadowMap(gpu.Closable):
         self.ctx = gpu.context()
         self.texture = self.fbo = None
         self.resolution = 0
+        self._depth = np.empty((0, 0), np.float32)
         self.resize(resolution)
 
     def resize(self, resolution: int) -> None:
@@ -184,11 +185,15 @@ class ShadowMap(gpu.Closable):
         renderer.draw(objects, view, (), state=DEPTH_STATE, framebuffer=self.fbo, label=_(DEPTH_LABEL))
 
     def read(self) -> np.ndarray:
-        """The depth map as a top-down float32 array (res, res): row 0 is the top of the light's view (v = 1)."""
+        """The depth map as a top-down float32 array (res, res): row 0 is the top of the light's view (v = 1).
+
+        Read through the map's framebuffer (glReadPixels of its depth), which returns what every draw into it
+        before the call left there."""
         self._check_open()
-        self.ctx.finish()        # llvmpipe may hand back the texture as it was before the last pass without this
-        data = np.frombuffer(self.texture.read(), np.float32).reshape(self.resolution, self.resolution)
-        return data[::-1].copy()
+        if self._depth.shape != (self.resolution,) * 2:
+            self._depth = np.empty((self.resolution,) * 2, np.float32)
+        self.fbo.read_into(self._depth, attachment=-1, components=1, dtype="f4")
+        return self._depth[::-1].copy()
 
 
 DEPTH_STATE = scene.RenderState(color_mask=(False,) * 4, lighting=False)
