@@ -72,6 +72,23 @@ def test_the_map_read_right_after_its_pass_is_that_pass(world):
         assert np.array_equal(got, texture)
 
 
+def test_a_map_resized_after_drawing_leaves_no_gl_error():
+    """Resizing releases the framebuffer the map was drawn through: moderngl must not bind it again (which left
+    GL_INVALID_OPERATION for the next raw GL call, the texture unit's unbinding, to raise)."""
+    r = scene.Renderer((32, 32))
+    smap = SM.ShadowMap(64)
+    try:
+        sc = small_scene()
+        view = SM.light_view(SUN.vector, *SM.bounds(sc.everything))
+        for res in (64, 128, 32):
+            smap.resize(res)
+            smap.render(r, sc.everything, view)
+            assert smap.read().shape == (res, res)
+    finally:
+        smap.close()
+        r.close()
+
+
 COMPARE = [dict(bias=0.0, slope=0.0), dict(), dict(pcf=3), dict(pcf=5, resolution=64), dict(bias=-1.0),
            dict(bias=30.0, slope=0.0)]
 

@@ -28,7 +28,7 @@ from dataclasses import dataclass, replace
 import moderngl
 import numpy as np
 
-from . import gpu, raster, rawgl, scene, transforms as T
+from . import gpu, raster, rawgl, scene, target, transforms as T
 from .i18n import N_, _
 
 PCF_SIZES = (1, 3, 5, 7)
@@ -171,6 +171,8 @@ class ShadowMap(gpu.Closable):
         self.resolution = res
 
     def _release_all(self) -> None:
+        if self.fbo is not None:
+            target.unbind(self.ctx)     # moderngl would bind the released framebuffer again (target.unbind)
         for obj in (self.fbo, self.texture):
             if obj is not None:
                 obj.release()

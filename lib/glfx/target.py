@@ -41,12 +41,16 @@ def _check_samples(samples) -> int:
 _DEFAULT_FRAMEBUFFERS: dict = {}
 
 
-def _no_framebuffer(ctx):
-    """moderngl's wrapper of framebuffer 0 (none of ours) for this context, made once: what to bind before ours go."""
+def unbind(ctx) -> None:
+    """Bind framebuffer 0 (none of ours) through moderngl, before deleting a framebuffer that may be bound.
+
+    moderngl remembers the framebuffer it bound last and binds it again after making a new one
+    (ctx.framebuffer(...)); a framebuffer deleted while bound (by its release(), or with raw GL as a Target does)
+    would be a name that no longer exists: GL_INVALID_OPERATION, left for the next PyOpenGL call to raise."""
     fbo = _DEFAULT_FRAMEBUFFERS.get(id(ctx))
     if fbo is None:
         fbo = _DEFAULT_FRAMEBUFFERS[id(ctx)] = ctx.detect_framebuffer(0)
-    return fbo
+    fbo.use()
 
 
 class Target(gpu.Closable):
@@ -130,10 +134,7 @@ class Target(gpu.Closable):
         if self.fbo is None:
             return
         gl = rawgl.GL()
-        # moderngl remembers the framebuffer it bound last and binds it again after making a new one
-        # (ctx.framebuffer(...)); deleted here with raw GL, that would be a name that no longer exists
-        # (GL_INVALID_OPERATION, left for the next PyOpenGL call to raise). Bind the default one through moderngl first.
-        _no_framebuffer(self.ctx).use()
+        unbind(self.ctx)                    # moderngl must not bind the deleted framebuffer again (see unbind)
         for fbo in self._frames:
             fbo.release()                   # the detected wrapper deletes the framebuffer (glDeleteFramebuffers)
         gl.glDeleteRenderbuffers(1, [self._ds_id])
