@@ -64,7 +64,7 @@ def other_values(spec):
 def test_every_control_changes_the_picture_where_the_figure_opens_or_is_greyed_with_its_reason(figure):
     base = defaults(figure)
     first = figure.render(**base)
-    greyed = getattr(figure, "disabled", lambda **v: B.Greyed())(**{k: v for k, v in base.items() if k != "camera"})
+    greyed = getattr(figure, "disabled", lambda **v: {})(**{k: v for k, v in base.items() if k != "camera"})
     for name, reason in greyed.items():
         assert isinstance(reason, str) and len(reason) > 10, f"{name} greyed without a reason"
     dead = []
@@ -79,7 +79,7 @@ def test_every_control_changes_the_picture_where_the_figure_opens_or_is_greyed_w
 def test_greyed_controls_leave_the_frame_as_it_is(figure):
     base = defaults(figure)
     plain = {k: v for k, v in base.items() if k != "camera"}
-    greyed = getattr(figure, "disabled", lambda **v: B.Greyed())(**plain)
+    greyed = getattr(figure, "disabled", lambda **v: {})(**plain)
     first = figure.render(**base)
     for name in greyed:
         spec = next(sp for sp in figure.controls() if sp["name"] == name)
@@ -87,10 +87,17 @@ def test_greyed_controls_leave_the_frame_as_it_is(figure):
             assert not changed(first, figure.render(**{**base, name: v})), f"greyed {name}={v!r} changed the frame"
 
 
-def test_greyed_is_a_set_for_the_viewer_and_a_mapping_of_reasons():
-    g = B.Greyed({"far": "the far plane is at infinity"})
-    assert isinstance(g, frozenset) and set(g) == {"far"} and g["far"].startswith("the far")
-    assert dict(g.items()) == {"far": "the far plane is at infinity"} and not B.Greyed().only(["x"])
+def test_greyed_reasons_reach_the_viewer_as_a_mapping():
+    fig = B.FarPlaneFigure(SIZE)
+    try:
+        specs = {sp["name"]: sp for sp in fig.controls()}
+        values = {k: v for k, v in defaults(fig).items() if k != "camera"}
+        assert viewer.disabled_controls(fig, specs, {**values, "infinite": False}) == {}
+        reasons = viewer.disabled_controls(fig, specs, {**values, "infinite": True})
+        assert set(reasons) == {"far"} and "infinity" in reasons["far"]
+        assert "<i>far</i>" in B.greyed_caption(reasons)
+    finally:
+        fig.close()
 
 
 # ---------------------------------------------------------------------------------------------------------------
@@ -233,3 +240,56 @@ def test_a_lamp_shadows_only_what_lies_between_it_and_the_caster():
     assert B.volumes_holding(c - np.array([0.0, 1.0, 0.0]), [sphere], lamp) == ["sphere"], "below it: in its shadow"
     assert B.volumes_holding(c + np.array([0.0, 1.5, 0.0]), [sphere], lamp) == [], "between it and the lamp: lit"
     assert B.volumes_holding(c + np.array([0.0, 4.0, 0.0]), [sphere], lamp) == [], "beyond the lamp: lit"
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# The figures' frames in parts are the frames the whole passes draw
+# ---------------------------------------------------------------------------------------------------------------
+@pytest.mark.parametrize("kind,settings", [
+    ("directional", volumes.Settings(method="zpass")),
+    ("point", volumes.Settings(method="zfail")),
+    ("point", volumes.Settings(method="zfail", far=11.0, infinite=False)),
+    ("point", volumes.Settings(method="zfail", front_cap=False, lost_edges=6)),
+    ("directional", volumes.Settings(method="zpass", two_sided=True, wrap=True)),
+])
+def test_the_parts_frame_is_the_lit_pass_with_the_stencil_test(kind, settings):
+    """VolumeParts composes the lit picture where the stencil is 0 on the CPU; volumes.draw_frame draws the lit pass
+    with glStencilFunc(GL_EQUAL, 0) on the GPU. They must be the same pixels (and the same counts)."""
+    r = scene.Renderer(SIZE, samples=0)
+    drawer = volumes.VolumeDrawer(r)
+    sc = B.chapter_scene()
+    parts = B.VolumeParts(r, drawer, sc)
+    try:
+        for light in (B.light_at(kind), B.light_at(kind, 200.0, 30.0)):
+            cam = volumes.volume_camera(sc.camera, None if settings.infinite else settings.far)
+            img, stencil = parts.frame(cam, light, settings)
+            volumes.draw_frame(r, drawer, sc.everything, B.casters_of(sc), sc.camera, light, settings)
+            gpu_img, gpu_stencil = r.read(), r.target.read_stencil()
+            assert np.array_equal(stencil, gpu_stencil)
+            assert (stencil != 0).any() and (stencil == 0).any()
+            diff = np.abs(img.astype(np.int16) - gpu_img).max(axis=-1)
+            assert (diff > 2).mean() < 0.0005, f"{(diff > 2).sum()} pixels differ from the GPU's lit pass"
+    finally:
+        parts.close()
+        drawer.close()
+        r.close()
+
+
+def test_the_map_parts_frame_is_the_whole_shadow_mapped_frame():
+    r = scene.Renderer(SIZE, samples=0)
+    sc = B.chapter_scene()
+    parts = B.MapParts(r, sc)
+    smap = shadowmaps.ShadowMap(256)
+    try:
+        light = B.light_at("directional")
+        for s in (shadowmaps.Settings(resolution=256), shadowmaps.Settings(resolution=256, pcf=3, slope=1.0),
+                  shadowmaps.Settings(resolution=512)):
+            parts.frame(sc.camera, light, s)
+            img = r.read()
+            shadowmaps.draw_frame(r, smap, sc.everything, sc.everything, sc.camera, light, s,
+                                  view=parts.view(light))
+            assert np.array_equal(img, r.read())
+    finally:
+        parts.close()
+        smap.close()
+        r.close()

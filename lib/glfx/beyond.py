@@ -129,8 +129,8 @@ class FillMeter:
     """Counts the fragments each pass rasterises: the pass drawn again with every test off and nothing written,
     inside an occlusion query (GL_SAMPLES_PASSED then counts every fragment: the pass's fill, or pixels touched)."""
 
-    def __init__(self, renderer: scene.Renderer):
-        self.query = renderer.ctx.query(samples=True)
+    def __init__(self, query):
+        self.query = query
         self.rows: list = []
 
     def measure(self, label: str, redraw) -> None:
@@ -167,6 +167,8 @@ class Techniques:
         self.scene = sc or chapter_scene()
         self.drawer = volumes.VolumeDrawer(renderer)
         self.smap = shadowmaps.ShadowMap(shadowmaps.Settings().resolution)
+        # one occlusion query for every FillMeter (moderngl 5 cannot release a query: make it once)
+        self.query = renderer.ctx.query(samples=True)
 
     def close(self) -> None:
         self.drawer.close()
@@ -187,7 +189,7 @@ class Techniques:
 
     def frame(self, name: str, camera, light, **settings) -> Technique:
         """One technique's frame with its passes and their fill (fragments rasterised, from occlusion queries)."""
-        meter = FillMeter(self.renderer)
+        meter = FillMeter(self.query)
         self.draw(name, camera, light, meter=meter, **settings)
         return Technique(name, self.renderer.read(), meter.rows)
 
@@ -206,43 +208,216 @@ class Techniques:
 def artefacts(images_by_name: dict, threshold: int = THRESHOLD) -> dict:
     """Each technique's disagreement with the shadow volumes' frame, in pixels: too dark (a shadow where there is
     none: acne, aliasing) and too bright (light where there is shadow: a receiver it cannot shadow, peter-panning)."""
-    ref = np.asarray(images_by_name["shadow volumes"])[..., :3].astype(np.int16)
+    ref = np.ascontiguousarray(images_by_name["shadow volumes"], np.uint8)
     out = {}
     for name, img in images_by_name.items():
-        d = np.asarray(img)[..., :3].astype(np.int16) - ref
-        out[name] = {"too dark": int((d.min(axis=-1) < -threshold).sum()),
-                     "too bright": int((d.max(axis=-1) > threshold).sum())}
+        img = np.ascontiguousarray(img, np.uint8)
+        where = np.flatnonzero(img.view(np.uint32) != ref.view(np.uint32))     # only the pixels that differ at all
+        d = img.reshape(-1, 4)[where, :3].astype(np.int16) - ref.reshape(-1, 4)[where, :3]
+        out[name] = {"too dark": int((d.min(axis=-1, initial=0) < -threshold).sum()),
+                     "too bright": int((d.max(axis=-1, initial=0) > threshold).sum())}
     return out
 
 
 # ---------------------------------------------------------------------------------------------------------------
 # Greyed controls with their reasons
 # ---------------------------------------------------------------------------------------------------------------
-class Greyed(frozenset):
-    """The controls that the current values make irrelevant: a frozenset of their names (what the viewer greys out)
-    that also maps each name to the reason (greyed[name], greyed.items()), the {name: reason} a figure shows."""
-
-    def __new__(cls, reasons: dict | None = None):
-        reasons = {k: _(v) for k, v in (reasons or {}).items()}
-        obj = super().__new__(cls, reasons)
-        obj.reasons = reasons
-        return obj
-
-    def __getitem__(self, name: str) -> str:
-        return self.reasons[name]
-
-    def items(self):
-        return self.reasons.items()
-
-    def only(self, names) -> "Greyed":
-        """The same, kept to the named controls (a figure showing a few controls greys only those)."""
-        return Greyed({k: v for k, v in self.reasons.items() if k in set(names)})
+def greyed(reasons: dict) -> dict:
+    """{control name: reason} with each reason in the student's language: what a figure's disabled() returns."""
+    return {name: _(why) for name, why in reasons.items()}
 
 
-def greyed_caption(greyed: Greyed) -> str:
+def greyed_caption(reasons: dict) -> str:
     """The reasons of the greyed controls as HTML lines."""
     return "".join(_("<br><i>{name}</i> greyed: {why}").format(name=html.escape(k), why=html.escape(v))
-                   for k, v in sorted(greyed.items()))
+                   for k, v in sorted(reasons.items()))
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# A frame in parts, each kept while its inputs stay
+# ---------------------------------------------------------------------------------------------------------------
+def camera_key(camera) -> tuple:
+    """What a camera's picture depends on, as a hashable key (its far plane included: inf for the infinite one)."""
+    return (tuple(float(c) for c in camera.eye), tuple(float(c) for c in camera.target),
+            tuple(float(c) for c in camera.up), float(camera.fovy), float(camera.near), float(camera.far))
+
+
+def light_key(light) -> tuple:
+    """A light as a hashable key: its GL_POSITION vector and colour."""
+    return tuple(float(c) for c in light.vector), tuple(float(c) for c in light.color)
+
+
+class Kept:
+    """The last few values made by a function of hashable inputs (a figure's controls move one input at a time, so
+    what the others decide is made once); the least recently used goes first."""
+
+    def __init__(self, size: int = 4):
+        self.size = size
+        self._values: dict = {}
+
+    def get(self, key, make):
+        if key in self._values:
+            self._values[key] = self._values.pop(key)        # most recent last
+        else:
+            self._values[key] = make()
+            while len(self._values) > self.size:
+                self._values.pop(next(iter(self._values)))
+        return self._values[key]
+
+    def clear(self) -> None:
+        self._values.clear()
+
+
+class VolumeParts:
+    """The shadow-volume frame of chapter 07's figures in parts, each kept while its inputs stay: the depth pass's
+    picture (ambient light: it depends on the camera), the lit pass's (every visible surface lit, drawn without the
+    stencil test: the camera and the light), the volumes (the light and the edges lost) and the stencil counts
+    (all of these and the counting). The frame is composed from them (``volumes.compose``): the lit picture where
+    the stencil is 0, the ambient one elsewhere, which is what the lit pass with glStencilFunc(GL_EQUAL, 0) draws
+    over the depth pass (tests/test_beyond.py checks it against volumes.draw_frame: the same counts, the same pixels). So moving the
+    counting method redraws only the stencil pass, moving the light skips the depth pass, and two frames that differ
+    only in their counting (z-pass against z-fail, a leak against the watertight volumes) share their scene passes.
+    """
+
+    def __init__(self, renderer: scene.Renderer, drawer: volumes.VolumeDrawer, sc: scene.DemoScene):
+        self.renderer, self.drawer, self.scene = renderer, drawer, sc
+        self._ambient, self._lit, self._depth_pictures = Kept(3), Kept(3), Kept(2)
+        self._volumes, self._stencils = Kept(), Kept(8)
+        self._depth = None           # (camera key, the renderer's stats of that frame): the depth the target holds
+        self._image = None           # the texture paint() puts a frame back into the colour buffer through
+        self.program = renderer.make_program("image.vert.glsl", "image.frag.glsl")
+
+    def close(self) -> None:
+        if self._image is not None:
+            self._image.release()
+            self._image = None
+
+    def clear(self) -> None:
+        """Forget every part (the scene changed)."""
+        for k in (self._ambient, self._lit, self._depth_pictures, self._volumes, self._stencils):
+            k.clear()
+        self._depth = None
+
+    def _drew_depth(self, cam) -> None:
+        self._depth = (camera_key(cam), self.renderer.stats)
+
+    def _scene_pass(self, cam, lights, state) -> np.ndarray:
+        r = self.renderer
+        r.clear(BACKGROUND, stencil=0)
+        r.draw(self.scene.everything, cam, lights, state=state)
+        self._drew_depth(cam)
+        return r.read()
+
+    def ambient(self, cam) -> np.ndarray:
+        """The depth pass's picture: the scene in ambient light (its depth left in the buffer when drawn)."""
+        return self._ambient.get(camera_key(cam), lambda: self._scene_pass(cam, (), volumes.DEPTH_STATE))
+
+    def lit(self, cam, light) -> np.ndarray:
+        """The lit pass's picture over every visible surface (no stencil test): the scene lit by the light."""
+        # LEQUAL: where two surfaces tie in depth the last drawn wins, as in the lit pass (EQUAL over the depth pass)
+        return self._lit.get((camera_key(cam), light_key(light)),
+                             lambda: self._scene_pass(cam, [light], volumes.DEPTH_STATE.but(depth_func="LEQUAL")))
+
+    def depth(self, cam) -> np.ndarray:
+        """The depth buffer of the camera's frame (top-down float32)."""
+        def read():
+            self.hold_depth(cam)
+            return self.renderer.target.read_depth()
+        return self._depth_pictures.get(camera_key(cam), read)
+
+    def hold_depth(self, cam) -> None:
+        """Make the target hold the camera's depth buffer (a depth-only pass, unless it holds it already)."""
+        if self._depth != (camera_key(cam), self.renderer.stats):
+            r = self.renderer
+            r.clear(BACKGROUND, stencil=0)
+            r.draw(self.scene.everything, cam, (), state=volumes.DEPTH_STATE.but(color_mask=(False,) * 4,
+                                                                                lighting=False))
+            self._drew_depth(cam)
+
+    def volumes(self, light, lost_edges: int = 0) -> list:
+        """Every caster's shadow volume (the first losing lost_edges silhouette edges)."""
+        return self._volumes.get((light_key(light), int(lost_edges)), lambda: volumes.build_volumes(
+            casters_of(self.scene), light.vector, volumes.Settings(lost_edges=lost_edges)))
+
+    def stencils(self, cam, light, settings: volumes.Settings) -> list:
+        """The stencil after each stencil pass (one, two-sided; two otherwise): [(label, counts)]."""
+        def count():
+            self.hold_depth(cam)
+            self.renderer.target.clear_stencil(0)
+            out = []
+            volumes.draw_counts(self.drawer, self.volumes(light, settings.lost_edges), cam, settings,
+                                done=lambda label, _redraw: out.append((_(label),
+                                                                        self.renderer.target.read_stencil())))
+            return out
+        return self._stencils.get((camera_key(cam), light_key(light), settings), count)
+
+    def frame(self, cam, light, settings: volumes.Settings) -> tuple[np.ndarray, np.ndarray]:
+        """(the shadowed frame, its stencil counts) for a VolumeCamera, a light and the counting's settings."""
+        amb, lit = self.ambient(cam), self.lit(cam, light)
+        stencil = self.stencils(cam, light, settings)[-1][1]
+        return volumes.compose(amb, lit, stencil), stencil
+
+    def paint(self, image) -> None:
+        """Put a frame back into the colour buffer, pixel for pixel (depth and stencil left as they are)."""
+        img = np.ascontiguousarray(np.asarray(image, np.uint8)[::-1])
+        h, w = img.shape[:2]
+        if self._image is None or self._image.size != (w, h):
+            if self._image is not None:
+                self._image.release()
+            self._image = self.renderer.ctx.texture((w, h), 4)
+            self._image.filter = (moderngl.NEAREST, moderngl.NEAREST)
+        self._image.write(img.tobytes())
+        self.renderer.quad(self.program, state=scene.RenderState(depth_test=False, depth_write=False,
+                                                                 lighting=False),
+                           textures=[self._image], uniforms={"u_image": 0})
+
+    def glass(self, cam, light, settings: volumes.Settings, image) -> np.ndarray:
+        """The frame with the volumes drawn over it as translucent glass, depth-tested against the scene."""
+        self.hold_depth(cam)
+        self.paint(image)
+        volumes.draw_glass(self.drawer, self.volumes(light, settings.lost_edges), cam, settings)
+        return self.renderer.read()
+
+
+class MapParts:
+    """The shadow map of chapter 07's figures in parts: the depth map from the light (it depends on the light, the
+    map's resolution and the casters) drawn once per light and resolution, with its picture; the comparison pass
+    (the bias, the PCF) drawn every frame over it."""
+
+    def __init__(self, renderer: scene.Renderer, sc: scene.DemoScene, resolution: int = 512):
+        self.renderer, self.scene = renderer, sc
+        self.smap = shadowmaps.ShadowMap(resolution)
+        self._held = None            # (light key, resolution): what the map holds now
+        self._pictures = Kept()
+
+    def close(self) -> None:
+        self.smap.close()
+
+    def view(self, light) -> shadowmaps.LightView:
+        return shadowmaps.light_view(light.vector, *shadowmaps.bounds(self.scene.everything))
+
+    def hold(self, light, resolution: int) -> shadowmaps.LightView:
+        """Make the map hold the light's depth at that resolution (its first pass, unless it holds it already)."""
+        view = self.view(light)
+        key = (light_key(light), int(resolution))
+        if self._held != key:
+            self.smap.resize(resolution)
+            self.smap.render(self.renderer, self.scene.everything, view)
+            self._held = key
+        return view
+
+    def picture(self, light, resolution: int, height: int) -> np.ndarray:
+        """The depth map as a height x height grey picture."""
+        def make():
+            self.hold(light, resolution)
+            return map_picture(self.smap.read(), height)
+        return self._pictures.get((light_key(light), int(resolution), int(height)), make)
+
+    def frame(self, camera, light, settings: shadowmaps.Settings, *, output: int = 0) -> shadowmaps.MapFrame:
+        """The shadow-mapped frame (both passes; the first only when the map does not hold it already)."""
+        view = self.hold(light, settings.resolution)
+        return shadowmaps.draw_frame(self.renderer, self.smap, self.scene.everything, self.scene.everything, camera,
+                                     light, settings, output=output, view=view, depth_map=False)
 
 
 # ---------------------------------------------------------------------------------------------------------------
@@ -254,13 +429,22 @@ def light_controls(azimuth=LIGHT_AZIMUTH, elevation=LIGHT_ELEVATION) -> list:
             C.slider("elevation", 15.0, 85.0, elevation, 1.0, label=N_("light elevation"))]
 
 
+HALF = (slice(None, None, 2), slice(None, None, 2))     # every other row and column: a half-size picture
+
+
 def buffers_column(stencil, depth, height: int, vmax: int = 4) -> np.ndarray:
     """The stencil counts (top) over the depth buffer (bottom), each at half size, labelled: a column beside a frame."""
-    small = (slice(None, None, 2), slice(None, None, 2))
-    top = images.label(images.stencil_image(np.asarray(stencil)[small], vmax=vmax),
+    top = images.label(images.stencil_image(np.ascontiguousarray(np.asarray(stencil)[HALF]), vmax=vmax),
                        _("stencil (0 dark .. {vmax}+ bright)").format(vmax=vmax))
-    bottom = images.label(images.depth_image(np.asarray(depth)[small]), _("depth"))
+    bottom = images.label(images.depth_image(np.asarray(depth)[HALF]), _("depth"))
     return np.vstack([top, bottom])[:height]
+
+
+def stencil_column(stencil, picture, label: str, height: int, vmax: int = 4) -> np.ndarray:
+    """The stencil counts (top) over another picture (bottom), each at half size, labelled."""
+    top = images.label(images.stencil_image(np.ascontiguousarray(np.asarray(stencil)[HALF]), vmax=vmax),
+                       _("stencil"))
+    return np.vstack([top, images.label(np.asarray(picture)[HALF], label)])[:height]
 
 
 def counts_over(color, stencil, vmax: int = 4) -> np.ndarray:
@@ -274,7 +458,11 @@ def counts_over(color, stencil, vmax: int = 4) -> np.ndarray:
 
 class _Figure(RendererFigure):
     """What chapter 07's figures share: the chapter's scene, single-sample frames (they count pixels), a drawer for
-    the volumes, the last frame's numbers for the caption."""
+    the volumes, the frame's parts kept by their inputs (VolumeParts), the last frame's numbers for the caption.
+
+    set_draft(True) (the viewer's quick frames while a control moves, and its cache's) draws the same picture but
+    leaves out what only the caption's numbers need (a figure that counts its artefacts against a reference it
+    does not show); the frame at rest is drawn again with them."""
 
     samples = 0
     make_scene = staticmethod(chapter_scene)
@@ -282,29 +470,26 @@ class _Figure(RendererFigure):
     def __init__(self, size=(512, 512), renderer=None, scene=None):
         super().__init__(size, renderer, scene)
         self.drawer = volumes.VolumeDrawer(self.renderer)
+        self.parts = VolumeParts(self.renderer, self.drawer, self.scene)
+        self.draft = False
         self.last: dict = {}
 
+    def set_draft(self, on: bool) -> None:
+        """Quick frames while on: the same picture, the caption's counts left for the frame at rest."""
+        super().set_draft(on)
+        self.draft = bool(on)
+
     def close(self) -> None:
-        """Release the drawer, then the renderer if this figure made it."""
+        """Release the parts and the drawer, then the renderer if this figure made it."""
+        self.parts.close()
         self.drawer.close()
         super().close()
 
     def reference(self, camera, light, settings: volumes.Settings | None = None) -> np.ndarray:
         """The watertight frame (by default z-fail, far plane at infinity: the artefacts' reference) for this camera
-        and light; kept while they stay, so a toggle that changes only the artefact renders one frame, not two."""
+        and light."""
         s = settings or volumes.Settings()
-        key = (tuple(camera.eye), tuple(camera.target), tuple(camera.up), camera.fovy, camera.near, camera.far,
-               tuple(light.vector), s)
-        cached = getattr(self, "_reference", None)
-        if cached is None or cached[0] != key:
-            self.volume_frame(camera, light, s)
-            cached = self._reference = (key, self.renderer.read())
-        return cached[1]
-
-    def volume_frame(self, camera, light, settings: volumes.Settings, **kw) -> volumes.VolumeFrame:
-        sc = self.scene
-        return volumes.draw_frame(self.renderer, self.drawer, sc.everything, casters_of(sc), camera, light,
-                                  settings, **kw)
+        return self.parts.frame(volumes.volume_camera(camera, None if s.infinite else s.far), light, s)[0]
 
     def caption(self) -> str:
         """The last frame's numbers, and why each greyed control is greyed."""
@@ -327,9 +512,9 @@ class PassesFigure(_Figure):
                 *light_controls()]
 
     @staticmethod
-    def disabled(two_sided=False, **_values) -> Greyed:
+    def disabled(two_sided=False, **_values) -> dict:
         """wrap matters only in one pass (or with the eye inside a volume, which this figure's camera is not)."""
-        return Greyed({} if two_sided else {
+        return greyed({} if two_sided else {
             "wrap": N_("two passes apply every INCR before any DECR: with the eye outside every volume no count "
                        "dips below 0, so INCR and INCR_WRAP agree")})
 
@@ -337,18 +522,23 @@ class PassesFigure(_Figure):
                elevation=LIGHT_ELEVATION, camera=None) -> np.ndarray:
         """The colour after the chosen pass, and beside it the stencil counts and the depth then."""
         s = volumes.Settings(method=method, two_sided=two_sided, wrap=wrap)
-        fr = self.volume_frame(camera or self.camera, light_at("directional", azimuth, elevation), s,
-                               snapshots=True)
+        cam = volumes.volume_camera(camera or self.camera)
+        light = light_at("directional", azimuth, elevation)
+        ambient = self.parts.ambient(cam)
+        counted = self.parts.stencils(cam, light, s)
+        final = volumes.compose(ambient, self.parts.lit(cam, light), counted[-1][1])
+        passes = [_(volumes.DEPTH_LABEL), *(label for label, _c in counted), _(volumes.LIT_LABEL)]
+        stencils = [np.zeros_like(counted[0][1]), *(c for _label, c in counted), counted[-1][1]]
+        colors = [ambient] * (len(passes) - 1) + [final]
         step = int(step)
-        i = step - 1 if len(fr.passes) == 4 else (0, 1, 1, 2)[step - 1]
-        shown = fr.colors[i] if i == len(fr.passes) - 1 else counts_over(fr.colors[i], fr.stencils[i])
-        color = images.label(shown, _("after pass {n}: {label}").format(n=i + 1, label=fr.passes[i]))
-        depth = self.renderer.target.read_depth()
-        column = buffers_column(fr.stencils[i], depth, color.shape[0])
-        shadowed = int(((fr.stencils[-1] != 0) & (depth < 1)).sum())
-        self.last = {"passes": fr.passes, "caption": _("passes: {passes}<br>shadowed pixels (stencil not 0): "
-                                                       "{n}").format(passes=html.escape(" | ".join(fr.passes)),
-                                                                     n=shadowed)
+        i = step - 1 if len(passes) == 4 else (0, 1, 1, 2)[step - 1]
+        shown = colors[i] if i == len(passes) - 1 else counts_over(colors[i], stencils[i])
+        color = images.label(shown, _("after pass {n}: {label}").format(n=i + 1, label=passes[i]))
+        depth = self.parts.depth(cam)
+        column = buffers_column(stencils[i], depth, color.shape[0])
+        shadowed = int(((stencils[-1] != 0) & (depth < 1)).sum())
+        self.last = {"passes": passes, "caption": _("passes: {passes}<br>shadowed pixels (stencil not 0): "
+                                                    "{n}").format(passes=html.escape(" | ".join(passes)), n=shadowed)
                      + greyed_caption(self.disabled(two_sided=two_sided))}
         return images.side_by_side(color, column)
 
@@ -382,8 +572,12 @@ def volumes_holding(point, casters, light) -> list:
 
 def different(a, b, threshold: int = THRESHOLD) -> np.ndarray:
     """Pixels where two frames differ by more than threshold / 255 in some channel."""
-    d = np.asarray(a)[..., :3].astype(np.int16) - np.asarray(b)[..., :3]
-    return np.abs(d).max(axis=-1) > threshold
+    a, b = (np.ascontiguousarray(x, np.uint8) for x in (a, b))
+    out = a.view(np.uint32)[..., 0] != b.view(np.uint32)[..., 0]      # the pixels that differ at all, first
+    where = np.flatnonzero(out)
+    d = a.reshape(-1, 4)[where, :3].astype(np.int16) - b.reshape(-1, 4)[where, :3]
+    out.flat[where] = np.abs(d).max(axis=-1) > threshold
+    return out
 
 
 class InsideFigure(_Figure):
@@ -424,18 +618,15 @@ class InsideFigure(_Figure):
         """The frame counted by the chosen method, and beside it its stencil counts and the z-fail frame."""
         cam = self.walk_camera(walk)
         right = self.reference(cam, self.light)
-        fr = self.volume_frame(cam, self.light, volumes.Settings(method=method))
-        img, stencil = self.renderer.read(), self.renderer.target.read_stencil()
+        img, stencil = self.parts.frame(volumes.volume_camera(cam), self.light, volumes.Settings(method=method))
         holding = volumes_holding(cam.eye, casters_of(self.scene), self.light)
         wrong = int(different(img, right).sum())
-        small = (slice(None, None, 2), slice(None, None, 2))
-        column = np.vstack([images.label(images.stencil_image(stencil[small], vmax=4), _("stencil")),
-                            images.label(right[small], _("z-fail (right)"))])
+        column = stencil_column(stencil, right, _("z-fail (right)"), img.shape[0])
         where = ", ".join(holding) if holding else _("none")
-        self.last = {"holding": holding, "wrong": wrong, "passes": fr.passes,
+        self.last = {"holding": holding, "wrong": wrong,
                      "caption": _("the eye is inside the shadow volume of: {where}<br>pixels where this frame "
                                   "differs from z-fail: {wrong}").format(where=html.escape(where), wrong=wrong)}
-        return images.side_by_side(images.label(img, method), column[: img.shape[0]])
+        return images.side_by_side(images.label(img, method), column)
 
 
 class FarPlaneFigure(_Figure):
@@ -452,28 +643,25 @@ class FarPlaneFigure(_Figure):
                 C.choice("light", list(LIGHT_KINDS), "point", label=N_("light"))]
 
     @staticmethod
-    def disabled(infinite=False, **_values) -> Greyed:
+    def disabled(infinite=False, **_values) -> dict:
         """The far distance means nothing once the far plane is at infinity."""
-        return Greyed({"far": N_("the far plane is at infinity")} if infinite else {})
+        return greyed({"far": N_("the far plane is at infinity")} if infinite else {})
 
     def render(self, far=11.0, infinite=False, light="point", camera=None) -> np.ndarray:
         """The z-fail frame with this far plane, and beside it its stencil counts and the volumes as glass."""
         cam = camera or self.camera
         lamp = light_at(light)
         s = volumes.Settings(method="zfail", infinite=infinite, far=far)
+        vcam = volumes.volume_camera(cam, None if infinite else far)
         right = self.reference(cam, lamp)
-        fr = self.volume_frame(cam, lamp, s)
-        img, stencil = self.renderer.read(), self.renderer.target.read_stencil()
-        volumes.draw_glass(self.drawer, fr.volumes, fr.camera, s)
-        glass = self.renderer.read()
+        img, stencil = self.parts.frame(vcam, lamp, s)
+        glass = self.parts.glass(vcam, lamp, s, img)
         wrong = int(different(img, right).sum())
-        small = (slice(None, None, 2), slice(None, None, 2))
-        column = np.vstack([images.label(images.stencil_image(stencil[small], vmax=4), _("stencil")),
-                            images.label(glass[small], _("the volumes, clipped as drawn"))])
+        column = stencil_column(stencil, glass, _("the volumes, clipped as drawn"), img.shape[0])
         self.last = {"wrong": wrong, "caption": _("pixels the clipped volumes count wrong (against the far plane at "
                                                   "infinity): {wrong}").format(wrong=wrong)
                      + greyed_caption(self.disabled(infinite=infinite))}
-        return images.side_by_side(img, column[: img.shape[0]])
+        return images.side_by_side(img, column)
 
 
 class GlassFigure(_Figure):
@@ -494,38 +682,33 @@ class GlassFigure(_Figure):
                 C.int_slider("lost_edges", 0, 24, 0, label=N_("silhouette edges lost"))]
 
     @staticmethod
-    def disabled(method="zfail", light="point", **_values) -> Greyed:
+    def disabled(method="zfail", light="point", **_values) -> dict:
         """The caps are drawn only by z-fail; a sun's back cap is a single point."""
         out = {}
         if method == "zpass":
             out = {"front_cap": N_("z-pass draws no caps"), "back_cap": N_("z-pass draws no caps")}
         elif light == "directional":
             out = {"back_cap": N_("a sun's rays meet at one point at infinity: its back cap has no area")}
-        return Greyed(out)
+        return greyed(out)
 
     def render(self, azimuth=LIGHT_AZIMUTH, elevation=LIGHT_ELEVATION, light="point", glass=True, method="zfail",
                front_cap=True, back_cap=True, lost_edges=0, camera=None) -> np.ndarray:
         """The frame (with the volumes as glass), and beside it the stencil counts and the watertight frame."""
-        cam = camera or self.camera
+        cam = volumes.volume_camera(camera or self.camera)
         lamp = light_at(light, azimuth, elevation)
         s = volumes.Settings(method=method, front_cap=front_cap, back_cap=back_cap, lost_edges=lost_edges)
         right = self.reference(cam, lamp, volumes.Settings(method=method))
-        fr = self.volume_frame(cam, lamp, s)
-        plain, stencil = self.renderer.read(), self.renderer.target.read_stencil()
-        if glass:
-            volumes.draw_glass(self.drawer, fr.volumes, fr.camera, s)
-        img = self.renderer.read()
+        plain, stencil = self.parts.frame(cam, lamp, s)
+        img = self.parts.glass(cam, lamp, s, plain) if glass else plain
         leak = int(different(plain, right).sum())
-        closed = method == "zpass" or all(v.is_closed(s.parts) for v in fr.volumes)
-        small = (slice(None, None, 2), slice(None, None, 2))
-        column = np.vstack([images.label(images.stencil_image(stencil[small], vmax=4), _("stencil")),
-                            images.label(right[small], _("watertight volumes"))])
-        greyed = self.disabled(method=method, light=light)
+        vols = self.parts.volumes(lamp, lost_edges)
+        closed = method == "zpass" or all(v.is_closed(s.parts) for v in vols)
+        column = stencil_column(stencil, right, _("watertight volumes"), img.shape[0])
         self.last = {"leak": leak, "closed": closed,
                      "caption": _("volumes closed: {closed}; pixels the leaks get wrong: {leak}").format(
                          closed=_("not needed (z-pass)") if method == "zpass" else _("yes") if closed else _("no"),
-                         leak=leak) + greyed_caption(greyed)}
-        return images.side_by_side(img, column[: img.shape[0]])
+                         leak=leak) + greyed_caption(self.disabled(method=method, light=light))}
+        return images.side_by_side(img, column)
 
 
 def frustum_lines(view: shadowmaps.LightView) -> np.ndarray:
@@ -545,7 +728,7 @@ def map_picture(depth_map, height: int) -> np.ndarray:
 def _map_controls() -> list:
     return [C.slider("log_bias", -2.0, 2.5, -0.5, 0.05, label=N_("constant bias in texels: 10 to the power")),
             C.slider("slope", 0.0, 4.0, 0.0, 0.05, label=N_("slope-scaled bias in texels (times tan theta)")),
-            C.choice("resolution", list(shadowmaps.RESOLUTIONS), 1024, label=N_("map resolution (texels a side)")),
+            C.choice("resolution", list(shadowmaps.RESOLUTIONS), 512, label=N_("map resolution (texels a side)")),
             C.choice("pcf", list(shadowmaps.PCF_SIZES), 1, label=N_("PCF: k x k samples")),
             C.toggle("frustum", False, label=N_("draw the light's frustum")),
             C.choice("light", list(LIGHT_KINDS), "directional", label=N_("light")),
@@ -556,6 +739,14 @@ def map_values(values: dict) -> shadowmaps.Settings:
     """The shadow map's settings from a figure's control values."""
     return shadowmaps.Settings(resolution=values["resolution"], bias=10.0 ** values["log_bias"],
                                slope=values["slope"], pcf=values["pcf"])
+
+
+def counts_caption(counts: dict | None) -> str:
+    """The shadow map's artefacts against the shadow volumes, in pixels (or that they are counted at rest)."""
+    if counts is None:
+        return _("pixels counted against the shadow volumes once the controls rest")
+    return _("against the shadow volumes: {dark} pixels too dark (acne, aliasing), {bright} too bright "
+             "(peter-panning, aliasing)").format(dark=counts["too dark"], bright=counts["too bright"])
 
 
 class MapFigure(_Figure):
@@ -588,11 +779,11 @@ class MapFigure(_Figure):
             self.main = main if main is not None else next(
                 (n for n in (show or ()) if by_name[n]["type"] in ("float", "int")), None)
         super().__init__(size, renderer, scene)
-        self.smap = shadowmaps.ShadowMap(1024)
+        self.maps = MapParts(self.renderer, self.scene)
 
     def close(self) -> None:
-        """Release the shadow map, the drawer, and the renderer if this figure made it."""
-        self.smap.close()
+        """Release the shadow map, the parts, the drawer, and the renderer if this figure made it."""
+        self.maps.close()
         super().close()
 
     def controls(self) -> list:
@@ -604,24 +795,23 @@ class MapFigure(_Figure):
         v = {**self._base, **values}
         cam = camera or self.camera
         lamp = light_at(v["light"], v["azimuth"], v["elevation"])
-        sc = self.scene
-        right = self.reference(cam, lamp)
-        fr = shadowmaps.draw_frame(self.renderer, self.smap, sc.everything, sc.everything, cam, lamp, map_values(v))
-        counts = artefacts({"shadow maps": self.renderer.read(), "shadow volumes": right})["shadow maps"]
+        settings = map_values(v)
+        right = None if self.draft else self.reference(cam, lamp)
+        fr = self.maps.frame(cam, lamp, settings)
+        plain = self.renderer.read()
+        counts = None if right is None else artefacts({"shadow maps": plain, "shadow volumes": right})["shadow maps"]
+        img = plain
         if v["frustum"]:
             span = self.drawer.upload([frustum_lines(fr.view)])[0]
             with stencil_state.disabled():
                 self.drawer.draw(span, np.eye(4), cam, scene.RenderState(lighting=False), color=(1.0, 0.1, 0.6, 1.0),
                                  mode=moderngl.LINES)
-        img = self.renderer.read()
+            img = self.renderer.read()
         h = img.shape[0]
-        depth = images.label(map_picture(self.smap.read(), h),
+        depth = images.label(self.maps.picture(lamp, settings.resolution, h),
                              _("depth map, {res} x {res} texels (near the light: bright)").format(
-                                 res=fr.settings.resolution))
-        self.last = {"counts": counts, "view": fr.view,
-                     "caption": _("against the shadow volumes: {dark} pixels too dark (acne, aliasing), {bright} too "
-                                  "bright (peter-panning, aliasing)").format(dark=counts["too dark"],
-                                                                             bright=counts["too bright"])}
+                                 res=settings.resolution))
+        self.last = {"counts": counts, "view": fr.view, "caption": counts_caption(counts)}
         return images.side_by_side(img, depth)
 
 
@@ -640,7 +830,8 @@ def can_shadow_rows() -> list:
 
 class CompareFigure(_Figure):
     """One scene, three techniques side by side: planar projection | shadow volumes | shadow maps, each panel with
-    what it gets wrong against the shadow volumes counted in pixels, and each technique's passes and fill."""
+    what it gets wrong against the shadow volumes counted in pixels, and each technique's passes and fill (the
+    fill is measured at rest: drawing every pass again inside an occlusion query)."""
 
     title = N_("Planar projection | shadow volumes | shadow maps")
     main = "azimuth"
@@ -650,10 +841,13 @@ class CompareFigure(_Figure):
         self.panel = ((w - 8) // 3, h)
         super().__init__(self.panel, renderer, scene)
         self.techniques = Techniques(self.renderer, self.scene)
+        self.maps = MapParts(self.renderer, self.scene)
+        self._fill = Kept()
 
     def close(self) -> None:
-        """Release the techniques' drawer and map, the figure's drawer, and the renderer if it made it."""
+        """Release the techniques' drawer and map, the figure's parts and drawer, and the renderer if it made it."""
         self.techniques.close()
+        self.maps.close()
         super().close()
 
     @staticmethod
@@ -664,25 +858,43 @@ class CompareFigure(_Figure):
                 C.slider("log_bias", -2.0, 2.5, 0.0, 0.05, label=N_("constant bias in texels: 10 to the power")),
                 C.choice("pcf", list(shadowmaps.PCF_SIZES), 1, label=N_("PCF: k x k samples"))]
 
+    def fill(self, camera, light, maps: shadowmaps.Settings) -> dict:
+        """Each technique's passes with the fragments each rasterised (the map's depend on its resolution only)."""
+        key = (camera_key(camera), light_key(light), maps.resolution)
+
+        def measure():
+            out = {n: self.techniques.frame(n, camera, light, **({"map_settings": maps} if n == "shadow maps"
+                                                                 else {})).passes for n in TECHNIQUES}
+            return out
+        return self._fill.get(key, measure)
+
     def render(self, azimuth=LIGHT_AZIMUTH, elevation=LIGHT_ELEVATION, light="directional", resolution=512,
                log_bias=0.0, pcf=1, camera=None) -> np.ndarray:
         """The three frames side by side, each labelled with its name, passes and fill."""
         cam = camera or self.camera
         lamp = light_at(light, azimuth, elevation)
         maps = shadowmaps.Settings(resolution=resolution, bias=10.0 ** log_bias, slope=1.0, pcf=pcf)
-        frames = {name: self.techniques.frame(name, cam, lamp, **({"map_settings": maps} if name == "shadow maps"
-                                                                  else {})) for name in TECHNIQUES}
-        counts = artefacts({n: f.image for n, f in frames.items()})
-        panels = [images.label(f.image, _("{name}: {passes} passes").format(name=_(n), passes=len(f.passes)))
+        fill = None if self.draft else self.fill(cam, lamp, maps)
+        planar = draw_planar(self.renderer, self.scene, cam, lamp)
+        frames = {"planar projection": self.renderer.read(), "shadow volumes": self.reference(cam, lamp)}
+        self.maps.frame(cam, lamp, maps)
+        frames["shadow maps"] = self.renderer.read()
+        counts = artefacts(frames)
+        passes = {"planar projection": len(planar), "shadow maps": 2,
+                  "shadow volumes": 2 + len(volumes.stencil_passes(volumes.Settings()))}
+        panels = [images.label(f, _("{name}: {passes} passes").format(name=_(n), passes=passes[n]))
                   for n, f in frames.items()]
-        self.last = {"frames": frames, "counts": counts, "caption": compare_caption(frames, counts)}
+        self.last = {"frames": frames, "fill": fill, "counts": counts,
+                     "caption": compare_caption(passes, fill, counts)}
         return images.side_by_side(*panels)
 
 
-def compare_caption(frames: dict, counts: dict) -> str:
+def compare_caption(passes: dict, fill: dict | None, counts: dict) -> str:
     """The side-by-side's numbers as an HTML table: passes, fill, pixels too dark and too bright."""
     head = [_("technique"), _("passes drawn"), _("fragments rasterised"), _("too dark"), _("too bright")]
-    cells = [(_(n), len(f.passes), f.fill, counts[n]["too dark"], counts[n]["too bright"]) for n, f in frames.items()]
+    cells = [(_(n), passes[n], "…" if fill is None else sum(k for _label, k in fill[n]), counts[n]["too dark"],
+              counts[n]["too bright"]) for n in TECHNIQUES]
     rows = "".join("<tr>" + "".join(f"<td>{html.escape(str(c))}</td>" for c in row) + "</tr>" for row in cells)
     return ("<table><tr>" + "".join(f"<th>{html.escape(h)}</th>" for h in head) + "</tr>" + rows + "</table>"
-            + _("(pixels counted against the shadow volumes, the exact technique here)"))
+            + _("(pixels counted against the shadow volumes, the exact technique here)")
+            + ("" if fill is not None else " " + _("(fragments measured once the controls rest)")))

@@ -98,11 +98,13 @@ def side_by_side(*images, gap: int = 4) -> np.ndarray:
     if any(im.shape[0] != h for im in images):
         raise ValueError(_("side_by_side needs images of one height, got {value}").format(
                              value=[im.shape for im in images]))
-    sep = np.full((h, gap, 4), 255, np.uint8)
-    parts = []
-    for i, im in enumerate(images):
-        parts += ([sep] if i else []) + [np.asarray(im, np.uint8)]
-    return np.hstack(parts)
+    widths = [im.shape[1] for im in images]
+    out = np.full((h, sum(widths) + gap * (len(images) - 1), 4), 255, np.uint8)   # the gaps white
+    x = 0
+    for im, w in zip(images, widths):
+        out[:, x:x + w] = im
+        x += w + gap
+    return out
 
 
 def show_buffers(color, depth, stencil, *, title: str | None = None, vmax: int | None = None, axes=None):

@@ -5,6 +5,7 @@
 """
 from __future__ import annotations
 
+import functools
 import gc
 import re
 from dataclasses import dataclass, field, replace
@@ -355,8 +356,10 @@ def _normal_matrix(model) -> np.ndarray:
         return np.linalg.pinv(np.asarray(model, np.float64)[:3, :3]).T
 
 
+@functools.lru_cache(maxsize=None)
 def _shader(name: str) -> str:
-    """A GLSL source from glfx/shaders with its `#include "x.glsl"` lines replaced by those files."""
+    """A GLSL source from glfx/shaders with its `#include "x.glsl"` lines replaced by those files (read once: a
+    figure asking for its program every frame does not read the files again)."""
     src = resources.files("glfx").joinpath("shaders", name).read_text()
     return re.sub(r'^#include "([\w.]+)"$', lambda m: _shader(m.group(1)), src, flags=re.M)
 

@@ -233,22 +233,28 @@ def _as_light(light) -> scene.Light:
 
 def draw_frame(renderer: scene.Renderer, smap: ShadowMap, receivers, casters, camera: scene.Camera, light,
                settings: Settings | None = None, *, background=(0.78, 0.82, 0.88, 1.0), output: int = 0,
-               view: LightView | None = None, meter=None) -> MapFrame:
+               view: LightView | None = None, meter=None, depth_map: bool = True) -> MapFrame:
     """A whole shadow-mapped frame: the depth map from the light (the casters), then the scene from the camera.
 
     output=1 draws each fragment's visibility (0 shadowed .. 1 lit) as grey instead of its colour. view: the light's
-    view (default: around the bounding sphere of the receivers). meter: see glfx.volumes.draw_frame.
+    view (default: around the bounding sphere of the receivers). meter: see glfx.volumes.draw_frame. depth_map=False
+    leaves out the first pass: the map already holds that light's view at that resolution (a figure moving only the
+    bias or the PCF draws it once).
     """
     s = settings or Settings()
     light = _as_light(light)
     receivers, casters = list(receivers), list(casters)
     if view is None:
         view = light_view(light.vector, *bounds(receivers))
-    smap.resize(s.resolution)
     program = renderer.make_program("scene.vert.glsl", "shadowmap.frag.glsl")
-    smap.render(renderer, casters, view)
+    if depth_map:
+        smap.resize(s.resolution)
+        smap.render(renderer, casters, view)
+    elif smap.resolution != s.resolution:
+        raise ValueError(_("the map holds {held} x {held} texels, the settings ask for {res}: draw it again "
+                           "(depth_map=True)").format(held=smap.resolution, res=s.resolution))
     passes = [_(DEPTH_LABEL)]
-    if meter is not None:
+    if meter is not None and depth_map:
         meter.measure(_(DEPTH_LABEL), lambda change: renderer.draw(casters, view, (), state=change(DEPTH_STATE),
                                                                     framebuffer=smap.fbo))
     renderer.clear(background)

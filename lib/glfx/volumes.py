@@ -89,20 +89,38 @@ def light_in_object_space(model, light) -> np.ndarray:
     return np.linalg.inv(np.asarray(model, np.float64)) @ T.check_light(light)
 
 
-def facing_light(positions, triangles, light) -> np.ndarray:
-    """Which triangles face the light: their plane (n, -n.a), n = (b - a) x (c - a), dotted with L is > 0."""
+def triangle_planes(positions, triangles) -> np.ndarray:
+    """(T, 4) the plane (n, -n.a) of each triangle (a, b, c), n = (b - a) x (c - a)."""
     p = np.asarray(positions, np.float64)[np.asarray(triangles, np.int64)]
     n = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
-    plane = np.c_[n, -np.einsum("ij,ij->i", n, p[:, 0])]
-    return plane @ np.asarray(light, np.float64) > 0
+    return np.c_[n, -np.einsum("ij,ij->i", n, p[:, 0])]
+
+
+def facing_light(positions, triangles, light) -> np.ndarray:
+    """Which triangles face the light: their plane (n, -n.a), n = (b - a) x (c - a), dotted with L is > 0."""
+    return triangle_planes(positions, triangles) @ np.asarray(light, np.float64) > 0
+
+
+_PLANES: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()   # mesh -> its triangles' planes
+
+
+def _facing(mesh: meshes.Mesh, light) -> np.ndarray:
+    """facing_light for a mesh's own triangles, its planes computed once per mesh."""
+    planes = _PLANES.get(mesh)
+    if planes is None:
+        planes = _PLANES[mesh] = triangle_planes(mesh.positions, mesh.indices)
+    return planes @ np.asarray(light, np.float64) > 0
 
 
 def silhouette(mesh: meshes.Mesh, light) -> np.ndarray:
     """The silhouette edges (E, 2) seen from the light (object space): between a light-facing triangle and one that
     is not, each as its light-facing triangle runs it (a -> b), in vertex indices of the mesh."""
+    return _silhouette(mesh, _facing(mesh, light))
+
+
+def _silhouette(mesh: meshes.Mesh, lit) -> np.ndarray:
     _weld, twins = adjacency(mesh)
     tris = mesh.indices.astype(np.int64)
-    lit = facing_light(mesh.positions, tris, light)
     t, k = np.nonzero(lit[:, None] & ~lit[twins // 3])
     return np.c_[tris[t, k], tris[t, (k + 1) % 3]]
 
@@ -175,8 +193,8 @@ def shadow_volume(obj: scene.Object, light, *, lost_edges: int = 0) -> Volume:
     weld, _twins = adjacency(mesh)
     Lo = light_in_object_space(obj.model, light)
     tris = mesh.indices.astype(np.int64)
-    lit = facing_light(mesh.positions, tris, Lo)
-    edges = silhouette(mesh, Lo)[max(0, int(lost_edges)):]
+    lit = _facing(mesh, Lo)
+    edges = _silhouette(mesh, lit)[max(0, int(lost_edges)):]
     pos = mesh.positions.astype(np.float64)
     n = len(pos)
     if Lo[3] == 0:                       # a sun: one point at infinity, shared by every side; no back cap
@@ -327,6 +345,8 @@ BACKGROUND = (0.78, 0.82, 0.88, 1.0)
 DEPTH_STATE = scene.RenderState()
 STENCIL_STATE = scene.RenderState(depth_write=False, color_mask=(False,) * 4, lighting=False)
 LIT_STATE = scene.RenderState(depth_func="EQUAL", depth_write=False)
+DEPTH_LABEL = N_("depth pass: the scene in ambient light")
+LIT_LABEL = N_("lit pass: the light where the stencil is 0")
 
 
 @dataclass
@@ -382,23 +402,41 @@ def draw_frame(renderer: scene.Renderer, drawer: VolumeDrawer, receivers, caster
         return lambda change: renderer.draw(receivers, cam, lights, state=change(state))
 
     scene_pass((), DEPTH_STATE)(lambda st: st)
-    done(N_("depth pass: the scene in ambient light"), scene_pass((), DEPTH_STATE))
-    spans = drawer.upload([v.homogeneous(s.parts).reshape(-1, 4) for v in frame.volumes])
+    done(DEPTH_LABEL, scene_pass((), DEPTH_STATE))
+    draw_counts(drawer, frame.volumes, cam, s, done=done)
+    with stencil_state.state("EQUAL", 0):
+        scene_pass([light], LIT_STATE)(lambda st: st)
+    done(LIT_LABEL, scene_pass([light], LIT_STATE))
+    return frame
+
+
+def draw_counts(drawer: VolumeDrawer, volumes, camera: scene.Camera, settings: Settings | None = None, *,
+                done=None) -> None:
+    """The stencil pass(es) alone: the volumes counted into the stencil over the depth buffer the depth pass left
+    (nothing cleared; colour and depth are not written). done(label, redraw) is called after each pass (see
+    draw_frame)."""
+    s = settings or Settings()
+    spans = drawer.upload([v.homogeneous(s.parts).reshape(-1, 4) for v in volumes])
 
     def volume_pass(cull):
         def redraw(change):
-            for v, span in zip(frame.volumes, spans):
-                drawer.draw(span, v.model, cam, change(STENCIL_STATE.but(cull=cull)))
+            for v, span in zip(volumes, spans):
+                drawer.draw(span, v.model, camera, change(STENCIL_STATE.but(cull=cull)))
         return redraw
 
     for label, cull, front, back in stencil_passes(s):
         with stencil_state.two_sided(front, back):
             volume_pass(cull)(lambda st: st)
-        done(label, volume_pass(cull))
-    with stencil_state.state("EQUAL", 0):
-        scene_pass([light], LIT_STATE)(lambda st: st)
-    done(N_("lit pass: the light where the stencil is 0"), scene_pass([light], LIT_STATE))
-    return frame
+        if done is not None:
+            done(label, volume_pass(cull))
+
+
+def compose(ambient, lit, stencil) -> np.ndarray:
+    """The frame the lit pass makes over the depth pass: the lit picture (the lit pass drawn without the stencil
+    test) where the stencil is 0, the ambient picture (the depth pass's colour) elsewhere."""
+    amb, lt = (np.ascontiguousarray(a, np.uint8) for a in (ambient, lit))
+    pixels = lambda a: a.view(np.uint32).reshape(a.shape[:2])      # noqa: E731 -- one RGBA pixel as one word
+    return np.where(np.asarray(stencil) == 0, pixels(lt), pixels(amb)).view(np.uint8).reshape(amb.shape)
 
 
 def draw_glass(drawer: VolumeDrawer, volumes, camera: scene.Camera, settings: Settings | None = None, *,
