@@ -555,7 +555,34 @@ def export(nb, name: str, lang: str = "en") -> str:
                                                             "mathjax": f"{MATHJAX_DIR}/MathJax.js",
                                                             "width": DESIGN[0], "height": DESIGN[1],
                                                             "max_image": MAX_IMAGE, "max_flipbook": MAX_FLIPBOOK}})
-    return body
+    return keep_heading_case(body)
+
+
+# reveal's theme uppercases every heading (text-transform: uppercase, white.css). CSS uppercases a Greek small
+# letter into its capital: "α" becomes "Α", which reads as a Latin A (02's title, "la vérité sur α"). Greek letters
+# in headings go into a span whose case is kept (the template's CSS: text-transform: none). Maths is left to
+# MathJax, whose output keeps its case; code keeps its case in the theme already.
+KEEP_CASE = "glfx-keep-case"
+_HEADING = re.compile(r"(<h([1-6])\b[^>]*>)(.*?)(</h\2>)", re.S | re.I)
+_HEADING_PARTS = re.compile(r"(<code\b.*?</code>|<[^>]+>|\$\$.*?\$\$|\$[^$]*\$|\\\(.*?\\\))", re.S)
+_GREEK = re.compile(r"[\u0370-\u03ff\u1f00-\u1fff]+")
+
+
+def keep_heading_case(html: str) -> str:
+    """html with every Greek letter of a heading's text in <span class="glfx-keep-case"> (idempotent)."""
+    def heading(m):
+        parts = _HEADING_PARTS.split(m.group(3))
+        inside = False
+        for i, part in enumerate(parts):
+            if i % 2:                                  # a tag, code or maths: as it is
+                if part.startswith(f'<span class="{KEEP_CASE}"'):
+                    inside = True
+                elif inside and part.lower() == "</span>":
+                    inside = False
+            elif not inside:
+                parts[i] = _GREEK.sub(lambda g: f'<span class="{KEEP_CASE}">{g.group(0)}</span>', part)
+        return m.group(1) + "".join(parts) + m.group(4)
+    return _HEADING.sub(heading, html)
 
 
 def count_slides(text: str) -> int:
