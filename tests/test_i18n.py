@@ -198,7 +198,7 @@ def test_the_viewer_shows_french_labels_and_titles(french):
         labels = {w.description for w in fig.controls.values()}
         assert {"coordonnée de brouillard", "brouillard de hauteur : sommet h"} <= labels, labels
         options = dict(fig.controls["distance"].options)
-        assert options["œil"] == "eye", options          # the label is French, the value stays the code's
+        assert options["distance au plan de l'œil"] == "eye", options          # the label is French, the value stays the code's
         assert "Brouillard" in fig.widget.children[0].value
     finally:
         fig.close()

@@ -43,7 +43,7 @@ def test_a_skipped_pass_is_listed_in_french(french, small):
     demo = scene.demo_scene()
     below = scene.Camera(eye=(0.0, -2.0, 3.0), target=(0.0, 0.0, 0.0))
     passes = result.final_frame(small, demo, camera=below, count=False).passes
-    assert "2 réflexions omises : l'œil est sous le sol, derrière le miroir" in passes, passes
+    assert "2 reflets omis : l'œil est sous le sol, derrière le miroir" in passes, passes
 
 
 def test_the_stencil_explorers_caption_and_labels_are_french(french):
@@ -55,8 +55,8 @@ def test_the_stencil_explorers_caption_and_labels_are_french(french):
         passes = fig.caption()
     finally:
         fig.close()
-    assert "le test du stencil échoue" in fails and "fail (le test du stencil a échoué) : KEEP donne" in fails, fails
-    assert "le test du stencil réussit" in passes and "zpass (les deux tests ont réussi) : INCR donne" in passes
+    assert "le test de stencil échoue" in fails and "fail (le test de stencil a échoué) : KEEP donne" in fails, fails
+    assert "le test de stencil réussit" in passes and "zpass (les deux tests ont réussi) : INCR donne" in passes
     assert "stencil test" not in passes and "gives" not in passes
 
 
@@ -115,7 +115,7 @@ def test_the_fog_curves_axis_is_labelled_in_french(french):
         labels = fig.plot.ax.get_xlabel(), fig.plot.ax.get_ylabel()
     finally:
         fig.close()
-    assert labels == ("z = |z_eye|, la profondeur dans le plan de l'œil", "f (1 = pas de brouillard)"), labels
+    assert labels == ("z = |z_eye|, la distance au plan de l'œil", "f (1 = pas de brouillard)"), labels
 
 
 def test_a_slider_refuses_nan_in_french(french):
