@@ -290,7 +290,7 @@ def test_an_exercise_check_speaks_french(french):
         return ray / np.linalg.norm(ray)
 
     with pytest.raises(AssertionError, match=r"my_pixel : encore \.\.\. dans la cellule ci-dessus ; écrivez-y "
-                                             r"d'abord votre prévision"):
+                                             r"d'abord votre prédiction"):
         checks.fog.pixel(...)
     with pytest.raises(AssertionError, match=r"ressemble à une erreur de signe \(vers le soleil"):
         checks.shadows.sun_ray(towards_the_sun)
