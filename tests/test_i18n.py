@@ -198,7 +198,7 @@ def test_the_viewer_shows_french_labels_and_titles(french):
         labels = {w.description for w in fig.controls.values()}
         assert {"coordonnée de brouillard", "brouillard de hauteur : sommet h"} <= labels, labels
         options = dict(fig.controls["distance"].options)
-        assert options["œil"] == "eye", options          # the label is French, the value stays the code's
+        assert options["distance au plan de l'œil"] == "eye", options          # the label is French, the value stays the code's
         assert "Brouillard" in fig.widget.children[0].value
     finally:
         fig.close()
@@ -290,7 +290,7 @@ def test_an_exercise_check_speaks_french(french):
         return ray / np.linalg.norm(ray)
 
     with pytest.raises(AssertionError, match=r"my_pixel : encore \.\.\. dans la cellule ci-dessus ; écrivez-y "
-                                             r"d'abord votre prévision"):
+                                             r"d'abord votre prédiction"):
         checks.fog.pixel(...)
     with pytest.raises(AssertionError, match=r"ressemble à une erreur de signe \(vers le soleil"):
         checks.shadows.sun_ray(towards_the_sun)
