@@ -481,6 +481,61 @@ WRONG = {
                 LAB.format("'ALWAYS', 3, zpass='REPLACE'", "'EQUAL', 3", "'EQUAL', 1, zpass='INCR'"), 2),
         },
     },
+    "07_beyond.ipynb": {
+        "07_ex1": {
+            "INCR and DECR swapped between the faces": 'MY_ZFAIL = {"front": ("INCR_WRAP", "KEEP"), "back": ("DECR_WRAP", "KEEP")}',
+            "z-pass's operations (where the depth test passes)":
+                'MY_ZFAIL = {"front": ("KEEP", "INCR_WRAP"), "back": ("KEEP", "DECR_WRAP")}',
+            "the saturating INCR / DECR in one pass": 'MY_ZFAIL = {"front": ("DECR", "KEEP"), "back": ("INCR", "KEEP")}',
+            "both faces INCR_WRAP": 'MY_ZFAIL = {"front": ("INCR_WRAP", "KEEP"), "back": ("INCR_WRAP", "KEEP")}',
+            "depth fail and depth pass swapped in the tuples":
+                'MY_ZFAIL = {"front": ("KEEP", "DECR_WRAP"), "back": ("KEEP", "INCR_WRAP")}',
+            "a tuple, not a dict": 'MY_ZFAIL = ("DECR_WRAP", "INCR_WRAP")',
+            "an operation that is not OpenGL's": 'MY_ZFAIL = {"front": ("DECREMENT", "KEEP"), "back": ("INCR_WRAP", "KEEP")}',
+        },
+        "07_ex2": {
+            "no back cap for the lamp": ('MY_CAPS = {"lamp": ("sides", "front_cap"), "sun": ("sides", "front_cap")}', 0.5),
+            "no front caps": 'MY_CAPS = {"lamp": ("sides", "back_cap"), "sun": ("sides", "back_cap")}',
+            "the sides only, as z-pass draws": 'MY_CAPS = {"lamp": ("sides",), "sun": ("sides",)}',
+            "the caps without the sides": 'MY_CAPS = {"lamp": ("front_cap", "back_cap"), "sun": ("front_cap",)}',
+            "one tuple for both lights": 'MY_CAPS = ("sides", "front_cap", "back_cap")',
+            "a misspelt part for the lamp": ('MY_CAPS = {"lamp": ("sides", "front cap", "back_cap"), '
+                                             '"sun": ("sides", "front_cap")}', 0.5),
+        },
+        "07_ex3": {
+            "V @ P, the view applied last": "p = np.c_[np.asarray(points, float), np.ones(len(points))]\n"
+                                            "clip = p @ (np.asarray(view_matrix) @ np.asarray(proj_matrix)).T\n"
+                                            "return clip[:, :3] / clip[:, 3:4] * 0.5 + 0.5",
+            "points as rows times S (S transposed)": "p = np.c_[np.asarray(points, float), np.ones(len(points))]\n"
+                                                     "clip = p @ (np.asarray(proj_matrix) @ np.asarray(view_matrix))\n"
+                                                     "return clip[:, :3] / clip[:, 3:4] * 0.5 + 0.5",
+            "no division by w": "p = np.c_[np.asarray(points, float), np.ones(len(points))]\n"
+                                "clip = p @ (np.asarray(proj_matrix) @ np.asarray(view_matrix)).T\n"
+                                "return clip[:, :3] * 0.5 + 0.5",
+            "left in [-1, 1]": "p = np.c_[np.asarray(points, float), np.ones(len(points))]\n"
+                               "clip = p @ (np.asarray(proj_matrix) @ np.asarray(view_matrix)).T\n"
+                               "return clip[:, :3] / clip[:, 3:4]",
+            "the light's view only": "p = np.c_[np.asarray(points, float), np.ones(len(points))]\n"
+                                     "clip = p @ np.asarray(view_matrix).T\n"
+                                     "return clip[:, :3] / clip[:, 3:4] * 0.5 + 0.5",
+            "(u, v) only": "p = np.c_[np.asarray(points, float), np.ones(len(points))]\n"
+                           "clip = p @ (np.asarray(proj_matrix) @ np.asarray(view_matrix)).T\n"
+                           "return clip[:, :2] / clip[:, 3:4] * 0.5 + 0.5",
+            LIB: "return shadowmaps.map_coordinates(points, np.asarray(proj_matrix) @ np.asarray(view_matrix))",
+        },
+        "07_ex4": {
+            "the bias added: the wrong sign": "bias = (constant + slope * np.asarray(tan_theta, float)) / resolution\n"
+                                              "return np.asarray(z, float) + bias <= np.asarray(stored, float)",
+            "the bias left in texels": "bias = constant + slope * np.asarray(tan_theta, float)\n"
+                                       "return np.asarray(z, float) - bias <= np.asarray(stored, float)",
+            "no slope-scaled part": "return np.asarray(z, float) - constant / resolution <= np.asarray(stored, float)",
+            "the comparison reversed": "bias = (constant + slope * np.asarray(tan_theta, float)) / resolution\n"
+                                       "return np.asarray(z, float) - bias >= np.asarray(stored, float)",
+            "no bias at all": "return np.asarray(z, float) <= np.asarray(stored, float)",
+            "the bias returned, not the verdict": "return (constant + slope * np.asarray(tan_theta, float)) / resolution",
+            LIB: "return shadowmaps.compare_reference(np.asarray(stored)[None], z, None, None, None)[0] > 0",
+        },
+    },
 }
 
 # exercise -> {another right answer: the answer} (each earns the cell's points)
@@ -497,18 +552,30 @@ RIGHT = {
                                                     "'EQUAL', 3, zpass='INCR'"),
         "step 1 by INCR on the cleared stencil": LAB.format("'ALWAYS', 1, zpass='INCR'", "'EQUAL', 1",
                                                             "'EQUAL', 1, zpass='INCR'")}},
+    "07_beyond.ipynb": {
+        "07_ex1": {"OpenGL's names, GL_ prefixed": 'MY_ZFAIL = {"front": ("GL_DECR_WRAP", "GL_KEEP"), '
+                                                  '"back": ("GL_INCR_WRAP", "GL_KEEP")}'},
+        "07_ex2": {"the sun's back cap drawn too": 'MY_CAPS = {"lamp": ("sides", "front_cap", "back_cap"), '
+                                                   '"sun": ("sides", "front_cap", "back_cap")}'},
+        "07_ex3": {"S made first, the points as columns": "S = np.asarray(proj_matrix) @ np.asarray(view_matrix)\n"
+                                                          "q = S @ np.c_[points, np.ones(len(points))].T\n"
+                                                          "return (q[:3] / q[3]).T * 0.5 + 0.5"}},
 }
 
 # the tasks that ask the student to write what the library has: each check must reject the library's function
 WRITE_IT_YOURSELF = {"00_ex2", "01_ex1", "01_ex2", "01_ex3", "02_ex1", "02_ex2", "02_ex4", "03_ex2", "03_ex3",
-                     "04_ex1", "04_ex2", "04_ex4", "05_ex1", "05_ex2", "06_ex1", "06_ex2", "06_ex3", "06_ex4"}
+                     "04_ex1", "04_ex2", "04_ex4", "05_ex1", "05_ex2", "06_ex1", "06_ex2", "06_ex3", "06_ex4",
+                     "07_ex3", "07_ex4"}
 # malformed answers (issue 23 point 6): the words their message must hold, saying what shape or type was expected
 MALFORMED = {("04_ex4", "(X, length) swapped"): "(length, X)",
              ("05_ex2", "uint8 arithmetic (255 + 1 wraps)"): "uint8",
              ("03_ex4", "a tuple, not a dict"): "dict",
              ("02_ex3", "one name only"): "tuple",
              ("02_ex1", "RGBA returned"): "shape",
-             ("04_ex2", "a boolean, not a winding"): "\"CCW\" or \"CW\""}
+             ("04_ex2", "a boolean, not a winding"): "\"CCW\" or \"CW\"",
+             ("07_ex1", "a tuple, not a dict"): "a dict",
+             ("07_ex2", "one tuple for both lights"): "a dict",
+             ("07_ex4", "the bias returned, not the verdict"): "boolean"}
 
 CHAPTERS = nbrun.chapters()
 

@@ -28,6 +28,13 @@ from .i18n import N_, _
 THRESHOLD = 8                # 1/255 steps: a pixel differs when a channel differs by more
 LIGHT_KINDS = ("directional", "point")
 TECHNIQUES = (N_("planar projection"), N_("shadow volumes"), N_("shadow maps"))
+
+
+def technique_name(name: str) -> str:
+    """A technique's name (one of TECHNIQUES) in the student's language, for a printed table."""
+    if name not in TECHNIQUES:
+        raise ValueError(_("unknown technique {name!r}; valid: {valid}").format(name=name, valid=", ".join(TECHNIQUES)))
+    return _(name)
 BACKGROUND = volumes.BACKGROUND
 FLOOR_PLANE = (0.0, 1.0, 0.0, 0.0)
 

@@ -10,7 +10,7 @@ import importlib
 
 from ..i18n import _
 
-_SUBMODULES = ("core", "intro", "fog", "blending", "shadows", "reflections", "stencil", "result")
+_SUBMODULES = ("core", "intro", "fog", "blending", "shadows", "reflections", "stencil", "result", "beyond")
 
 
 def __getattr__(name):
