@@ -16,6 +16,7 @@ import pytest
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tools"))
+import codecells  # noqa: E402  -- issue 26 point 5: each edition's strings and comments in its own language
 import sync_fr  # noqa: E402
 
 EN_DIR = ROOT / "notebooks"
@@ -72,8 +73,9 @@ def _cell_problems(en, fr, where) -> list:
     found = []
     if _without_stamp(fr.metadata) != _without_stamp(en.metadata):
         found.append(f"{where}: metadata differ from the English cell's (run make sync-fr)")
-    if en.cell_type == "code" and fr.source != en.source:
-        found.append(f"{where}: the code differs from the English edition's (run make sync-fr)")
+    if en.cell_type == "code" and fr.source != en.source and codecells.skeleton(fr.source) != codecells.skeleton(en.source):
+        found.append(f"{where}: the code differs from the English edition's (comments, docstrings and strings aside; "
+                     f"run make sync-fr)")
     if en.cell_type == "markdown":
         meta = fr.metadata.get("glfx", {})
         if meta.get("untranslated") or "en_sha" not in meta:
