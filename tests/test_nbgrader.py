@@ -86,6 +86,12 @@ PARTIAL = {
         "06_ex4": test_exercises.LIB,                                  # 0
         "06_ex5": "step 1 keeps the stencil (KEEP, not REPLACE)",      # passes 2 and 4 right: 2 of 3
     }, {"06_ex1": 1, "06_ex2": 0.5, "06_ex3": 0.5, "06_ex4": 0, "06_ex5": 2}),
+    "07_beyond.ipynb": ({
+        "07_ex1": None,
+        "07_ex2": "no back cap for the lamp",                          # the sun right: 0.5
+        "07_ex3": test_exercises.LIB,                                  # 0
+        "07_ex4": "the bias added: the wrong sign",                    # 0
+    }, {"07_ex1": 1, "07_ex2": 0.5, "07_ex3": 0, "07_ex4": 0}),
 }
 PARTIAL_ASSIGNMENT = "partial"      # one assignment of both chapters: one generate_assignment, one autograde
 
@@ -134,7 +140,8 @@ def partial_course(tmp_path_factory):
 @pytest.mark.parametrize("chapter", sorted(PARTIAL))
 def test_autograde_gives_a_partial_submission_the_points_a_teacher_would(partial_course, chapter):
     """03 with two of four exercises right; 06 with one right, two half right (one part of two), the library's own
-    function in exercise 4, and two of the lab's three passes right: nbgrader's scores, exercise by exercise."""
+    function in exercise 4, and two of the lab's three passes right; 07 with one right, the caps right for the sun
+    only, the library's own function and the bias's sign flipped: nbgrader's scores, exercise by exercise."""
     from nbgrader.api import Gradebook
 
     _answers, points = PARTIAL[chapter]
