@@ -341,7 +341,10 @@ def _notebook_offences():
     import json
     found = {}
     for notebook in sorted(NOTEBOOKS.glob("*.ipynb")):
-        for cell in json.loads(notebook.read_text(encoding="utf-8"))["cells"]:
+        cells = json.loads(notebook.read_text(encoding="utf-8"))["cells"]
+        if not any("tr(" in "".join(c["source"]) for c in cells if c["cell_type"] == "code"):
+            continue     # issue 26 point 5's form (07): no tr(), each edition's strings its own (test_editions_fr)
+        for cell in cells:
             if cell["cell_type"] == "code":
                 for line, text in notebook_untranslated("".join(cell["source"])):
                     found.setdefault(notebook.stem, []).append(f"cell {cell['id']} line {line}: {text!r}")

@@ -29,7 +29,7 @@ LAYERS = {
     6: {"result", "beyond"},                     # the lab scene and chapter 07's figures: they compose chapters
     7: {"checks", "checks.core"},                  # the exercises' checks: their shared core (cases, verdicts)
     8: {"checks.intro", "checks.fog", "checks.blending", "checks.shadows", "checks.reflections", "checks.stencil",
-        "checks.result"},                          # one per chapter: they may use every chapter module
+        "checks.result", "checks.beyond"},                          # one per chapter: they may use every chapter module
 }
 LAYER_OF = {m: k for k, names in LAYERS.items() for m in names}
 

@@ -46,8 +46,8 @@ def _counts(r, drawer, sc, cam, light, settings, faces=None):
 
 def _faces(case, answer):
     """MY_ZFAIL as two stencil Faces, or a failure saying what shape was expected."""
-    how = _("a dict {\"front\": (op on depth fail, op on depth pass), \"back\": (...)}, the last two arguments of "
-            "glStencilOpSeparate for each face")
+    how = _("a dict with the keys \"front\" and \"back\", each a pair (op on depth fail, op on depth pass): the last "
+            "two arguments of glStencilOpSeparate for that face")
     if not isinstance(answer, dict) or set(answer) != {"front", "back"}:
         case.fail("shape", came_out=_("MY_ZFAIL is {value}").format(value=core.show(answer)), hint=how)
     faces = []
