@@ -128,7 +128,7 @@ SETTINGS_COLUMNS = ("round", "variant", "text median ms", "text p95 ms", "text d
 COUNT_THREADS = """
 import collections as _co, threading as _th
 _glfx_threads = _co.Counter()
-_glfx_gl = getattr(_glfx_figs[{index}], '_gl_thread', _th.main_thread())
+_glfx_gl = _glfx_figs[{index}].gl.thread
 def _glfx_count(change):
     _glfx_threads['gl' if _th.current_thread() is _glfx_gl else 'other'] += 1
 _glfx_figs[{index}].controls[_glfx_figs[{index}].main].observe(_glfx_count, names='value')

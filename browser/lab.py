@@ -799,25 +799,28 @@ def final_check(nb: Notebook, fig: dict) -> dict:
 
 
 def cache_state(nb: Notebook, fig: dict) -> dict:
-    """The kernel side of a figure's frame cache: generation, steps sent to the browser, bytes, grid size, renders,
-    and the last fill's times (seconds to the first frames and to the whole range)."""
+    """The kernel side of a figure's frame cache, through its public stats and state(): the plan number, frames the
+    browser holds, bytes, frames planned, renders, whether it fills, and the last fill's times (seconds to the first
+    frames and to the whole plan)."""
     return nb.kernel.run(f"""
-        import glfx.viewport as _gvp
         _f = _glfx_figs[{fig['index']}]
-        _g = _f._grid or {{}}
-        _st = _f.cache_stats
-        _out = dict(gen=_f._gen, sent=len(_f._sent), bytes=_f._sent_bytes, frames=_f.frames_rendered,
-                    count=len(_gvp.fill_order(_g, 0)) if _g else 0, first_s=_st.get('first_s'),
-                    full_s=_st.get('full_s'))
+        _c = _f.cache
+        _st, _sn = (_c.stats, _c.state()) if _c is not None else ({{}}, {{}})
+        _held = set(_sn.get('held', []))
+        _out = dict(plan=_st.get('plan'), sent=len(_held), bytes=_sn.get('bytes', 0),
+                    missing=sum(_k not in _held for _k, _n, _v in _sn.get('plan', [])),
+                    count=len(_sn.get('plan', [])), frames=_f.frames_rendered, filling=_sn.get('filling', False),
+                    first_s=_st.get('first_s'), full_s=_st.get('full_s'), over_budget=_st.get('over_budget', 0), refused=_st.get('refused', 0),
+                    quality=_st.get('quality'))
     """)
 
 
 def wait_cache_full(nb: Notebook, fig: dict, timeout: float = 30.0) -> dict:
-    """Wait until the kernel has sent the browser every step of the main control's grid (or the byte budget)."""
+    """Wait until the figure rests with its fill done: the browser holds every planned state (or the byte budget)."""
     t0 = time.time()
     while time.time() - t0 < timeout:
         c = cache_state(nb, fig)
-        if c["count"] and c["sent"] >= c["count"]:
+        if c["count"] and not c["filling"] and c["full_s"] is not None:
             return c
         time.sleep(0.2)
     raise AssertionError(f"figure {fig['title']!r}: the cache never filled: {cache_state(nb, fig)}")

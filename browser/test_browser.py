@@ -301,16 +301,17 @@ def test_a_cache_invalidated_mid_drag_ends_on_the_new_values(opened):
     fig = next(f for f in _shown(nb) if f["shape"][0] == 512)
     nb.scroll_to(fig)
     lab.wait_cache_full(nb, fig)
-    gen0 = lab.cache_state(nb, fig)["gen"]
+    plan0 = lab.cache_state(nb, fig)["plan"]
     start = _fraction(fig, lab.kernel_state(nb.kernel, fig["index"])["value"])
     nb.drag(fig, np.linspace(start, 0.7, 20), hz=60, hold_end=True)
     nb.kernel.run(f"_glfx_figs[{fig['index']}].set(mode='exp2' if _glfx_figs[{fig['index']}].values['mode'] != 'exp2' "
                   "else 'exp')\n_out = 0")
     nb.drag(fig, np.linspace(0.7, 0.3, 20), hz=60)
     r = _assert_final(nb, fig, None, "after a drag with the fog mode changed mid-drag")
-    assert lab.cache_state(nb, fig)["gen"] > gen0
+    assert lab.cache_state(nb, fig)["plan"] > plan0
     full = lab.wait_cache_full(nb, fig)
-    assert full["sent"] == full["count"]
+    assert full["missing"] == full["over_budget"] + full["refused"], \
+        "every planned state is in the browser, but for the budget and the combinations the figure refuses"
     assert r["error"] is None
 
 

@@ -1,5 +1,7 @@
 """Controls that the current values make irrelevant are greyed out (issue 14, point 4): the viewer asks the figure
-object's optional disabled(**values) on creation and after every change, and sets the widgets' ``disabled``."""
+object's optional disabled(**values) on creation and after every change, and sets the widgets' ``disabled``.
+The answer is a set of names or a mapping {name: reason} (issue 24): the reason is the greyed widget's tooltip and
+the status line says it when the control goes grey; a set gets a generic reason."""
 import numpy as np
 import pytest
 
@@ -34,9 +36,9 @@ def greyed(fig):
 
 def test_disabled_controls_are_greyed_on_creation_and_follow_every_change():
     with viewer.Figure(Fogish()) as fig:
-        assert greyed(fig) == {"start", "end"} == fig.disabled
+        assert greyed(fig) == {"start", "end"} == set(fig.disabled)
         fig.set(mode="linear")
-        assert greyed(fig) == {"density"} == fig.disabled
+        assert greyed(fig) == {"density"} == set(fig.disabled)
         fig.controls["mode"].value = "exp"            # a widget change, as the browser makes it
         assert greyed(fig) == {"start", "end"}
 
@@ -54,7 +56,7 @@ def test_a_disabled_control_can_still_be_set_and_is_kept_for_later():
 def test_a_figure_without_disabled_greys_nothing():
     fig = viewer.Figure(lambda level: np.full((4, 4, 4), level, np.uint8), [viewer.int_slider("level", 0, 255)])
     with fig:
-        assert fig.disabled == frozenset() and greyed(fig) == set()
+        assert fig.disabled == {} and greyed(fig) == set()
 
 
 class Wrong(Fogish):
@@ -71,7 +73,10 @@ class Wrong(Fogish):
     (lambda v: "start", "must return a set of control names"),
     (lambda v: None, "must return a set of control names"),
     (lambda v: 3, "must return a set of control names"),
-    (lambda v: {1}, "must return a set of control names")])
+    (lambda v: {1}, "must return a set of control names"),
+    (lambda v: {"start": 3}, r"or a mapping \{name: reason\}"),
+    (lambda v: {"start": ""}, r"or a mapping \{name: reason\}"),
+    (lambda v: {"strat": "typo"}, "'strat', which are not controls")])
 def test_a_wrong_disabled_answer_is_refused_clearly(answer, message):
     with pytest.raises(ValueError, match=message):
         viewer.Figure(Wrong(answer))
@@ -113,3 +118,57 @@ def test_decks_sweep_only_the_main_control_and_keep_disabled_values():
     assert 'class="glfx-flipbook"' in html and len(values) >= 5
     assert all(c["start"] == 3.0 and c["mode"] == "exp" for c in obj.calls)
     assert len({c["density"] for c in obj.calls}) == len(values)
+
+
+class Reasoned(Fogish):
+    """disabled() as issue 26's chapter figures answer it: {name: the reason, a sentence}."""
+
+    def disabled(self, *, mode, **_):
+        if mode == "exp":
+            return {"start": "GL_EXP ignores GL_FOG_START", "end": "GL_EXP ignores GL_FOG_END"}
+        return {"density": "GL_LINEAR has no density <it ramps>"}
+
+
+def tips(fig):
+    return {name: w.tooltip for name, w in fig.controls.items() if w.tooltip}
+
+
+def test_a_mapping_greys_each_control_with_its_reason_in_the_tooltip_and_the_status_line():
+    with viewer.Figure(Reasoned()) as fig:
+        assert fig.disabled == {"start": "GL_EXP ignores GL_FOG_START", "end": "GL_EXP ignores GL_FOG_END"}
+        assert greyed(fig) == {"start", "end"} and tips(fig) == fig.disabled
+        assert "GL_EXP ignores GL_FOG_START" in fig.status.value and "GL_EXP ignores GL_FOG_END" in fig.status.value
+        fig.controls["mode"].value = "linear"          # as the browser changes it
+        assert greyed(fig) == {"density"} and tips(fig) == {"density": "GL_LINEAR has no density <it ramps>"}
+        assert "GL_LINEAR has no density &lt;it ramps&gt;" in fig.status.value, "the reason, escaped, in the status"
+        assert "GL_FOG_START" not in fig.status.value, "only the controls this change greyed"
+        fig.set(density=0.7)                           # a change that greys nothing new clears the line
+        assert fig.status.value == "" and greyed(fig) == {"density"}
+
+
+def test_a_set_gets_a_generic_reason_naming_the_control():
+    with viewer.Figure(Fogish()) as fig:
+        assert set(tips(fig)) == {"start", "end"}
+        assert all(name in tip and "changes nothing" in tip for name, tip in tips(fig).items())
+        assert "start changes nothing" in fig.status.value
+
+
+def test_a_refusal_outranks_the_reasons_and_they_come_back_after_it():
+    from traitlets import TraitError
+
+    with viewer.Figure(Reasoned()) as fig:
+        with pytest.raises(TraitError, match="finite"):
+            fig.controls["density"].value = float("nan")
+        assert "finite" in fig.status.value and "previous frame kept" in fig.status.value
+        fig.set(mode="linear")
+        assert "finite" not in fig.status.value and "GL_LINEAR has no density" in fig.status.value
+
+
+def test_the_panel_takes_both_answers_through_the_one_function():
+    from glfx import controls
+
+    specs = controls.check_specs(Fogish().controls())
+    values = {"mode": "exp"}
+    assert set(controls.disabled_controls(Fogish(), specs, values)) == {"start", "end"}
+    assert controls.disabled_controls(Reasoned(), specs, values)["start"] == "GL_EXP ignores GL_FOG_START"
+    assert controls.disabled_controls(object(), specs, values) == {}

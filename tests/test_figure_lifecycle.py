@@ -68,12 +68,12 @@ def test_a_new_figure_of_the_same_object_closes_the_old_figure_but_not_the_objec
 
 def test_a_cell_run_again_closes_the_figure_it_made_before(monkeypatch):
     runs = iter(range(100))
-    monkeypatch.setattr(viewer, "_cell_key", lambda: ("cell-abc", 1))
+    monkeypatch.setattr(viewer, "cell_key", lambda: ("cell-abc", 1))
     first_obj = Gradient()
     first = viewer.Figure(first_obj)
     second = viewer.Figure(Gradient())
     assert first.closed and first_obj.closed == 1 and not second.closed
-    monkeypatch.setattr(viewer, "_cell_key", lambda: ("another cell", next(runs)))
+    monkeypatch.setattr(viewer, "cell_key", lambda: ("another cell", next(runs)))
     third = viewer.Figure(Gradient())
     assert not second.closed and not third.closed
 

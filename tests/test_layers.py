@@ -16,13 +16,14 @@ MODULES = sorted(p.stem for p in LIB.glob("*.py") if p.stem != "__init__")
 # The layer table (README "The library"): a module may import modules of lower layers only.
 LAYERS = {
     -1: {"i18n"},                    # the message catalogue (gettext): imports no glfx, every module may use its _()
-    0: {"enums", "transforms", "meshes", "gpu", "encode", "switches", "jupyter", "viewport"},  # no glfx below
-    1: {"rawgl", "flipbook"},                      # the few raw GL calls; the deck twin (encode, the viewport's player)
-    2: {"target", "stencil_state"},                              # the framebuffer; the stencil state primitive
-    3: {"scene", "images"},                                      # the one renderer; pictures of buffers
-    4: {"viewer", "figures"},                      # the figure: takes objects, imports no chapter; their base
-    5: {"intro", "fog", "blending", "shadows", "reflections", "stencil"},  # chapters: not each other
-    6: {"result"},                                               # the lab scene: composes the chapters
+    0: {"enums", "transforms", "meshes", "gpu", "encode", "switches", "jupyter"},  # no glfx below
+    1: {"rawgl", "controls"},        # the few raw GL calls; control specs and the one validator (no widget import)
+    2: {"target", "stencil_state", "viewport"},   # the framebuffer; the stencil state; the canvas and frame cache
+    3: {"scene", "images", "flipbook"},           # the one renderer; pictures of buffers; the deck twin
+    4: {"figures", "orbit"},                      # the figure protocol and the chapters' base; the orbit controller
+    5: {"viewer"},                                # the figure: composes controls, view and orbit; imports no chapter
+    6: {"intro", "fog", "blending", "shadows", "reflections", "stencil"},  # chapters: not each other, nor the viewer
+    7: {"result"},                                               # the lab scene: composes the chapters
 }
 LAYER_OF = {m: k for k, names in LAYERS.items() for m in names}
 
@@ -187,6 +188,18 @@ def test_no_module_reaches_into_another_modules_private_names():
                     and node.attr.startswith("_") and not node.attr.startswith("__")):
                 found.append(f"{m}.py:{node.lineno} {node.value.id}.{node.attr}")
     assert not found, ", ".join(found)
+
+
+def test_a_chapter_loads_no_widget_library():
+    """Chapters import glfx.controls for their specs: their numpy references load neither ipywidgets nor anywidget."""
+    import subprocess
+    import sys
+
+    code = ("import sys, glfx.blending, glfx.fog, glfx.controls, glfx.result; "
+            "print(sorted(m for m in ('ipywidgets', 'anywidget', 'traitlets') if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "[]", f"importing the chapters loaded {out.stdout.strip()}"
 
 
 def test_every_submodule_imports():

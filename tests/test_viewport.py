@@ -1,5 +1,6 @@
-"""The viewport route: frames as binary buffers, the main control's range pre-rendered into the browser's cache,
-invalidated when anything else changes, and the exact frame at rest."""
+"""The viewport route: frames as binary buffers, the frame cache (the states one step away from any control, keyed by
+the whole state, nearest first, pre-rendered into the browser), a miss rendered before the next fill frame, and the
+exact frame at rest. Through public API only: fig.cache.stats / state(), fig.view.receive() for the browser's words."""
 import asyncio
 import io
 
@@ -7,25 +8,35 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from glfx import viewer, viewport as vp
+from glfx import controls, viewer, viewport as vp
 
 
 class Bars:
-    """A cheap figure: the main control moves a bar, `tint` is another control."""
+    """A cheap figure: the main control moves a bar, `tint` is another slider, `mode` a choice, `flip` a toggle."""
 
     title, main, camera = "bars", "x", None
+    delay = 0.0
 
     def __init__(self):
-        self.renders = 0
+        self.renders = []           # (values, draft) of every render, in order
+        self.draft = False
 
     def controls(self):
-        return [viewer.slider("x", 0.0, 1.0, 0.5, 0.05), viewer.slider("tint", 0.0, 1.0, 0.0, 0.1)]
+        return [controls.slider("x", 0.0, 1.0, 0.5, 0.05), controls.slider("tint", 0.0, 1.0, 0.0, 0.1),
+                controls.choice("mode", ["a", "b", "c"], "a"), controls.toggle("flip", False)]
 
-    def render(self, x, tint):
-        self.renders += 1
+    def set_draft(self, on):
+        self.draft = on
+
+    def render(self, x, tint, mode="a", flip=False):
+        import time
+
+        time.sleep(self.delay)
+        self.renders.append((dict(x=x, tint=tint, mode=mode, flip=flip), self.draft))
         img = np.zeros((48, 64, 4), np.uint8)
         img[..., 3] = 90                                   # translucent alpha: the viewport must not show it
         img[..., 2] = int(tint * 255)
+        img[..., 1] = 60 * "abc".index(mode) + (100 if flip else 0)
         img[:, : int(round(x * 63)) + 1, 0] = 255
         return img
 
@@ -35,24 +46,57 @@ def decode(data) -> np.ndarray:
 
 
 def test_grid_index_and_value_follow_the_slider_steps():
-    spec = viewer.check_spec(viewer.slider("x", 0.0, 1.0, 0.5, 0.05))
-    g = {"kind": "float", "min": 0.0, "step": 0.05, "count": 21, "every": 1}
+    spec = controls.check_spec(controls.slider("x", 0.0, 1.0, 0.5, 0.05))
+    g = vp.grid(spec)
+    assert g["count"] == 21 and g["step"] == 0.05
     assert vp.index_of(g, spec, 0.35000000000000003) == 7      # the front end's float arithmetic
-    assert vp.index_of(g, spec, 0.333) == -1                   # off the grid: a round trip
+    assert vp.index_of(g, spec, 0.333) is None                 # off the grid: a round trip
     assert vp.value_at(g, spec, 7) == 0.35
-    assert vp.fill_order(g, 10)[:3] == [10, 9, 11]
-    wide = {"kind": "float", "min": 0.0, "step": 0.001, "count": 1001, "every": 9}
-    order = vp.fill_order(wide, 500)
-    assert len(order) <= vp.MAX_GRID + 1 and 1000 in order
+    choice = controls.check_spec(controls.choice("m", ["a", "b"]))
+    assert vp.index_of(vp.grid(choice), choice, "b") == 1 and vp.index_of(vp.grid(choice), choice, "z") is None
 
 
-def run_with_front_end(steps):
+def test_positions_are_the_sliders_own_steps_for_the_figure_the_flipbook_and_the_tests():
+    spec = controls.check_spec(controls.slider("d", 0.0, 1.0, 0.37, 0.01))
+    assert vp.positions(spec, n=5) == [0.0, 0.25, 0.5, 0.75, 1.0]
+    held = vp.positions(spec, n=24, at=0.37)
+    assert 0.37 in held and held[0] == 0.0 and held[-1] == 1.0 and len(held) <= 24
+    assert vp.positions(spec, 0.25) == [0.0, 0.25, 0.5, 0.75, 1.0], "the widget's step when given"
+    assert vp.positions(controls.check_spec(controls.int_slider("k", 0, 5, 2))) == [0, 1, 2, 3, 4, 5]
+    assert vp.positions(controls.check_spec(controls.toggle("t"))) == [False, True]
+
+
+def test_the_plan_is_nearest_first_across_controls():
+    """Main ±1, ±2, ±3; then every other control ±1 (the control moved last first); then the rest, nearest first."""
+    specs = controls.check_specs(Bars().controls())
+    grids = [vp.grid(s) for s in specs.values()]
+    values = {"x": 0.5, "tint": 0.5, "mode": "b", "flip": False}
+    order = vp.plan(grids, specs, values, "x", moved="flip")
+    assert order[:6] == [("x", 0.55), ("x", 0.45), ("x", 0.6), ("x", 0.4), ("x", 0.65), ("x", 0.35)]
+    assert order[6:11] == [("flip", True), ("tint", 0.6), ("tint", 0.4), ("mode", "c"), ("mode", "a")]
+    rest = order[11:]
+    assert ("tint", 0.7) in rest and ("tint", 0.3) in rest and ("tint", 0.8) not in rest, "other sliders: ±2"
+    assert {v for n, v in order if n == "x"} == {round(0.05 * i, 10) for i in range(21)} - {0.5}, "the whole range"
+    distances = [round(abs(v - 0.5) / (0.05 if n == "x" else 0.1)) for n, v in rest]
+    assert distances == sorted(distances), "the rest nearest first"
+    assert vp.plan(grids, specs, {**values, "tint": 0.55}, "x") == [], "a value off its grid: nothing to key"
+
+
+def test_a_state_key_is_the_whole_state():
+    specs = controls.check_specs(Bars().controls())
+    grids = [vp.grid(s) for s in specs.values()]
+    a = vp.state_key(grids, specs, {"x": 0.5, "tint": 0.2, "mode": "c", "flip": True}, 3)
+    assert a == "3|10,2,2,1"
+    assert vp.state_key(grids, specs, {"x": 0.5, "tint": 0.25, "mode": "c", "flip": True}) is None
+
+
+def run_with_front_end(steps, obj=None, **kw):
     """Make the figure under a running loop, say 'ready' as the browser does, run `steps(fig, sent)`."""
     async def main():
-        fig = viewer.Figure(Bars())
+        fig = viewer.Figure(obj or Bars(), **kw)
         sent = []
         fig.view.send = lambda content, buffers=None: sent.append((content, list(buffers or [])))
-        fig._on_view_msg(fig.view, {"kind": "ready"}, [])
+        fig.view.receive({"kind": "ready"})
         return await steps(fig, sent)
 
     return asyncio.run(main())
@@ -66,59 +110,118 @@ async def until(cond, seconds=10.0):
     return False
 
 
-def test_the_fill_sends_every_step_nearest_first_each_the_render_of_its_value():
+def full(fig):
+    return lambda: not fig.cache.state()["filling"] and fig.cache.stats["full_s"] is not None
+
+
+def from_browser(fig, name, value):
+    """Change a control as the browser's widget does (a comm message's state), not as code would."""
+    w = fig.controls[name]
+    if fig.specs[name]["type"] == "choice":
+        w.set_state({"index": fig.specs[name]["options"].index(value)})
+    else:
+        w.set_state({"value": value})
+
+
+def frames_sent(sent):
+    return [(k, data) for content, buffers in sent if content["kind"] == "frames"
+            for k, data in zip(content["keys"], buffers)]
+
+
+def test_at_rest_the_browser_holds_every_state_one_step_away_each_the_render_of_its_state():
     async def steps(fig, sent):
-        assert await until(lambda: len(fig._sent) == 21)
+        assert await until(full(fig))
         return fig, sent
 
     fig, sent = run_with_front_end(steps)
-    indexes = [i for content, _ in sent for i in content["indexes"]]
-    assert sorted(indexes) == list(range(21)) and indexes[0] == 10, "nearest the current value first"
-    assert all(content["gen"] == 0 for content, _ in sent)
-    for content, buffers in sent:
-        for i, data in zip(content["indexes"], buffers):
-            want = fig.render_direct(x=0.05 * i)[..., :3].astype(int)
-            assert np.abs(decode(data) - want).mean() < 4, f"step {i}: the cached JPEG is not the render of x={0.05 * i}"
-    assert fig._sent_bytes <= vp.CACHE_BUDGET
-    st = fig.cache_stats
-    assert st["frames"] == 21 and st["bytes"] == fig._sent_bytes and 0 <= st["first_s"] <= st["full_s"]
+    state = fig.cache.state()
+    planned = [(name, v) for _, name, v in state["plan"]]
+    # main: the 20 other positions; tint 0.0: +1, +2; mode: b, c; flip: on
+    assert len(planned) == 20 + 2 + 2 + 1 and state["held"] == sorted(k for k, _, _ in state["plan"])
+    keys = [k for k, _ in frames_sent(sent)]
+    assert keys == [k for k, _, _ in state["plan"]], "sent in fill order"
+    assert planned[:6] == [("x", 0.55), ("x", 0.45), ("x", 0.6), ("x", 0.4), ("x", 0.65), ("x", 0.35)]
+    assert planned[6:9] == [("tint", 0.1), ("mode", "b"), ("flip", True)], "then every other control ±1"
+    for (key, data), (_, name, v) in zip(frames_sent(sent), state["plan"]):
+        want = fig.render_direct(**{name: v})[..., :3].astype(int)
+        assert np.abs(decode(data) - want).mean() < 4, f"{key}: the cached JPEG is not the render of {name}={v}"
+    st = fig.cache.stats
+    assert st["sent"] == 25 and st["bytes"] == state["bytes"] <= vp.CACHE_BUDGET and 0 <= st["first_s"] <= st["full_s"]
 
 
-def test_a_cached_step_paints_from_the_cache_then_the_exact_png_comes_at_rest():
+def test_fill_frames_are_drafts():
     async def steps(fig, sent):
-        await until(lambda: len(fig._sent) == 21)
-        n = fig.source.renders
-        fig.controls["x"].value = 0.8                     # as the browser's slider sends it
-        assert fig.source.renders == n, "a cached step must not render during the drag"
-        await asyncio.sleep(fig.settle + 0.2)
-        return fig
+        n = len(fig.source.renders)
+        assert await until(full(fig))
+        return fig.source.renders[n:]
 
-    fig = run_with_front_end(steps)
-    shown = decode(fig.view.frame)
-    assert fig.view.frame_format == "png" and fig.view.frame_key == [0, 16]
-    assert np.array_equal(shown, fig.render_direct(x=0.8)[..., :3]), "at rest: the exact frame, opaque"
+    fills = run_with_front_end(steps)
+    assert len(fills) == 25 and all(draft for _, draft in fills), "a fill frame costs one draft render at most"
 
 
-def test_another_control_invalidates_the_cache_and_it_refills_around_the_value():
+def test_one_step_of_any_control_paints_from_the_cache_then_the_exact_png_comes_at_rest():
     async def steps(fig, sent):
-        await until(lambda: len(fig._sent) == 21)
-        fig.controls["tint"].value = 0.5
-        assert fig._gen == 1 and not fig._sent
-        assert await until(lambda: len(fig._sent) == 21)
-        return fig, sent
+        assert await until(full(fig))
+        seen = []
+        for name, v in (("x", 0.8), ("tint", 0.1), ("mode", "b"), ("flip", True)):
+            n = len(fig.source.renders)
+            from_browser(fig, name, v)
+            assert len(fig.source.renders) == n, f"one step of {name} must not render while it moves"
+            await asyncio.sleep(fig.settle + 0.1)
+            seen.append((name, fig.view.frame_format, decode(fig.view.frame), fig.render_direct()[..., :3]))
+            assert await until(full(fig))
+        return seen
 
-    fig, sent = run_with_front_end(steps)
-    new = [(c, b) for c, b in sent if c["gen"] == 1]
-    assert new and new[0][0]["indexes"][0] == 10
-    i, data = new[-1][0]["indexes"][-1], new[-1][1][-1]
-    want = fig.render_direct(x=0.05 * i, tint=0.5)[..., :3].astype(int)
-    assert np.abs(decode(data) - want).mean() < 4
-    assert fig.view.frame_key[0] == 1
+    for name, fmt, shown, want in run_with_front_end(steps):
+        assert fmt == "png" and np.array_equal(shown, want), f"after {name}: at rest, the exact frame, opaque"
+
+
+def test_a_rest_keeps_what_the_new_plan_wants_and_the_browser_drops_the_rest():
+    async def steps(fig, sent):
+        assert await until(full(fig))
+        before = set(fig.cache.state()["held"])
+        n = len(sent)
+        from_browser(fig, "tint", 0.1)
+        await asyncio.sleep(fig.settle + 0.05)
+        keep = [c for c, _ in sent[n:] if c["kind"] == "keep"]
+        assert await until(full(fig))
+        return fig, before, keep, frames_sent(sent[n:])
+
+    fig, before, keep, new = run_with_front_end(steps)
+    after = set(fig.cache.state()["held"])
+    assert keep and set(keep[0]["keys"]) == before & after, "the browser keeps what both plans want, drops the rest"
+    assert "0|10,2,0,0" in before & after, "tint 0.2 was ±2 of the old state and is ±1 of the new one"
+    assert not {k for k, _ in new} & before, "nothing the browser held is rendered again"
+    assert "0|10,0,0,0" in {k for k, _ in new}, "the old state is a neighbour now (the exact PNG was not cached)"
+
+
+def test_a_miss_is_rendered_before_the_next_fill_frame():
+    """A change the browser cannot paint (an option not filled yet) arrives while the cache fills: the next render
+    is that change's, then the fill waits until the controls rest again."""
+    obj = Bars()
+    obj.delay = 0.01
+
+    async def steps(fig, sent):
+        assert await until(lambda: fig.cache.stats["rendered"] >= 3)      # the fill is running
+        assert fig.cache.state()["filling"]
+        n = len(obj.renders)
+        from_browser(fig, "mode", "c")                                     # not filled yet: a miss
+        miss = obj.renders[n:]
+        await asyncio.sleep(fig.settle / 2)
+        during = obj.renders[n + 1:]
+        assert await until(full(fig))
+        return miss, during, fig
+
+    miss, during, fig = run_with_front_end(steps, obj)
+    assert miss and miss[0][0]["mode"] == "c", "the miss renders at once, before any further fill frame"
+    assert miss[0][1] is True, "a student's miss is a draft (the exact frame comes at rest)"
+    assert during == [], "no fill frame while the controls move"
+    assert fig.values["mode"] == "c" and fig.cache.state()["held"], "the fill resumed at rest"
 
 
 def test_closing_a_figure_stops_its_fill():
     async def steps(fig, sent):
-        await until(lambda: len(fig._sent) >= 2)
+        await until(lambda: len(frames_sent(sent)) >= 2)
         fig.close()
         before = len(sent)
         await asyncio.sleep(0.3)
@@ -126,6 +229,17 @@ def test_closing_a_figure_stops_its_fill():
 
     before, after = run_with_front_end(steps)
     assert before == after
+
+
+def test_the_byte_budget_bounds_what_the_browser_holds():
+    async def steps(fig, sent):
+        fig.cache.budget = 20_000
+        assert await until(lambda: fig.cache.stats["rendered"] > 0 and not fig.cache.state()["filling"])
+        return fig
+
+    fig = run_with_front_end(steps)
+    st = fig.cache.stats
+    assert st["bytes"] <= 20_000 and st["over_budget"] > 0 and fig.cache.state()["held"]
 
 
 @pytest.mark.parametrize("route", ["viewport", "image"])
@@ -139,33 +253,28 @@ def test_shown_frames_are_opaque_rgb_of_a_translucent_framebuffer(route):
 
 
 def test_without_the_cache_the_viewport_takes_the_round_trip():
-    async def main():
-        fig = viewer.Figure(Bars(), cache=False)
-        sent = []
-        fig.view.send = lambda content, buffers=None: sent.append(content)
-        fig._on_view_msg(fig.view, {"kind": "ready"}, [])
+    async def steps(fig, sent):
         await asyncio.sleep(0.3)
-        n = fig.source.renders
-        fig.controls["x"].value = 0.8
-        return fig, sent, fig.source.renders - n
+        n = len(fig.source.renders)
+        from_browser(fig, "x", 0.8)
+        return fig, sent, len(fig.source.renders) - n
 
-    fig, sent, renders = asyncio.run(main())
-    assert sent == [] and renders == 1
+    fig, sent, renders = run_with_front_end(steps, cache=False)
+    assert fig.cache is None and sent == [] and renders == 1
 
 
 def test_a_fine_main_slider_gets_the_grid_as_its_step():
     class Fine(Bars):
         def controls(self):
-            return [viewer.slider("x", 0.0, 1.0, 0.5, 0.001), viewer.slider("tint", 0.0, 1.0, 0.0, 0.1)]
+            return [controls.slider("x", 0.0, 1.0, 0.5, 0.001), controls.slider("tint", 0.0, 1.0, 0.0, 0.1)]
 
     fig = viewer.Figure(Fine())
-    g = fig._grid
-    assert g["count"] <= vp.MAX_GRID and g["every"] == 1
-    assert fig.controls["x"].step == pytest.approx(g["step"]) and g["step"] >= 0.001
-    assert len(vp.fill_order(g, 0)) == g["count"], "every reachable position is a cached frame"
+    g = fig.cache.grids[0]
+    assert g["count"] <= vp.MAX_GRID and fig.controls["x"].step == pytest.approx(g["step"]) and g["step"] >= 0.001
     assert g["step"] == 0.01 and vp.index_of(g, fig.specs["x"], 1.0) == g["count"] - 1, "both ends on the grid"
-    spec = viewer.check_spec(viewer.int_slider("az", 0, 360, 0, 1))
-    assert vp.grid_step(spec, 1) == 4 and vp.grid_step(viewer.check_spec(viewer.slider("d", 0, 1.5, 0, 0.001)), 0.001) == 0.02
+    spec = controls.check_spec(controls.int_slider("az", 0, 360, 0, 1))
+    assert vp.grid_step(spec, 1) == 4
+    assert vp.grid_step(controls.check_spec(controls.slider("d", 0, 1.5, 0, 0.001)), 0.001) == 0.02
     assert viewer.Figure(Fine(), cache=False).controls["x"].step == 0.001
 
 
@@ -178,3 +287,16 @@ def test_the_exact_frame_sent_again_still_reaches_the_browser():
     png = bytes(fig.view.frame)
     fig.refresh()
     assert bytes(fig.view.frame) == png and fig.view.frame_seq == seq + 3
+    assert fig.view.frame_key == fig.cache.key(fig.values), "each frame names the state it shows"
+
+
+def test_a_change_from_code_renders_in_full_even_when_the_browser_holds_it():
+    """A cell that sets a widget's value gets fig.frame == render_direct() at once (chapter 00 checks it)."""
+    async def steps(fig, sent):
+        assert await until(full(fig))
+        n = len(fig.source.renders)
+        fig.controls["x"].value = 0.55                     # held by the browser, but set from code
+        return fig, fig.source.renders[n:]
+
+    fig, renders = run_with_front_end(steps)
+    assert len(renders) == 1 and renders[0][1] is False and np.array_equal(fig.frame, fig.render_direct())

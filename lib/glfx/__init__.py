@@ -10,8 +10,8 @@ from .i18n import _, language, set_language  # noqa: F401 (glfx.set_language is 
 __version__ = "0.1.0"
 
 _SUBMODULES = ("gpu", "rawgl", "target", "transforms", "meshes", "enums", "stencil_state", "images", "encode",
-               "scene", "switches", "figures", "flipbook", "viewport", "viewer", "intro", "fog", "blending", "shadows",
-               "reflections", "stencil", "result", "jupyter", "i18n")
+               "scene", "switches", "figures", "flipbook", "controls", "viewport", "orbit", "viewer", "intro", "fog",
+               "blending", "shadows", "reflections", "stencil", "result", "jupyter", "i18n")
 
 
 def __getattr__(name):

@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 import moderngl
 import numpy as np
 
-from . import enums, images, meshes, scene, target, transforms as T, viewer
+from . import controls, enums, images, meshes, scene, target, transforms as T
 from .figures import RendererFigure
 from .i18n import N_, _
 
@@ -732,14 +732,14 @@ class GlassFigure(RendererFigure):
     @staticmethod
     def controls() -> list:
         """glEnable(GL_BLEND), the drawing order, when the glass is drawn, depth writes, alpha, the view shown."""
-        return [viewer.toggle("blending", True, label="glEnable(GL_BLEND)"),
-                viewer.choice("order", list(ORDERS), "as listed"),
-                viewer.toggle("translucent_last", True, label="translucent objects last"),
-                viewer.toggle("depth_write", False, label="depth writes during the translucent pass"),
-                viewer.slider("alpha", 0.05, 1.0, 0.5, 0.01, label="glass alpha"),
-                viewer.toggle("additive", False, label="additive blending (SRC_ALPHA, ONE)"),
-                viewer.toggle("intersecting", False, label="crossing panes"),
-                viewer.choice("view", list(GLASS_VIEWS), "frame")]
+        return [controls.toggle("blending", True, label="glEnable(GL_BLEND)"),
+                controls.choice("order", list(ORDERS), "as listed"),
+                controls.toggle("translucent_last", True, label="translucent objects last"),
+                controls.toggle("depth_write", False, label="depth writes during the translucent pass"),
+                controls.slider("alpha", 0.05, 1.0, 0.5, 0.01, label="glass alpha"),
+                controls.toggle("additive", False, label="additive blending (SRC_ALPHA, ONE)"),
+                controls.toggle("intersecting", False, label="crossing panes"),
+                controls.choice("view", list(GLASS_VIEWS), "frame")]
 
     @staticmethod
     def disabled(view="frame", blending=True, additive=False, **_values) -> set:
@@ -858,12 +858,12 @@ class ExplorerFigure:
 
     def controls(self) -> list:
         """The blend equation, the source's alpha, the blend colour (glBlendColor) and its alpha, the picked cell."""
-        return [viewer.choice("equation", list(EQUATIONS), "ADD"),
-                viewer.slider("src_alpha", 0.0, 1.0, 0.6, 0.02, label="source alpha"),
-                viewer.color("constant", "#4d99e6", label="blend colour (RGB)"),
-                viewer.slider("constant_alpha", 0.0, 1.0, 0.5, 0.05, label="blend colour alpha"),
-                viewer.choice("pick_src", list(self.factors), self._default("SRC_ALPHA"), label="picked row"),
-                viewer.choice("pick_dst", list(self.factors), self._default("ONE_MINUS_SRC_ALPHA"),
+        return [controls.choice("equation", list(EQUATIONS), "ADD"),
+                controls.slider("src_alpha", 0.0, 1.0, 0.6, 0.02, label="source alpha"),
+                controls.color("constant", "#4d99e6", label="blend colour (RGB)"),
+                controls.slider("constant_alpha", 0.0, 1.0, 0.5, 0.05, label="blend colour alpha"),
+                controls.choice("pick_src", list(self.factors), self._default("SRC_ALPHA"), label="picked row"),
+                controls.choice("pick_dst", list(self.factors), self._default("ONE_MINUS_SRC_ALPHA"),
                               label="picked column")]
 
     def _default(self, name):
@@ -965,11 +965,11 @@ class BillboardFigure(RendererFigure):
     @staticmethod
     def controls() -> list:
         """Alpha test, blending or both; the drawing order; depth writes; the alpha test's threshold."""
-        return [viewer.choice("mode", list(BILLBOARD_MODES), "blend"),
-                viewer.choice("order", list(ORDERS), "front to back"),
-                viewer.toggle("depth_write", True, label="depth writes"),
-                viewer.slider("threshold", 0.05, 0.95, 0.5, 0.05, label="alpha test threshold"),
-                viewer.slider("opacity", 0.02, 1.0, 1.0, 0.02, label="tree opacity (material alpha)")]
+        return [controls.choice("mode", list(BILLBOARD_MODES), "blend"),
+                controls.choice("order", list(ORDERS), "front to back"),
+                controls.toggle("depth_write", True, label="depth writes"),
+                controls.slider("threshold", 0.05, 0.95, 0.5, 0.05, label="alpha test threshold"),
+                controls.slider("opacity", 0.02, 1.0, 1.0, 0.02, label="tree opacity (material alpha)")]
 
     @staticmethod
     def disabled(mode="blend", **_values) -> set:

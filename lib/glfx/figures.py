@@ -1,13 +1,35 @@
-"""What every chapter figure shares: the figure protocol's attributes and the renderer it draws with.
+"""What every chapter figure shares: the figure protocol (``FigureObject``) and the renderer it draws with.
 
-A chapter figure is an object with ``controls()`` (the control specs), ``render(**values)`` (the frame, a top-down
-(H, W, 4) uint8 image; ``camera=`` too when ``camera`` is set, and the viewer orbits it), ``title``, ``main`` (the
-control a deck's flipbook sweeps) and ``close()``; optionally ``caption()`` and ``disabled(**values)``, the names of
-the controls those values make irrelevant (greyed out by the viewer). ``glfx.viewer.Figure(obj)`` shows it.
+``glfx.viewer.Figure(obj)`` shows a figure object live, ``glfx.flipbook`` precomputes it for decks, ``bench/`` and
+``browser/`` time it. ``RendererFigure`` is the base of the chapters' figures: a renderer (made or borrowed), a scene,
+and the single-sample drafts the viewer asks for while a control is dragged.
 """
 from __future__ import annotations
 
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+
 from .scene import Camera, Renderer
+
+
+@runtime_checkable
+class FigureObject(Protocol):
+    """The figure protocol. Required: ``controls()``, the control specs (``glfx.controls``), and
+    ``render(**values)``, the frame of those values as a top-down (H, W, 3 or 4) uint8 image (with ``camera=`` too
+    when the object has a ``camera``, which the viewer then orbits).
+
+    Optional, looked up by name: ``title`` and ``main`` (the control a deck's flipbook sweeps, the first slider when
+    absent); ``camera``; ``caption()``, HTML shown under the controls after every frame; ``disabled(**values)``, the
+    controls those values make irrelevant, as a set of names or as {name: reason} (greyed out, the reason shown);
+    ``set_draft(on)``, quick single-sample frames while a control is dragged; ``close()``, what the figure releases.
+    """
+
+    def controls(self) -> list:
+        """The control specs."""
+
+    def render(self, **values) -> np.ndarray:
+        """The frame of these values."""
 
 DISPLAY_SAMPLES = 4    # samples per pixel of the pictures students look at (4x multisampling, resolved on read)
 

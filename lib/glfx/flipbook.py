@@ -15,13 +15,12 @@ from __future__ import annotations
 import html as _html
 import itertools
 import json
-import math
 import os
 
 import numpy as np
 
 from .encode import DEFAULT_BUDGET, data_uri, encode_frames
-from .viewport import ESM
+from .viewport import ESM, positions
 from .i18n import _
 
 DEFAULT_FRAMES = 24
@@ -52,60 +51,14 @@ def _label(value) -> str:
     return str(value)
 
 
-def _slider_step(fig) -> float:
-    """The step of the main slider as the live figure's widget has it (the viewport may have set it to its grid)."""
-    widget = fig.controls.get(fig.main)
-    if widget is not None and getattr(widget, "step", None):
-        return widget.step
-    spec = fig.specs[fig.main]
-    return spec.get("step") or (1 if spec["type"] == "int" else (spec["max"] - spec["min"]) / 100)
-
-
-def _positions(steps: int, at: int, n: int) -> list:
-    """At most n of the slider's positions 0..steps, evenly spaced where possible, always holding 0, steps and at."""
-    if steps + 1 <= n:
-        return list(range(steps + 1))
-    for stride in range(2, steps + 1):  # a grid from the minimum that passes through the notebook's value
-        count = steps // stride + 1 + (steps % stride != 0)
-        if count > n:
-            continue
-        if count < n // 2:
-            break
-        if at % stride == 0:
-            return sorted(set(range(0, steps + 1, stride)) | {steps})
-    for stride in range(2, steps + 1):  # else a grid through the notebook's value, and the two ends
-        grid = set(range(at % stride, steps + 1, stride)) | {0, steps}
-        if len(grid) <= n:
-            return sorted(grid)
-    return sorted({0, at, steps})
-
-
 def sweep_values(fig, n: int = DEFAULT_FRAMES) -> list:
-    """The values of the figure's main control a flipbook shows: on the slider's own step, the notebook's value
-    among them; every option of a choice; off and on for a toggle."""
+    """The values of the figure's main control a flipbook shows (viewport.positions): on the slider's own step, the
+    notebook's value among them; every option of a choice; off and on for a toggle."""
     if fig.main is None:
         return [None]
-    spec, current = fig.specs[fig.main], fig.values[fig.main]
-    kind = spec["type"]
-    if kind == "choice":
-        return list(spec["options"])
-    if kind == "toggle":
-        return [False, True]
-    if kind not in ("float", "int"):
-        return [current]
-    lo, hi, step = spec["min"], spec["max"], _slider_step(fig)
-    steps = max(1, int(math.floor((hi - lo) / step + 1e-9)))
-    at = min(steps, max(0, int(round((current - lo) / step))))
-    values = []
-    for k in _positions(steps, at, max(2, int(n))):
-        if k == at:
-            v = current
-        elif kind == "int":
-            v = int(lo + k * step)
-        else:
-            v = min(float(hi), float(round(lo + k * step, 12)))
-        values.append(v)
-    return values
+    widget = fig.controls.get(fig.main)
+    step = getattr(widget, "step", None)    # the live figure's (the viewport may have set it to its grid)
+    return positions(fig.specs[fig.main], step, n=max(2, int(n)), at=fig.values[fig.main])
 
 
 def html(fig, n: int | None = None, *, budget: int | None = None, quality: int | None = None) -> str:
@@ -157,7 +110,8 @@ const img = root.querySelector("img.glfx-flipbook-view"), range = root.querySele
       out = root.querySelector("output");
 const holder = document.createElement("div");
 img.after(holder);
-const player = createPlayer(holder, { width: %(w)d, height: %(h)d });
+const near = (k) => [1, -1, 2, -2, 3, -3].map((d) => String(Number(k) + d));
+const player = createPlayer(holder, { width: %(w)d, height: %(h)d, near });
 player.canvas.classList.add("glfx-flipbook-view");
 player.canvas.style.width = ""; player.canvas.style.height = "";
 const blob = (uri) => {
@@ -165,10 +119,10 @@ const blob = (uri) => {
   for (let i = 0; i < bin.length; i++) bytes[i] = bin.charCodeAt(i);
   return new Blob([bytes], { type: "image/jpeg" });
 };
-player.addFrames(0, data.frames.map((_, i) => i), data.frames.map(blob));
-player.show(%(start)d);
+player.addFrames(data.frames.map((_, i) => String(i)), data.frames.map(blob));
+player.show("%(start)d");
 img.style.display = "none";
-range.addEventListener("input", () => { player.show(+range.value); out.textContent = data.labels[+range.value]; });
+range.addEventListener("input", () => { player.show(range.value); out.textContent = data.labels[+range.value]; });
 root.glfxPlayer = player;
 """
 _PLAYER: list = []

@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import enums, images, meshes, scene, transforms as T, viewer as V
+from . import enums, images, meshes, scene, transforms as T, controls as V
 from .figures import RendererFigure
 from .i18n import N_, _
 

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import scene, viewer
+from . import controls, scene
 from .figures import DISPLAY_SAMPLES, RendererFigure
 from .i18n import N_, _
 
@@ -22,9 +22,9 @@ class IntroFigure(RendererFigure):
 
     def controls(self) -> list:
         """The light's azimuth (degrees) and height (how steeply its rays come down: the y of the direction towards it)."""
-        return [viewer.slider("light_azimuth", 0.0, 360.0, 30.0, step=1.0),
-                viewer.slider("light_height", 0.2, 3.0, 1.5),
-                viewer.toggle("antialiased", True, label="antialiased (4x multisampling)")]
+        return [controls.slider("light_azimuth", 0.0, 360.0, 30.0, step=1.0),
+                controls.slider("light_height", 0.2, 3.0, 1.5),
+                controls.toggle("antialiased", True, label="antialiased (4x multisampling)")]
 
     def render(self, light_azimuth=30.0, light_height=1.5, antialiased=True, camera=None) -> np.ndarray:
         """One frame: the whole scene under a directional light coming from that azimuth and height, drawn into a

@@ -20,7 +20,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from . import meshes, scene, stencil_state, transforms as T, viewer as V
+from . import meshes, scene, stencil_state, transforms as T, controls as V
 from .figures import RendererFigure
 from .i18n import N_, _
 from .switches import Switches

@@ -33,7 +33,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import images, transforms as T, viewer
+from . import controls, images, transforms as T
 from . import stencil_state as stencil  # the state primitive
 from .figures import RendererFigure
 from .i18n import N_, _
@@ -437,13 +437,13 @@ class ResultFigure(RendererFigure):
         """The light's two angles, the blend amounts, one toggle per trick, the fog of the reflections."""
         d = Switches()
         return [
-            viewer.slider("light_azimuth", 0.0, 360.0, LIGHT_AZIMUTH, 1.0),
-            viewer.slider("light_elevation", 15.0, 90.0, LIGHT_ELEVATION, 1.0),
-            viewer.slider("reflectivity", 0.0, 1.0, d.reflectivity, 0.01),
-            viewer.slider("shadow_alpha", 0.05, 0.9, d.shadow_alpha, 0.01),
-            *[viewer.toggle(name, getattr(d, name)) for name in TOGGLES],
-            viewer.choice("zfight", ZFIGHT_FIXES, d.zfight, "against z-fighting"),
-            viewer.choice("reflection_fog", REFLECTION_FOG, d.reflection_fog),
+            controls.slider("light_azimuth", 0.0, 360.0, LIGHT_AZIMUTH, 1.0),
+            controls.slider("light_elevation", 15.0, 90.0, LIGHT_ELEVATION, 1.0),
+            controls.slider("reflectivity", 0.0, 1.0, d.reflectivity, 0.01),
+            controls.slider("shadow_alpha", 0.05, 0.9, d.shadow_alpha, 0.01),
+            *[controls.toggle(name, getattr(d, name)) for name in TOGGLES],
+            controls.choice("zfight", ZFIGHT_FIXES, d.zfight, "against z-fighting"),
+            controls.choice("reflection_fog", REFLECTION_FOG, d.reflection_fog),
         ]
 
     @staticmethod

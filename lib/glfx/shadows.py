@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import images, meshes, scene, stencil_state, transforms as T, viewer as V
+from . import images, meshes, scene, stencil_state, transforms as T, controls as V
 from .figures import RendererFigure
 from .i18n import N_, _
 from .switches import STYLES, ZFIGHT_FIXES, Switches

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import meshes, scene as S, transforms as T, viewer as V  # S: the classes take a scene= argument
+from . import meshes, scene as S, transforms as T, controls as V  # S: the classes take a scene= argument
 from .figures import RendererFigure
 from .i18n import N_, _
 from .images import depth_image, label, side_by_side, stencil_image

@@ -1,13 +1,15 @@
-// glfx viewport: draws a figure's frames on a canvas and keeps the main control's frames in the browser.
+// glfx viewport: draws a figure's frames on a canvas and keeps the frames of the states one step away.
 //
 // One player serves two hosts: the live figure (an anywidget fed by the kernel, `export default`) and the decks'
-// flipbook (`createPlayer`, fed from frames embedded in the page). A frame has a key [generation, index]: the
-// generation counts changes of anything but the main control (they make the cached frames stale), the index is the
-// main control's position on its grid of slider steps.
+// flipbook (`createPlayer`, fed from frames embedded in the page). A frame's key is the state it shows. In the live
+// figure that is the camera's generation, then every control's position on its grid ("2|12,0,1,#a0b0c0", as
+// glfx.viewport.state_key writes it): after every input the player computes the key of the state its widgets show
+// and paints the cached frame of that key, if it holds one, with no kernel message.
 
 const DECODE = { premultiplyAlpha: "none", colorSpaceConversion: "none" };
 
-export function createPlayer(el, { width, height, window: win = 3 }) {
+// near(key): the keys worth keeping decoded while `key` is on show (a bounded window)
+export function createPlayer(el, { width, height, near = () => [] }) {
   el.classList.add("glfx-viewport");
   const canvas = document.createElement("canvas");
   canvas.width = width;
@@ -17,16 +19,14 @@ export function createPlayer(el, { width, height, window: win = 3 }) {
   canvas.style.display = "block";
   el.appendChild(canvas);
   const ctx = canvas.getContext("2d", { alpha: false });
-  const state = {
-    gen: 0, current: -1, shown: null, pending: null, painted: 0, cache: new Map(), bitmaps: new Map(), bytes: 0,
-    seq: 0,
-  };
+  const state = { current: null, shown: null, pending: null, painted: 0, cache: new Map(), bitmaps: new Map(),
+                  bytes: 0, seq: 0 };
 
   function mark(key, format) {
     state.painted += 1;
     state.shown = key;
     canvas.dataset.painted = String(state.painted);
-    canvas.dataset.key = JSON.stringify(key);
+    canvas.dataset.key = key === null ? "" : key;
     canvas.dataset.format = format;
   }
 
@@ -44,82 +44,112 @@ export function createPlayer(el, { width, height, window: win = 3 }) {
     bitmap.close();
   }
 
-  const isCurrent = (key, gen) => !!key && key[0] === gen && key[1] === state.current;
-
-  function reset(gen) {
-    state.gen = gen;
-    state.cache.clear();
-    state.bytes = 0;
-    for (const b of state.bitmaps.values()) if (b) b.close();   // null: still decoding
-    state.bitmaps.clear();
-  }
-
-  // keep decoded ImageBitmaps for the positions around the current one, so a nearby step paints at once
+  // keep decoded ImageBitmaps for the current key and the keys near it, so a step to one of them paints at once
   function refreshWindow() {
-    const lo = state.current - win, hi = state.current + win;
-    for (const [i, b] of state.bitmaps) {
-      if (i < lo || i > hi) { if (b) b.close(); state.bitmaps.delete(i); }
+    const wanted = new Set(state.current === null ? [] : [state.current, ...near(state.current)]);
+    for (const [k, b] of state.bitmaps) {
+      if (!wanted.has(k)) { if (b) b.close(); state.bitmaps.delete(k); }   // null: still decoding
     }
-    const gen = state.gen;
-    for (let i = lo; i <= hi; i++) {
-      const blob = state.cache.get(i);
-      if (!blob || state.bitmaps.has(i)) continue;
-      state.bitmaps.set(i, null);                      // decoding
+    for (const k of wanted) {
+      const blob = state.cache.get(k);
+      if (!blob || state.bitmaps.has(k)) continue;
+      state.bitmaps.set(k, null);                      // decoding
       createImageBitmap(blob, DECODE).then((b) => {
-        if (gen !== state.gen || !state.bitmaps.has(i)) { b.close(); return; }
-        state.bitmaps.set(i, b);
+        if (state.cache.get(k) !== blob || !state.bitmaps.has(k)) { b.close(); return; }
+        state.bitmaps.set(k, b);
       });
     }
   }
 
-  // the main control moved to grid position `index`: paint its cached frame, if any; true when painted or painting
-  function show(index) {
-    state.current = index;
+  // the widgets now show the state `key` (null: a state no frame can have): paint its cached frame, if any;
+  // true when painted or painting
+  function show(key) {
+    state.current = key;
     state.pending = null;
-    const bitmap = state.bitmaps.get(index);
+    const bitmap = key === null ? null : state.bitmaps.get(key);
     let hit = false;
     if (bitmap) {
       state.seq++;
-      draw(bitmap, [state.gen, index], "cache");
+      draw(bitmap, key, "cache");
       hit = true;
-    } else if (state.cache.has(index)) {
-      paintBlob(state.cache.get(index), [state.gen, index], "cache");
+    } else if (key !== null && state.cache.has(key)) {
+      paintBlob(state.cache.get(key), key, "cache");
       hit = true;
     }
     refreshWindow();
     return hit;
   }
 
-  // frames of the main control for one generation (a newer generation drops the older frames)
-  function addFrames(gen, indexes, blobs) {
-    if (gen < state.gen) return;
-    if (gen > state.gen) reset(gen);
-    indexes.forEach((i, k) => { state.cache.set(i, blobs[k]); state.bytes += blobs[k].size; });
-    // the canvas already shows (or is decoding) a frame of this position: the kernel's exact one is not replaced
-    const shownHere = isCurrent(state.pending, gen) || (!state.pending && isCurrent(state.shown, gen));
-    if (!shownHere && state.cache.has(state.current)) show(state.current);
+  // cached frames, one blob per key
+  function addFrames(keys, blobs) {
+    keys.forEach((k, i) => {
+      const old = state.cache.get(k);
+      if (old) state.bytes -= old.size;
+      state.cache.set(k, blobs[i]);
+      state.bytes += blobs[i].size;
+    });
+    // the canvas already shows (or is decoding) a frame of this state: the kernel's exact one is not replaced
+    const here = state.current !== null && (state.pending === state.current
+                                            || (state.pending === null && state.shown === state.current));
+    if (!here && keys.includes(state.current)) show(state.current);
     else refreshWindow();
   }
 
-  // a frame from the kernel, for key [gen, index]: painted unless it is older than what the canvas can show
+  // the kernel planned again: drop every cached frame but these
+  function keep(keys) {
+    const kept = new Set(keys);
+    for (const [k, blob] of state.cache) {
+      if (!kept.has(k)) { state.cache.delete(k); state.bytes -= blob.size; }
+    }
+    refreshWindow();
+  }
+
+  // a frame from the kernel for state `key`: painted unless it is a late frame of another state and the canvas
+  // can show the current state from the cache
   function offer(blob, key, format) {
-    const [gen, index] = key;
-    if (gen < state.gen) return false;
-    if (gen > state.gen) reset(gen);
-    if (index !== state.current && state.cache.has(state.current)) return false;   // a late frame of another step
+    if (key !== state.current && state.current !== null && state.cache.has(state.current)) return false;
     paintBlob(blob, key, format);
     return true;
   }
 
-  return { canvas, state, show, addFrames, offer, reset };
+  return { canvas, state, show, addFrames, keep, offer };
 }
 
-function indexOf(grid, model) {
-  if (grid.kind === "choice") return model.get("index");
-  if (grid.kind === "toggle") return model.get("value") ? 1 : 0;
-  const k = (model.get("value") - grid.min) / grid.step;
-  const i = Math.round(k);
-  return Math.abs(k - i) > 1e-6 || i < 0 || i >= grid.count ? -1 : i;
+// the key of the state the widgets show, as glfx.viewport.state_key writes it (null: a value off its grid)
+export function keyOf(grids, models, generation) {
+  const parts = [];
+  for (let k = 0; k < grids.length; k++) {
+    const g = grids[k], m = models[k];
+    if (g.kind === "color") { parts.push(String(m.get("value")).toLowerCase()); continue; }
+    let i;
+    if (g.kind === "choice") i = m.get("index");
+    else if (g.kind === "toggle") i = m.get("value") ? 1 : 0;
+    else {
+      const x = (m.get("value") - g.min) / g.step;
+      i = Math.round(x);
+      if (Math.abs(x - i) > 1e-6) return null;
+    }
+    if (typeof i !== "number" || i < 0 || i >= g.count) return null;
+    parts.push(String(i));
+  }
+  return `${generation}|${parts.join(",")}`;
+}
+
+// keys one control away from `key`: control k moved by d steps, for d in 1..reach (within its grid)
+function stepsAway(grids, key, k, reach) {
+  const out = [];
+  const bar = key.indexOf("|");
+  const parts = key.slice(bar + 1).split(",");
+  const at = Number(parts[k]);
+  for (let d = 1; d <= reach; d++) {
+    for (const i of [at + d, at - d]) {
+      if (i < 0 || i >= grids[k].count) continue;
+      const moved = parts.slice();
+      moved[k] = String(i);
+      out.push(`${key.slice(0, bar)}|${moved.join(",")}`);
+    }
+  }
+  return out;
 }
 
 function bytesOf(view) {
@@ -130,67 +160,92 @@ function bytesOf(view) {
 const MIME = { png: "image/png", jpeg: "image/jpeg" };
 
 async function render({ model, el, host }) {
-  const player = createPlayer(el, { width: model.get("width"), height: model.get("height"),
-                                    window: model.get("window") });
+  const grids = model.get("grids");
+  const refs = model.get("models");
+  const mainAt = grids.findIndex((g) => g.name === model.get("main"));
+  let lastMoved = -1;
+  // decoded near the current state: the main control's nearest steps, and those of the control moved last
+  const near = (key) => {
+    const out = mainAt >= 0 && grids[mainAt].kind !== "color" ? stepsAway(grids, key, mainAt, model.get("window")) : [];
+    if (lastMoved >= 0 && lastMoved !== mainAt && grids[lastMoved].kind !== "color") {
+      out.push(...stepsAway(grids, key, lastMoved, model.get("neighbours")));
+    }
+    return out;
+  };
+  const player = createPlayer(el, { width: model.get("width"), height: model.get("height"), near });
   const fromModel = () => {
     const data = model.get("frame");
     if (!data || !data.byteLength) return;
     const format = model.get("frame_format");
-    player.offer(new Blob([bytesOf(data)], { type: MIME[format] }), model.get("frame_key"), format);
+    player.offer(new Blob([bytesOf(data)], { type: MIME[format] }), model.get("frame_key") || null, format);
   };
   model.on("change:frame_seq", fromModel);   // every frame sent, even the same bytes again
   fromModel();
   model.on("msg:custom", (msg, buffers) => {
-    if (msg.kind !== "frames") return;
-    const blobs = buffers.map((b) => new Blob([bytesOf(b)], { type: "image/jpeg" }));
-    player.addFrames(msg.gen, msg.indexes, blobs);
+    if (msg.kind === "frames") {
+      player.addFrames(msg.keys, buffers.map((b) => new Blob([bytesOf(b)], { type: "image/jpeg" })));
+    } else if (msg.kind === "keep") {
+      player.keep(msg.keys);
+    }
   });
-
   if (model.get("orbit")) attachOrbit(model, player.canvas);
-  const grid = model.get("grid");
-  const ref = model.get("main");
-  if (ref && grid && grid.kind) {
-    // the main control's own model: its local changes (a drag in this page) paint cached frames at once
+
+  // every control's own model: a local change (a drag, a key, a click in this page) paints a cached frame at once
+  const controls = await Promise.all(refs.map((ref) => {
     const id = String(ref).replace(/^IPY_MODEL_/, "");
-    const control = model.widget_manager ? await model.widget_manager.get_model(id)
-                                         : await host.getModel(`anywidget:${id}`);
-    const onMain = () => player.show(indexOf(grid, control));
-    player.state.current = indexOf(grid, control);
-    control.on(grid.kind === "choice" ? "change:index" : "change:value", onMain);
-  }
-  model.send({ kind: "ready" });                      // the kernel starts filling the cache
+    return model.widget_manager ? model.widget_manager.get_model(id) : host.getModel(`anywidget:${id}`);
+  }));
+  const current = () => keyOf(grids, controls, model.get("generation"));
+  player.state.current = current();
+  controls.forEach((control, k) => {
+    control.on(grids[k].kind === "choice" ? "change:index" : "change:value", () => {
+      lastMoved = k;
+      player.show(current());
+    });
+  });
+  model.on("change:generation", () => player.show(current()));
+  model.send({ kind: "ready" });                      // the kernel starts filling the cache once the figure rests
 }
 
-// camera drags: deltas gathered while one message is in flight (the kernel answers each with a frame)
+// camera drags: pointer events in the picture's pixels; moves coalesce while one message is in flight (the kernel
+// answers each with a frame), so only the latest position of a burst is sent
 function attachOrbit(model, canvas) {
-  let last = null, dx = 0, dy = 0, inflight = false;
-  const flush = () => {
-    if (inflight || (dx === 0 && dy === 0)) return;
+  let down = false, inflight = false, latest = null;
+  const at = (e) => {
+    const r = canvas.getBoundingClientRect();
+    return { x: e.clientX - r.left, y: e.clientY - r.top };
+  };
+  const send = (msg) => {
     inflight = true;
-    const msg = { kind: "drag", dx, dy };
-    dx = 0; dy = 0;
     model.send(msg, { iopub: { status: (m) => {
       if (m.content.execution_state === "idle") { inflight = false; flush(); }
     } } });
     setTimeout(() => { inflight = false; }, 500);        // never stuck if no status comes back
   };
+  const flush = () => {
+    if (inflight || latest === null) return;
+    const p = latest;
+    latest = null;
+    send({ kind: "pointer", type: "move", ...p });
+  };
   canvas.addEventListener("pointerdown", (e) => {
-    last = [e.clientX, e.clientY];
+    down = true;
     canvas.setPointerCapture(e.pointerId);
     e.preventDefault();
+    model.send({ kind: "pointer", type: "down", ...at(e) });
   });
   canvas.addEventListener("pointermove", (e) => {
-    if (!last) return;
-    dx += e.clientX - last[0];
-    dy += e.clientY - last[1];
-    last = [e.clientX, e.clientY];
+    if (!down) return;
+    latest = at(e);
     flush();
   });
-  const end = () => {
-    if (!last) return;
-    last = null;
+  const end = (e) => {
+    if (!down) return;
+    down = false;
+    latest = at(e);
+    inflight = false;
     flush();
-    model.send({ kind: "release" });
+    model.send({ kind: "pointer", type: "up", ...at(e) });
   };
   canvas.addEventListener("pointerup", end);
   canvas.addEventListener("pointercancel", end);
