@@ -1,8 +1,8 @@
 """Controls that matter over their whole range (issue 14, point 4).
 
-The criterion every chapter figure's main control meets: rendered at 50 evenly spaced positions of the main control
-(every option of a choice; every value of an integer slider with fewer than 50), the other controls at their
-defaults and the camera at the figure's own, at least 44 of the 49 consecutive steps change the frame (90 %). A step
+The criterion every chapter figure's main control meets: rendered at up to 50 evenly spread positions of its slider's
+own steps (viewport.positions; every option of a choice; every value of a slider with fewer than 50), the other controls at their
+defaults and the camera at the figure's own, at least 90 % of the consecutive steps change the frame (44 of 49). A step
 changes the frame when more than 0.1 % of its pixels differ by more than 2/255 in some channel. Figures are rendered
 small (96 px) so the whole table stays quick.
 
@@ -14,7 +14,7 @@ import sys
 import numpy as np
 import pytest
 
-from glfx import viewer
+from glfx import viewer, viewport as vp
 
 SIZE = (96, 96)
 POSITIONS = 50
@@ -56,16 +56,11 @@ def main_of(obj, specs) -> str:
 
 
 def positions(spec, n=POSITIONS) -> list:
-    """The main control's positions: n evenly spaced (fewer when an integer slider has fewer values)."""
-    if spec["type"] == "float":
-        return [float(v) for v in np.linspace(spec["min"], spec["max"], n)]
-    if spec["type"] == "int":
-        return sorted({int(round(v)) for v in np.linspace(spec["min"], spec["max"], n)})
-    if spec["type"] == "choice":
-        return list(spec["options"])
-    if spec["type"] == "toggle":
-        return [False, True]
-    raise AssertionError(f"a colour as the main control cannot be swept: {spec['name']}")
+    """The main control's positions: at most n of its slider's own steps, evenly spread (viewport.positions, as the
+    live figure and the decks' flipbooks take them); every option of a choice."""
+    if spec["type"] == "color":
+        raise AssertionError(f"a colour as the main control cannot be swept: {spec['name']}")
+    return vp.positions(spec, n=n)
 
 
 def defaults(obj, specs) -> dict:
@@ -134,7 +129,7 @@ def test_the_criterion_fails_a_control_that_is_flat_over_part_of_its_range():
             self.knee = knee
 
         def controls(self):
-            return [viewer.slider("level", 0.0, 1.0, 0.5)]
+            return [viewer.slider("level", 0.0, 1.0, 0.5, 0.02)]
 
         def render(self, level):
             v = np.uint8(round(250 * min(level, self.knee) / self.knee))
@@ -143,9 +138,9 @@ def test_the_criterion_fails_a_control_that_is_flat_over_part_of_its_range():
             return img
 
     m, vals, flags = sweep(Ramp(1.0))
-    assert sum(flags) == 49, verdict(m, vals, flags)
+    assert sum(flags) == len(flags) >= 25, verdict(m, vals, flags)
     m, vals, flags = sweep(Ramp(0.8))
-    assert sum(flags) < needed(49) == 44, verdict(m, vals, flags)
+    assert sum(flags) < needed(len(flags)), verdict(m, vals, flags)
 
 
 def variants(specs) -> list:

@@ -110,7 +110,7 @@ const img = root.querySelector("img.glfx-flipbook-view"), range = root.querySele
       out = root.querySelector("output");
 const holder = document.createElement("div");
 img.after(holder);
-const near = (k) => [1, -1, 2, -2, 3, -3].map((d) => String(Number(k) + d));
+const near = (k) => [1, -1, 2, -2, 3, -3].map((d) => k + d);
 const player = createPlayer(holder, { width: %(w)d, height: %(h)d, near });
 player.canvas.classList.add("glfx-flipbook-view");
 player.canvas.style.width = ""; player.canvas.style.height = "";
@@ -119,10 +119,10 @@ const blob = (uri) => {
   for (let i = 0; i < bin.length; i++) bytes[i] = bin.charCodeAt(i);
   return new Blob([bytes], { type: "image/jpeg" });
 };
-player.addFrames(data.frames.map((_, i) => String(i)), data.frames.map(blob));
-player.show("%(start)d");
+player.addFrames(data.frames.map((_, i) => i), data.frames.map(blob));
+player.show(%(start)d);
 img.style.display = "none";
-range.addEventListener("input", () => { player.show(range.value); out.textContent = data.labels[+range.value]; });
+range.addEventListener("input", () => { player.show(+range.value); out.textContent = data.labels[+range.value]; });
 root.glfxPlayer = player;
 """
 _PLAYER: list = []

@@ -618,8 +618,7 @@ class ImageRoute:
         if kind == "move" and not event.get("buttons", 1):
             kind = "up"
         if kind is not None:
-            self.fig.pointer(kind, event.get("offsetX", event.get("clientX", 0)),
-                             event.get("offsetY", event.get("clientY", 0)))
+            self.fig.pointer(kind, event.get("clientX", 0), event.get("clientY", 0))
 
     def holds(self, values, generation) -> bool:
         return False
