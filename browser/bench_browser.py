@@ -1,36 +1,37 @@
-"""Latency benchmark in a real browser: from the slider's input event to the new frame painted in the viewport.
+"""Latency benchmark in a real browser: from a control's input event to the picture painted in the figure's viewport.
 
-For every figure shown by every chapter notebook, on the viewer's route and on the other one (ipywidgets.Image
-vs jupyter_rfb, the same figure rebuilt in a new cell): 100 single mouse moves of the main slider, each timed
-in the page with performance.now() from the mousemove that noUiSlider acts on to the animation frame after the
-new image has decoded (a MutationObserver on the <img> src); then a 5-second continuous drag paced in the page
-at 60 mouse events per second, counting frames painted; then the final frame compared with a direct render.
-
-    make bench-browser                       # every figure of every notebook, both routes
-    python browser/bench_browser.py --first  # the first figure of each notebook only
+    make bench-browser                       # every chapter's first slider figure: the whole table (issue 24)
     python browser/bench_browser.py 01_fog   # notebooks whose name contains 01_fog
-    python browser/bench_browser.py --no-floor   # without the floor rows (see below)
+    python browser/bench_browser.py --all    # every slider figure of each notebook (the text floor once)
+    python browser/bench_browser.py --no-floor   # without the text floor rows
+    python browser/bench_browser.py --costs [--rounds 30] [01_fog]   # one drag frame's costs, step by step
     python browser/bench_browser.py --settings [--rounds 2] [01_fog]   # the Jupyter set-up, one setting at a time
     python browser/bench_browser.py --settings --only shipped,indicator   # variants whose name contains these
-    python browser/bench_browser.py --image      # also the Image route (the viewer's before the viewport)
 
-Viewport figures (the default route) get two rows: the main control painted from the browser's cache (once the
-kernel has filled it: "fill first s" / "fill all s" are the seconds to the first frames and to the whole range,
-"cache MB" what the browser holds), and the same figure without its cache, where every move is a round trip.
+The table (instant.py says how each row is measured), per figure: the main control from the browser's cache
+(mouse moves of its slider, and a 5-second drag paced in the page at 60 events a second); another control one step
+from the cache, per kind (another slider's arrow key, a checkbox's click, a drop-down's next option); another slider
+missing the cache, at rest and while the cache fills; that slider's key steps at a human pace (one a second, one
+every 50 ms) beside the same key steps of the text floor in the same page (a plain slider whose kernel observer only
+writes its value as text: the smallest round trip JupyterLab and ipywidgets allow); and the same figure without its
+cache, where every move is a round trip. Latencies are timed in the page, from the input event to the animation
+frame after the picture of the state it asked for was painted; every row ends on the check that the picture at rest
+is exactly a direct render of the kernel's values ("final fresh").
 
-After each notebook's figures, two floor rows for its first slider figure, in the same page: the figure with its
-render function replaced by a lookup in frames rendered beforehand, and a plain slider whose kernel observer only
-writes its value into an HTML widget. They show how much of the latency is JupyterLab, ipywidgets and Chromium's
-software compositing rather than glfx's rendering ("kernel render ms": one direct render in the kernel, at rest).
+--costs (frame_costs.py): what one drag frame costs, step by step (render, encode, transfer, decode, paint), for JPEG
+and raw RGBA frames, at full and half resolution.
 
 --settings: the text round trip and one figure (the largest slider figure of the first notebook picked, the
-fixture's 512 px figure by default) in a new server and page for each variant of the course's Jupyter set-up: as shipped, then each
-setting undone alone (TCP_NODELAY, comms on the main shell), each of JupyterLab's two busy indicators turned off
-(the notebook toolbar's execution indicator, the busy favicon), and stock Jupyter (both course settings undone).
-Rounds go through every variant in turn, every other round backwards, so that a change in the machine's load
-spreads over all of them.
+fixture's 512 px figure by default) in a new server and page for each variant of the course's Jupyter set-up: as
+shipped, then each setting undone alone (TCP_NODELAY, comms on the main shell), each of JupyterLab's two busy
+indicators turned off (the notebook toolbar's execution indicator, the busy favicon), and stock Jupyter (both course
+settings undone). Rounds go through every variant in turn, every other round backwards, so that a change in the
+machine's load spreads over all of them.
 
-Prints tables; asserts nothing about time. Targets: median <= 30 ms, p95 <= 60 ms, >= 25 frames/s, never stale.
+Prints tables, with the machine's load; asserts nothing about time. Targets (issue 24): the main control from the
+cache median <= 10 ms, p95 <= 25 ms, drags >= 40 frames/s; one step of another control from the cache median
+<= 16 ms, p95 <= 40 ms; a miss median <= 40 ms (512 px figures) or <= 50 ms (wider figures with panels), p95 <= 70 ms,
+drags >= 25 frames/s; never a stale frame at rest.
 """
 from __future__ import annotations
 
@@ -48,51 +49,12 @@ sys.path.insert(0, str(HERE.parent / "bench"))
 import lab  # noqa: E402
 from common import table  # noqa: E402
 
-TARGET_MEDIAN, TARGET_P95, TARGET_FPS = 30.0, 60.0, 25.0
-# issue 19's targets: the main control from the browser's cache, and the round trip of an uncached move
-TARGETS = {"cached": (10.0, 34.0, 40.0), "round trip": (40.0, 60.0, 25.0), "round trip, panels": (50.0, 60.0, 25.0)}
-OTHER = {"image": "rfb", "rfb": "image", "viewport": "image"}
-COLUMNS = ("notebook", "figure", "size", "route", "kernel render ms", "moves", "median ms", "p95 ms", "drag fps",
-           "events/s", "final fresh", "target", "fill first s", "fill all s", "cache MB")
-
-
 def measure(nb, fig, moves, final=True):
     ms, missed = lab.step_latencies(nb, fig, moves, "mouse")
     fps, rate = lab.drag_fps(nb, fig, seconds=5.0, hz=60.0)
     fresh = lab.final_check(nb, fig)["equal"] if final else None
     med, p95 = (float(np.median(ms)), float(np.percentile(ms, 95))) if len(ms) else (float("nan"),) * 2
     return dict(n=len(ms), missed=missed, median=med, p95=p95, fps=fps, rate=rate, fresh=fresh)
-
-
-def _row(book, fig, size, route, render_ms, m, target=True, fill=None):
-    median, p95, fps = target if isinstance(target, tuple) else (TARGET_MEDIAN, TARGET_P95, TARGET_FPS)
-    ok = m["median"] <= median and m["p95"] <= p95 and m["fps"] >= fps and m["fresh"] is not False
-    fresh = "-" if m["fresh"] is None else "yes" if m["fresh"] else "STALE"
-    fill = fill or {}
-    cache = (fill.get("first_s") or "-", fill.get("full_s") or "-",
-             fill["bytes"] / 1e6 if fill.get("bytes") else "-")
-    return (book.stem, _short(fig["title"]), size, route, render_ms, m["n"], m["median"], m["p95"], m["fps"], m["rate"],
-            fresh, ("yes" if ok else "NO") if target else "-") + cache
-
-
-def measure_viewport(book, fig, nb, moves, render_ms, with_image):
-    """The viewport route: the main control from the browser's cache (once full), then the same figure without the
-    cache (every move a round trip), and optionally the Image route, all in the same page."""
-    size = _size(fig)
-    try:
-        fill = lab.wait_cache_full(nb, fig, timeout=60)
-    except AssertionError as exc:
-        print(f"  {exc}")
-        fill = lab.cache_state(nb, fig)
-    rows = [_row(book, fig, size, "viewport, cached (viewer's)", render_ms, measure(nb, fig, moves),
-                 TARGETS["cached"], fill)]
-    panels = fig["shape"][1] > 600
-    rt = lab.twin(nb, fig, "viewport", cache=False)
-    rows.append(_row(book, fig, size, "viewport, round trip", render_ms, measure(nb, rt, moves),
-                     TARGETS["round trip, panels" if panels else "round trip"]))
-    if with_image:
-        rows.append(_row(book, fig, size, "image", render_ms, measure(nb, lab.twin(nb, fig, "image"), moves)))
-    return rows
 
 
 def _print(row):
@@ -189,22 +151,8 @@ def settings_bench(argv):
           f"reached the kernel on its main (OpenGL) thread, of all; the viewer hands the others over to it.")
 
 
-def main(argv=None):
-    argv = list(sys.argv[1:] if argv is None else argv)
-    if "--settings" in argv:
-        return settings_bench(argv)
-    first_only = "--first" in argv
-    with_floor = "--no-floor" not in argv
-    moves = 100
-    pick = [a for a in argv if not a.startswith("--")]
-    books = lab.chapter_notebooks()
-    if pick:
-        books = [b for b in books if any(p in b.name for p in pick)]
-    if not books:
-        books = [lab.FIXTURE]
-        print("no chapter notebook found: measuring the fixture figure only")
-    rows, floors = [], []
-    t_start = time.time()
+def each_notebook(books, measure_book):
+    """One server and one browser for all: each notebook opened in its page, run from the menu, then measured."""
     srv = lab.LabServer(books)
     try:
         with lab.chromium() as ctx:
@@ -216,63 +164,129 @@ def main(argv=None):
                     errors = nb.errors()
                     if errors:
                         print(f"{book.name}: cells show errors {errors}; measuring anyway")
-                    figs = nb.own_figures()
-                    print(f"{book.name}: ran in {time.time() - t:.0f} s, {len(figs)} figure(s)", flush=True)
-                    sliders = [f for f in figs if f["type"] in ("float", "int")]
-                    for fig in figs[:1] if first_only else figs:
-                        if fig["type"] not in ("float", "int"):
-                            print(f"  {fig['title']!r}: main control {fig['main']!r} is not a slider, skipped")
-                            continue
-                        size = _size(fig)
-                        render_ms = lab.kernel_render_ms(nb, fig)
-                        if fig["route"] == "viewport":
-                            for row in measure_viewport(book, fig, nb, moves, render_ms, "--image" in argv):
-                                rows.append(row)
-                                _print(row)
-                            continue
-                        own = measure(nb, fig, moves)
-                        other = measure(nb, lab.twin(nb, fig, OTHER[fig["route"]]), moves)
-                        for route, m in ((fig["route"], own), (OTHER[fig["route"]], other)):
-                            rows.append(_row(book, fig, size, route + (" (viewer's)" if route == fig["route"] else ""),
-                                             render_ms, m))
-                            _print(rows[-1])
-                    if with_floor and sliders:
-                        # the same notebook, the same page: what is left when glfx renders nothing
-                        fig = sliders[0]
-                        pre, text = lab.floor_views(nb, fig)
-                        floors.append(_row(book, fig, _size(fig), f"{fig['route']}, precomputed frames",
-                                           lab.kernel_render_ms(nb, pre), measure(nb, pre, moves), target=False))
-                        _print(floors[-1])
-                        floors.append(_row(book, fig, "-", "text round trip, no image", "-",
-                                           measure(nb, text, moves, final=False), target=False))
-                        _print(floors[-1])
+                    print(f"{book.name}: ran in {time.time() - t:.0f} s ({_load()})", flush=True)
+                    measure_book(book, nb)
                 finally:
                     nb.close()
     finally:
         srv.close()
+
+
+def sliders(nb) -> list:
+    """The notebook's own figures whose main control is a slider, in page order."""
+    return [f for f in nb.own_figures() if f["type"] in ("float", "int")]
+
+
+def costs_bench(argv):
+    """Per-frame costs of a drag's frame, step by step and option by option (frame_costs.py), for the first slider
+    figure of each notebook picked (00_introduction and 01_fog by default)."""
+    import frame_costs
+
+    rounds = int(argv[argv.index("--rounds") + 1]) if "--rounds" in argv else 30
+    pick = [a for a in argv if not a.startswith("--") and not a.isdigit()] or ["00_introduction", "01_fog"]
+    books = [b for b in lab.chapter_notebooks() if any(p in b.name for p in pick)]
+    rows, t_start = [], time.time()
+
+    def measure_book(book, nb):
+        for row in frame_costs.measure(nb, sliders(nb)[0], rounds):
+            rows.append((book.stem, *row))
+            _print(rows[-1])
+
+    each_notebook(books, measure_book)
+    table(f"One drag frame, step by step ({_load()}; medians of {rounds} frames each, options interleaved)", rows,
+          ("notebook", *frame_costs.COLUMNS))
+    print(f"\n{time.time() - t_start:.0f} s in all")
+
+
+def _load() -> str:
     load = os.getloadavg()
-    table(f"Slider input -> painted frame in headless Chromium ({os.cpu_count()} CPUs, load {load[0]:.1f} "
-          f"{load[1]:.1f} {load[2]:.1f}; targets: median <= {TARGET_MEDIAN:.0f} ms, p95 <= {TARGET_P95:.0f} ms, "
-          f">= {TARGET_FPS:.0f} frames/s, final frame fresh)", rows, COLUMNS)
-    if floors:
-        table("The platform's floor in the same pages: the first figure's slider with glfx's rendering taken out "
-              "(precomputed frames), and a slider whose kernel observer only writes text", floors, COLUMNS)
-    by_route = {}
-    for r in rows + floors:
-        by_route.setdefault(r[3].split(" (")[0], []).append(r)
+    return f"{os.cpu_count()} CPUs, load {load[0]:.1f} {load[1]:.1f} {load[2]:.1f}"
 
-    def _med(values):
-        values = [v for v in values if isinstance(v, float)]
-        return float(np.median(values)) if values else "-"
 
-    summary = [(route, len(rs), _med([r[4] for r in rs]), float(np.median([r[6] for r in rs])),
-                float(np.median([r[7] for r in rs])), float(np.median([r[8] for r in rs])),
-                "-" if rs[0][10] == "-" else f"{sum(r[10] == 'yes' for r in rs)}/{len(rs)}")
-               for route, rs in sorted(by_route.items())]
-    table("By route (medians over the figures)", summary,
-          ("route", "figures", "kernel render ms", "median ms", "p95 ms", "drag fps", "fresh"))
-    print(f"\n{time.time() - t_start:.0f} s in all; drag events are paced in the page (60 a second); latencies "
-          f"are timed in the page, from the mousemove to the animation frame after the new image decoded.")
+INSTANT_COLUMNS = ("notebook", "figure", "size", "control", "how", "n", "median ms", "p95 ms", "drag fps",
+                   "events/s", "final fresh", "target (median/p95/fps)", "met")
+
+
+def instant_rows(book, nb, fig, with_floor=True) -> list:
+    """Issue 24's table for one figure: every kind of control, from the cache, missing it, and at a human pace."""
+    import instant
+
+    size, panels = _size(fig), fig["shape"][1] > 600
+    miss = instant.MISS[panels]
+    rows = []
+
+    def row(control, how, m, target, check=True):
+        fresh = instant.fresh(nb, fig) if check else None
+        ok = None
+        if target is not None:
+            med, p95, fps = target
+            ok = (m["median"] <= med and m["p95"] <= p95 and (fps is None or m["fps"] is None or m["fps"] >= fps)
+                  and fresh is not False and m["n"] > 0)
+        shown = "-" if fresh is None else "yes" if fresh else "STALE"
+        goal = "-" if target is None else "/".join("-" if v is None else f"{v:g}" for v in target)
+        n = f"{m['n']}" + (f" ({m['missed']} unanswered)" if m.get("missed") else "")
+        rows.append((book.stem, _short(fig["title"], 28), size, control, how, n, m["median"], m["p95"],
+                     "-" if m.get("fps") is None else m["fps"], "-" if m.get("rate") is None else m["rate"], shown,
+                     goal, "-" if ok is None else "yes" if ok else "NO"))
+        _print(rows[-1])
+
+    main = f"{fig['main']} (main)"
+    row(main, "mouse moves from the cache; drag 5 s at 60/s", instant.main_from_cache(nb, fig), instant.CACHED_MAIN)
+    others = instant.pick_others(nb, fig)
+    for kind in ("slider", "toggle", "choice"):
+        c = others.get(kind)
+        if c is not None:
+            how = {"slider": "arrow key", "toggle": "click", "choice": "next option"}[kind]
+            row(f"{c['name']} ({kind})", f"one step from the cache ({how})", instant.one_step(nb, fig, c),
+                instant.CACHED_OTHER)
+    s = others.get("slider")
+    if s is not None:
+        rest, filling = instant.misses(nb, fig, s)
+        row(f"{s['name']} (slider)", "a miss at rest (PageUp/PageDown: 5 steps)", rest, miss, check=False)
+        row(f"{s['name']} (slider)", f"a miss while the cache fills (filling {filling['filling']})", filling, miss)
+        el = instant.locator(nb, fig, s)
+        for period, n, target in ((1.0, 10, instant.CACHED_OTHER), (0.05, 40, miss)):
+            instant.settle(nb, fig)
+            m = instant.paced_keys(nb, fig["tag"], el, period, n)
+            row(f"{s['name']} (slider)", f"key steps every {period * 1000:g} ms", m, target)
+    if with_floor:
+        text, el = instant.text_floor(nb, fig)
+        for period, n in ((1.0, 10), (0.05, 40)):
+            m = instant.paced_keys(nb, text["tag"], el, period, n)
+            row("floor (text)", f"key steps every {period * 1000:g} ms, text round trip", m, None, check=False)
+    rt = lab.twin(nb, fig, "viewport", cache=False)
+    row(main, "round trip, no cache: mouse moves; drag", measure(nb, rt, 100, final=False), miss, check=False)
+    rows[-1] = rows[-1][:10] + ("yes" if instant.fresh(nb, rt) else "STALE",) + rows[-1][11:]
+    return rows
+
+
+def main(argv=None):
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if "--settings" in argv:
+        return settings_bench(argv)
+    if "--costs" in argv:
+        return costs_bench(argv)
+    every = "--all" in argv
+    with_floor = "--no-floor" not in argv
+    pick = [a for a in argv if not a.startswith("--")]
+    books = lab.chapter_notebooks()
+    if pick:
+        books = [b for b in books if any(p in b.name for p in pick)]
+    if not books:
+        books = [lab.FIXTURE]
+        print("no chapter notebook found: measuring the fixture figure only")
+    rows, t_start = [], time.time()
+
+    def measure_book(book, nb):
+        for k, fig in enumerate(sliders(nb) if every else sliders(nb)[:1]):
+            rows.extend(instant_rows(book, nb, fig, with_floor=with_floor and k == 0))
+
+    each_notebook(books, measure_book)
+    table(f"Input -> painted picture in headless Chromium, every kind of control ({_load()}); each chapter's "
+          f"{'slider figures' if every else 'first slider figure'}", rows, INSTANT_COLUMNS)
+    print(f"\n{time.time() - t_start:.0f} s in all. Timed in the page, from the input event (mousemove, keydown, "
+          "click, change) to the animation frame after the picture of the state it asked for was painted; "
+          "targets from issue 24 (a miss: 40 ms median for 512 px figures, 50 ms with panels).")
 
 
 if __name__ == "__main__":

@@ -317,11 +317,11 @@ glfx.imgBytes = async (tag) => {
   for (let i = 0; i < b.length; i += 0x8000) s += String.fromCharCode.apply(null, b.subarray(i, i + 0x8000));
   return btoa(s);
 };
-// what the canvas shows: the format of the frame painted last (png, jpeg, or cache) and its key [generation, index]
+// what the canvas shows: the format of the frame painted last (png, jpeg, or cache) and its key (the state it shows)
 glfx.shown = (tag) => {
   const img = glfx.viewImg(tag);
   if (!img || img.tagName !== 'CANVAS') return null;
-  return {format: img.dataset.format || null, key: img.dataset.key ? JSON.parse(img.dataset.key) : null,
+  return {format: img.dataset.format || null, key: img.dataset.key || null,
           painted: Number(img.dataset.painted || 0)};
 };
 // Every frame painted in a figure's viewport: a canvas paints (data-painted), or an <img> src changes and decodes;
@@ -332,8 +332,8 @@ glfx.watch = (tag) => {
   if (img && img.tagName === 'CANVAS') {
     w.observer = new MutationObserver(() => {
       w.srcs += 1;
-      const tSrc = performance.now(), src = img.dataset.key + ':' + img.dataset.format;
-      requestAnimationFrame(() => w.frames.push({t: performance.now(), tSrc, src}));
+      const tSrc = performance.now(), key = img.dataset.key, src = key + ':' + img.dataset.format;
+      requestAnimationFrame(() => w.frames.push({t: performance.now(), tSrc, src, key}));
     });
     w.observer.observe(img, {attributes: true, attributeFilter: ['data-painted']});
   } else if (img) {
@@ -356,15 +356,32 @@ glfx.watch = (tag) => {
     });
     w.observer.observe(el, {subtree: true, childList: true, characterData: true});
   }
-  // the slider's input events: ipywidgets' noUiSlider follows a drag with mouse events on the whole document
-  // (Chrome has no navigator.pointerEnabled), and keys on its handle
-  const kinds = ['keydown', 'mousemove', 'mousedown'];
-  const note = (e) => w.inputs.push({t: performance.now(), type: e.type});
+  // the controls' input events: ipywidgets' noUiSlider follows a drag with mouse events on the whole document
+  // (Chrome has no navigator.pointerEnabled), and keys on its handle; a checkbox's click, a drop-down's change.
+  // Each input notes the state the widgets show once it is handled (the canvas's data-current): the frame of that
+  // state (or of a later input's) is the picture that answers it
+  const kinds = ['keydown', 'mousemove', 'mousedown', 'click', 'change'];
+  const note = (e) => {
+    const rec = {t: performance.now(), type: e.type, expect: null};
+    w.inputs.push(rec);
+    if (img && img.tagName === 'CANVAS') setTimeout(() => { rec.expect = img.dataset.current || null; }, 0);
+  };
   for (const ev of kinds) document.addEventListener(ev, note, true);
   w.stop = () => { w.observer.disconnect(); for (const ev of kinds) document.removeEventListener(ev, note, true); };
   glfx.watches = glfx.watches || {};
   glfx.watches[tag] = w;
   return true;
+};
+// for each input of these kinds since the watch began: ms to the first frame painted that shows its state or a later
+// input's (any frame after it for a view without states), or null when none came
+glfx.answered = (tag, kinds) => {
+  const w = glfx.watches[tag];
+  const ins = w.inputs.filter((i) => kinds.includes(i.type));
+  return ins.map((inp, k) => {
+    const later = new Set(ins.slice(k).map((i) => i.expect));
+    const f = w.frames.find((f) => f.t >= inp.t && (inp.expect === null || later.has(f.key)));
+    return f ? f.t - inp.t : null;
+  });
 };
 glfx.lastInput = (tag) => { const w = glfx.watches[tag]; return w.inputs.length ? w.inputs[w.inputs.length - 1].t : null; };
 glfx.frameAfter = (tag, t) => { const f = glfx.watches[tag].frames.find(f => f.t > t); return f ? f.t : null; };
@@ -635,40 +652,46 @@ def twin(nb: Notebook, fig: dict, route: str, cache: bool = True) -> dict:
     return found[-1]
 
 
-def floor_views(nb: Notebook, fig: dict) -> list:
+def floor_views(nb: Notebook, fig: dict, precomputed: bool = True) -> list:
     """What the platform costs without glfx's rendering, beside a figure, in new cells of the same notebook.
 
     "precomputed": the same figure on the same route, but its render function returns one of 121 frames
     rendered beforehand (no OpenGL while the slider moves; JPEG encoding and the widget messages remain).
     "text": a plain ipywidgets slider whose kernel-side observer writes the value into an HTML widget: the
-    smallest round trip JupyterLab and ipywidgets allow, with no image at all.
+    smallest round trip JupyterLab and ipywidgets allow, with no image at all. precomputed=False: only the text
+    one ([None, text]).
     """
     n = 120
-    nb.append_cell(textwrap.dedent(f"""
-        import numpy as _np, ipywidgets as _W, glfx.viewer as _gv
-        _fs = _glfx_figs[{fig['index']}]
-        _fmain, _fspec = _fs.main, _fs.specs[_fs.main]
-        _fvals = _np.linspace(_fspec['min'], _fspec['max'], {n + 1})
-        _fcache = [_fs.render_direct(**{{_fmain: int(round(v)) if _fspec['type'] == 'int' else float(v)}}) for v in _fvals]
-        _fstep = _fspec.get('step') if _fspec['type'] == 'int' else (_fspec['max'] - _fspec['min']) / {n}
-        def _flookup(**kw):
-            return _fcache[int(_np.argmin(_np.abs(_fvals - kw[_fmain])))]
-        _glfx_floor = _gv.Figure(_gv.Custom(_flookup, [dict(_fspec, step=_fstep)], title='floor [precomputed]'),
-                                 route={fig['route']!r}, quality=_fs.quality, settle=_fs.settle)
-        _ftext_s = _W.FloatSlider(value=_fspec['value'], min=_fspec['min'], max=_fspec['max'],
-                                  step=_fstep, description='floor',
-                                  continuous_update=True, layout=_W.Layout(width='360px'))
-        _ftext_h = _W.HTML(value=str(_ftext_s.value))
-        _ftext_s.observe(lambda c: setattr(_ftext_h, 'value', f"{{c['new']:.5f}}"), names='value')
-        _ftext_box = _W.HBox([_ftext_h, _ftext_s])
-        for _w, _suffix in ((_ftext_box, ''), (_ftext_h, '-view'), (_ftext_s, '-main')):
-            _w.add_class('glfx-floor-text' + _suffix)
-        display(_glfx_floor, _ftext_box)
-    """))
+    pre = f"""
+_fvals = _np.linspace(_fspec['min'], _fspec['max'], {n + 1})
+_fcache = [_fs.render_direct(**{{_fmain: int(round(v)) if _fspec['type'] == 'int' else float(v)}}) for v in _fvals]
+def _flookup(**kw):
+    return _fcache[int(_np.argmin(_np.abs(_fvals - kw[_fmain])))]
+_glfx_floor = _gv.Figure(_gv.Custom(_flookup, [dict(_fspec, step=_fstep)], title='floor [precomputed]'),
+                         route={fig['route']!r}, quality=_fs.quality, settle=_fs.settle)
+display(_glfx_floor)
+"""
+    nb.append_cell(f"""
+import numpy as _np, ipywidgets as _W, glfx.viewer as _gv
+_fs = _glfx_figs[{fig['index']}]
+_fmain, _fspec = _fs.main, _fs.specs[_fs.main]
+_fstep = _fspec.get('step') if _fspec['type'] == 'int' else (_fspec['max'] - _fspec['min']) / {n}
+{pre if precomputed else ''}
+_ftext_s = _W.FloatSlider(value=_fspec['value'], min=_fspec['min'], max=_fspec['max'], step=_fstep, description='floor',
+                          continuous_update=True, layout=_W.Layout(width='360px'))
+_ftext_h = _W.HTML(value=str(_ftext_s.value))
+_ftext_s.observe(lambda c: setattr(_ftext_h, 'value', f"{{c['new']:.5f}}"), names='value')
+_ftext_box = _W.HBox([_ftext_h, _ftext_s])
+for _w, _suffix in ((_ftext_box, ''), (_ftext_h, '-view'), (_ftext_s, '-main')):
+    _w.add_class('glfx-floor-text' + _suffix)
+display(_ftext_box)
+""")
+    text = dict(fig, tag="glfx-floor-text", title="floor [text]", route="text", index=None)
+    if not precomputed:
+        return [None, text]
     found = [f for f in nb.figures() if f["title"] == "floor [precomputed]"]
     if not found:
         raise AssertionError(f"the precomputed twin of {fig['title']!r} is not shown")
-    text = dict(found[-1], tag="glfx-floor-text", title="floor [text]", route="text", index=None)
     return [found[-1], text]
 
 

@@ -294,6 +294,67 @@ def test_cached_positions_paint_in_the_browser_without_the_kernel(opened):
     assert r["shown"] != before
 
 
+def _step_from_the_cache(nb, fig, name, act, wait=0.15):
+    """Act on another control once the figure rests with its cache filled: what the canvas painted within `wait`
+    seconds (less than the settle time: no exact frame yet), and the kernel's renders meanwhile."""
+    nb.scroll_to(fig)
+    lab.wait_cache_full(nb, fig)
+    nb.wait_lossless(fig)
+    n0 = lab.cache_state(nb, fig)["frames"]
+    nb.page.evaluate("(t) => glfx.watch(t)", fig["tag"])
+    act(nb.page.locator(f".{fig['tag']} .glfx-control-{name}").first)
+    time.sleep(wait)
+    formats = lab.painted_formats(nb, fig)
+    renders = lab.cache_state(nb, fig)["frames"] - n0
+    nb.page.evaluate("(t) => glfx.watches[t].stop()", fig["tag"])
+    return formats, renders
+
+
+@pytest.mark.parametrize("name", ["haze", "mode"])
+def test_one_step_of_another_control_paints_from_the_cache_and_ends_exact(opened, name):
+    """Once the figure rests, the browser holds one step of every other control: an arrow key on another slider, the
+    next option of a drop-down, paint the browser's own frame (the key the page computes from its widgets is the one
+    the kernel's cache wrote), with no render in the kernel until the exact frame at rest."""
+    nb = opened(FIXTURE)
+    fig = next(f for f in _shown(nb) if f["shape"][0] == 512)
+    before = lab.rgb_hash(nb.wait_lossless(fig))
+
+    def act(box):
+        if name == "mode":
+            sel = box.locator("select")
+            sel.select_option(index=(sel.evaluate("(s) => s.selectedIndex") + 1) % 3)
+        else:
+            box.locator(".noUi-handle").focus()
+            nb.page.keyboard.press("ArrowLeft")
+
+    formats, renders = _step_from_the_cache(nb, fig, name, act)
+    assert formats.get("cache", 0) >= 1 and not formats.get("jpeg"), f"{name}: painted {formats}, not from the cache"
+    assert renders == 0, f"{name}: the kernel rendered {renders} frame(s) for a step the browser holds"
+    r = _assert_final(nb, fig, before, f"after one step of {name}")
+    assert r["shown"] != before
+    assert nb.page.evaluate("(t) => glfx.shown(t).key", fig["tag"]) == nb.kernel.run(
+        f"_f = _glfx_figs[{fig['index']}]\n_out = _f.cache.key(_f.values, _f.generation)"), "the page's key is the kernel's"
+
+
+def test_a_miss_of_another_control_renders_a_draft_then_the_exact_frame(opened):
+    """PageUp moves the second slider five steps, past the two the cache holds: the kernel draws it (a JPEG draft),
+    then the exact PNG at rest."""
+    nb = opened(FIXTURE)
+    fig = next(f for f in _shown(nb) if f["shape"][0] == 512)
+    before = lab.rgb_hash(nb.wait_lossless(fig))
+
+    high = nb.kernel.run(f"_out = _glfx_figs[{fig['index']}].values['haze']") > 0.75
+
+    def act(box):
+        box.locator(".noUi-handle").focus()
+        nb.page.keyboard.press("PageDown" if high else "PageUp")
+
+    formats, renders = _step_from_the_cache(nb, fig, "haze", act, wait=1.5)
+    assert formats.get("jpeg", 0) >= 1 and renders >= 1, f"a miss painted {formats} with {renders} render(s)"
+    r = _assert_final(nb, fig, before, "after a miss of haze")
+    assert r["shown"] != before
+
+
 def test_a_cache_invalidated_mid_drag_ends_on_the_new_values(opened):
     """Another control changes while the main slider is dragged: the cached frames are stale, the drag goes on by
     round trips, the cache refills, and the final frame is a direct render of the new values."""

@@ -348,6 +348,12 @@ class Figure:
         self._check_open()
         return self._draw({**self.values, **self.panel.check(values)})
 
+    def render_draft(self, **values) -> np.ndarray:
+        """The quick frame a drag shows for these values (single-sample where the figure has set_draft(), as the
+        frame cache's frames are), bypassing the widgets; the values pass the same check as set()."""
+        self._check_open()
+        return self._draw({**self.values, **self.panel.check(values)}, draft=True)
+
     def sweep(self, n: int = 24) -> list:
         """[(value, frame), ...] over the main control's positions (at most n; all options of a choice)."""
         if self.main is None:

@@ -40,6 +40,7 @@ ESM = Path(__file__).with_name("static") / "viewport.js"
 MAX_GRID = 121                 # positions of the main control at most (every slider step when the range has fewer)
 CACHE_BUDGET = 4_000_000       # bytes of cached JPEG frames in the browser, per figure
 WINDOW = 3                     # decoded frames kept on each side of the main control's position (ImageBitmaps)
+DECODED = 24                   # decoded frames at most, for the figure a student works with (one per page)
 NEIGHBOURS = 2                 # steps either side of every other slider that the cache holds
 MAIN_FIRST = 3                 # the main control's nearest steps, filled before any other control's
 FILL_GAP = 0.002               # seconds the fill leaves the event loop between its steps, for waiting messages
@@ -65,6 +66,7 @@ class Viewport(anywidget.AnyWidget):
     orbit = t.Bool(False).tag(sync=True)        # drags on the canvas turn the camera
     window = t.Int(WINDOW).tag(sync=True)
     neighbours = t.Int(NEIGHBOURS).tag(sync=True)
+    decoded = t.Int(DECODED).tag(sync=True)
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)

@@ -9,7 +9,7 @@
 const DECODE = { premultiplyAlpha: "none", colorSpaceConversion: "none" };
 
 // near(key): the keys worth keeping decoded while `key` is on show (a bounded window)
-export function createPlayer(el, { width, height, near = () => [] }) {
+export function createPlayer(el, { width, height, near = () => [], settle = 80 }) {
   el.classList.add("glfx-viewport");
   const canvas = document.createElement("canvas");
   canvas.width = width;
@@ -20,7 +20,8 @@ export function createPlayer(el, { width, height, near = () => [] }) {
   el.appendChild(canvas);
   const ctx = canvas.getContext("2d", { alpha: false });
   const state = { current: null, shown: null, pending: null, painted: 0, cache: new Map(), bitmaps: new Map(),
-                  bytes: 0, seq: 0 };
+                  bytes: 0, seq: 0, drawn: 0, last: null, offered: null };
+  let want = null, decoding = false, windowTimer = null, windowBusy = false;
 
   function mark(key, format) {
     state.painted += 1;
@@ -30,47 +31,84 @@ export function createPlayer(el, { width, height, near = () => [] }) {
     canvas.dataset.format = format;
   }
 
-  function draw(bitmap, key, format) {
+  function draw(bitmap, key, format, seq) {
     ctx.drawImage(bitmap, 0, 0, width, height);
+    state.drawn = seq;
     mark(key, format);
   }
 
-  // paint a blob unless a later paint was asked for while it decoded
+  // paint a blob: one decode at a time, the latest wish next (a drag's intermediate wishes are skipped, never
+  // queued); a decoded frame is drawn unless a later one was drawn meanwhile. state.last times the last one.
   async function paintBlob(blob, key, format) {
-    const seq = ++state.seq;
     state.pending = key;                       // what the canvas will show once this decodes
-    const bitmap = await createImageBitmap(blob, DECODE);
-    if (seq === state.seq) { draw(bitmap, key, format); state.pending = null; }
-    bitmap.close();
+    want = { blob, key, format, seq: ++state.seq };
+    if (decoding) return;
+    decoding = true;
+    try {
+      while (want !== null) {
+        const job = want, t0 = performance.now();
+        want = null;
+        const bitmap = await createImageBitmap(job.blob, DECODE);
+        const t1 = performance.now();
+        if (job.seq > state.drawn) {
+          draw(bitmap, job.key, job.format, job.seq);
+          if (state.pending === job.key && want === null) state.pending = null;
+          state.last = { format: job.format, bytes: job.blob.size, decodeMs: t1 - t0, drawMs: performance.now() - t1 };
+        }
+        bitmap.close();
+      }
+    } finally {
+      decoding = false;
+    }
   }
 
-  // keep decoded ImageBitmaps for the current key and the keys near it, so a step to one of them paints at once
+  // keep decoded ImageBitmaps for the current key and the keys near it, so a step to one of them paints at once.
+  // Decoded once the input rests (`settle` ms), one at a time, nearest first: a drag decodes only what it paints.
   function refreshWindow() {
-    const wanted = new Set(state.current === null ? [] : [state.current, ...near(state.current)]);
+    clearTimeout(windowTimer);
+    windowTimer = setTimeout(decodeWindow, settle);
+  }
+
+  async function decodeWindow() {
+    if (windowBusy) { refreshWindow(); return; }
+    const wanted = state.current === null ? [] : [state.current, ...near(state.current)];
+    const keep = new Set(wanted);
     for (const [k, b] of state.bitmaps) {
-      if (!wanted.has(k)) { if (b) b.close(); state.bitmaps.delete(k); }   // null: still decoding
+      if (!keep.has(k)) { b.close(); state.bitmaps.delete(k); }
     }
-    for (const k of wanted) {
-      const blob = state.cache.get(k);
-      if (!blob || state.bitmaps.has(k)) continue;
-      state.bitmaps.set(k, null);                      // decoding
-      createImageBitmap(blob, DECODE).then((b) => {
-        if (state.cache.get(k) !== blob || !state.bitmaps.has(k)) { b.close(); return; }
+    windowBusy = true;
+    try {
+      for (const k of wanted) {
+        const blob = state.cache.get(k);
+        if (!blob || state.bitmaps.has(k)) continue;
+        const b = await createImageBitmap(blob, DECODE);
+        if (state.cache.get(k) !== blob || !new Set([state.current, ...near(state.current)]).has(k)) {
+          b.close();
+          break;                                       // the state moved on: the next rest decodes its window
+        }
         state.bitmaps.set(k, b);
-      });
+      }
+    } finally {
+      windowBusy = false;
     }
+  }
+
+  // the state the widgets show now (what the canvas should show), without painting
+  function follow(key) {
+    state.current = key;
+    canvas.dataset.current = key === null ? "" : key;
   }
 
   // the widgets now show the state `key` (null: a state no frame can have): paint its cached frame, if any;
   // true when painted or painting
   function show(key) {
-    state.current = key;
+    follow(key);
     state.pending = null;
     const bitmap = key === null ? null : state.bitmaps.get(key);
     let hit = false;
     if (bitmap) {
-      state.seq++;
-      draw(bitmap, key, "cache");
+      want = null;                             // a decode in flight for an earlier state is not drawn over this
+      draw(bitmap, key, "cache", ++state.seq);
       hit = true;
     } else if (key !== null && state.cache.has(key)) {
       paintBlob(state.cache.get(key), key, "cache");
@@ -107,12 +145,15 @@ export function createPlayer(el, { width, height, near = () => [] }) {
   // a frame from the kernel for state `key`: painted unless it is a late frame of another state and the canvas
   // can show the current state from the cache
   function offer(blob, key, format) {
+    state.offered = performance.now();
     if (key !== state.current && state.current !== null && state.cache.has(state.current)) return false;
     paintBlob(blob, key, format);
     return true;
   }
 
-  return { canvas, state, show, addFrames, keep, offer };
+  const player = { canvas, state, show, follow, addFrames, keep, offer, refresh: refreshWindow };
+  canvas.glfxPlayer = player;                  // for the browser tests and the benchmark
+  return player;
 }
 
 // the key of the state the widgets show, as glfx.viewport.state_key writes it (null: a value off its grid)
@@ -159,24 +200,43 @@ function bytesOf(view) {
 
 const MIME = { png: "image/png", jpeg: "image/jpeg" };
 
+// the one figure of the page whose window of decoded frames is wide (every control's neighbours): the one a student
+// works with, the last whose controls or picture were touched
+const pages = globalThis.__glfxViewports || (globalThis.__glfxViewports = { active: null });
+
 async function render({ model, el, host }) {
   const grids = model.get("grids");
   const refs = model.get("models");
   const mainAt = grids.findIndex((g) => g.name === model.get("main"));
-  let lastMoved = -1;
-  // decoded near the current state: the main control's nearest steps, and those of the control moved last
+  const cap = model.get("decoded");
+  let lastMoved = -1, controls = null;
+  // decoded near the current state: the main control's nearest steps; for the active figure, those of the control
+  // moved last, then one step of every other control, up to `decoded` frames in all
   const near = (key) => {
     const out = mainAt >= 0 && grids[mainAt].kind !== "color" ? stepsAway(grids, key, mainAt, model.get("window")) : [];
+    if (pages.active !== player) return out;
     if (lastMoved >= 0 && lastMoved !== mainAt && grids[lastMoved].kind !== "color") {
       out.push(...stepsAway(grids, key, lastMoved, model.get("neighbours")));
     }
-    return out;
+    grids.forEach((g, k) => {
+      if (k !== mainAt && k !== lastMoved && g.kind !== "color") out.push(...stepsAway(grids, key, k, 1));
+    });
+    return out.slice(0, cap);
   };
   const player = createPlayer(el, { width: model.get("width"), height: model.get("height"), near });
+  const activate = () => {
+    if (pages.active === player) return;
+    const before = pages.active;
+    pages.active = player;
+    if (before) before.refresh();          // back to its narrow window
+    player.refresh();
+  };
+  const current = () => (controls === null ? null : keyOf(grids, controls, model.get("generation")));
   const fromModel = () => {
     const data = model.get("frame");
     if (!data || !data.byteLength) return;
     const format = model.get("frame_format");
+    if (controls !== null) player.follow(current());   // the generation may have changed with this frame
     player.offer(new Blob([bytesOf(data)], { type: MIME[format] }), model.get("frame_key") || null, format);
   };
   model.on("change:frame_seq", fromModel);   // every frame sent, even the same bytes again
@@ -189,17 +249,22 @@ async function render({ model, el, host }) {
     }
   });
   if (model.get("orbit")) attachOrbit(model, player.canvas);
+  player.canvas.addEventListener("pointerenter", activate);
+  requestAnimationFrame(() => {              // the figure's whole box (controls too), once it is in the page
+    const box = el.closest(".glfx-figure");
+    if (box) { box.addEventListener("pointerenter", activate); box.addEventListener("focusin", activate); }
+  });
 
   // every control's own model: a local change (a drag, a key, a click in this page) paints a cached frame at once
-  const controls = await Promise.all(refs.map((ref) => {
+  controls = await Promise.all(refs.map((ref) => {
     const id = String(ref).replace(/^IPY_MODEL_/, "");
     return model.widget_manager ? model.widget_manager.get_model(id) : host.getModel(`anywidget:${id}`);
   }));
-  const current = () => keyOf(grids, controls, model.get("generation"));
-  player.state.current = current();
+  player.follow(current());
   controls.forEach((control, k) => {
     control.on(grids[k].kind === "choice" ? "change:index" : "change:value", () => {
       lastMoved = k;
+      activate();
       player.show(current());
     });
   });
