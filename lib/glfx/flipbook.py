@@ -114,12 +114,12 @@ const near = (k) => [1, -1, 2, -2, 3, -3].map((d) => k + d);
 const player = createPlayer(holder, { width: %(w)d, height: %(h)d, near });
 player.canvas.classList.add("glfx-flipbook-view");
 player.canvas.style.width = ""; player.canvas.style.height = "";
-const blob = (uri) => {
+const jpeg = (uri) => {
   const bin = atob(uri.slice(uri.indexOf(",") + 1)), bytes = new Uint8Array(bin.length);
   for (let i = 0; i < bin.length; i++) bytes[i] = bin.charCodeAt(i);
-  return new Blob([bytes], { type: "image/jpeg" });
+  return bytes.buffer;
 };
-player.addFrames(data.frames.map((_, i) => i), data.frames.map(blob));
+player.addFrames(data.frames.map((_, i) => i), data.frames.map(jpeg));
 player.show(%(start)d);
 img.style.display = "none";
 range.addEventListener("input", () => { player.show(+range.value); out.textContent = data.labels[+range.value]; });

@@ -7,6 +7,19 @@
 // and paints the cached frame of that key, if it holds one, with no kernel message.
 
 const DECODE = { premultiplyAlpha: "none", colorSpaceConversion: "none" };
+const MIME = { png: "image/png", jpeg: "image/jpeg", cache: "image/jpeg" };
+
+// a frame's bytes decoded into something drawImage takes (and close() releases). JPEG through WebCodecs'
+// ImageDecoder where the browser has it (measured the quickest: about half of createImageBitmap's time in Chromium,
+// browser/frame_costs.py); the exact PNG at rest through createImageBitmap, untouched by colour management
+function decode(bytes, format) {
+  const type = MIME[format] || "image/jpeg";
+  if (type === "image/jpeg" && typeof ImageDecoder === "function") {
+    const dec = new ImageDecoder({ data: bytes, type });
+    return dec.decode().then(({ image }) => { dec.close(); return image; });
+  }
+  return createImageBitmap(new Blob([bytes], { type }), DECODE);
+}
 
 // near(key): the keys worth keeping decoded while `key` is on show (a bounded window)
 export function createPlayer(el, { width, height, near = () => [], settle = 80 }) {
@@ -37,23 +50,24 @@ export function createPlayer(el, { width, height, near = () => [], settle = 80 }
     mark(key, format);
   }
 
-  // paint a blob: one decode at a time, the latest wish next (a drag's intermediate wishes are skipped, never
-  // queued); a decoded frame is drawn unless a later one was drawn meanwhile. state.last times the last one.
-  async function paintBlob(blob, key, format) {
+  // paint a frame's bytes: one decode at a time, the latest wish next (a drag's intermediate wishes are skipped,
+  // never queued); a decoded frame is drawn unless a later one was drawn meanwhile. state.last times the last one.
+  async function paintBytes(bytes, key, format) {
     state.pending = key;                       // what the canvas will show once this decodes
-    want = { blob, key, format, seq: ++state.seq };
+    want = { bytes, key, format, seq: ++state.seq };
     if (decoding) return;
     decoding = true;
     try {
       while (want !== null) {
         const job = want, t0 = performance.now();
         want = null;
-        const bitmap = await createImageBitmap(job.blob, DECODE);
+        const bitmap = await decode(job.bytes, job.format);
         const t1 = performance.now();
         if (job.seq > state.drawn) {
           draw(bitmap, job.key, job.format, job.seq);
           if (state.pending === job.key && want === null) state.pending = null;
-          state.last = { format: job.format, bytes: job.blob.size, decodeMs: t1 - t0, drawMs: performance.now() - t1 };
+          state.last = { format: job.format, bytes: job.bytes.byteLength, decodeMs: t1 - t0,
+                         drawMs: performance.now() - t1 };
         }
         bitmap.close();
       }
@@ -79,10 +93,10 @@ export function createPlayer(el, { width, height, near = () => [], settle = 80 }
     windowBusy = true;
     try {
       for (const k of wanted) {
-        const blob = state.cache.get(k);
-        if (!blob || state.bitmaps.has(k)) continue;
-        const b = await createImageBitmap(blob, DECODE);
-        if (state.cache.get(k) !== blob || !new Set([state.current, ...near(state.current)]).has(k)) {
+        const bytes = state.cache.get(k);
+        if (!bytes || state.bitmaps.has(k)) continue;
+        const b = await createImageBitmap(new Blob([bytes], { type: "image/jpeg" }), DECODE);
+        if (state.cache.get(k) !== bytes || !new Set([state.current, ...near(state.current)]).has(k)) {
           b.close();
           break;                                       // the state moved on: the next rest decodes its window
         }
@@ -111,20 +125,20 @@ export function createPlayer(el, { width, height, near = () => [], settle = 80 }
       draw(bitmap, key, "cache", ++state.seq);
       hit = true;
     } else if (key !== null && state.cache.has(key)) {
-      paintBlob(state.cache.get(key), key, "cache");
+      paintBytes(state.cache.get(key), key, "cache");
       hit = true;
     }
     refreshWindow();
     return hit;
   }
 
-  // cached frames, one blob per key
-  function addFrames(keys, blobs) {
+  // cached frames: one JPEG (an ArrayBuffer) per key
+  function addFrames(keys, frames) {
     keys.forEach((k, i) => {
       const old = state.cache.get(k);
-      if (old) state.bytes -= old.size;
-      state.cache.set(k, blobs[i]);
-      state.bytes += blobs[i].size;
+      if (old) state.bytes -= old.byteLength;
+      state.cache.set(k, frames[i]);
+      state.bytes += frames[i].byteLength;
     });
     // the canvas already shows (or is decoding) a frame of this state: the kernel's exact one is not replaced
     const here = state.current !== null && (state.pending === state.current
@@ -136,18 +150,18 @@ export function createPlayer(el, { width, height, near = () => [], settle = 80 }
   // the kernel planned again: drop every cached frame but these
   function keep(keys) {
     const kept = new Set(keys);
-    for (const [k, blob] of state.cache) {
-      if (!kept.has(k)) { state.cache.delete(k); state.bytes -= blob.size; }
+    for (const [k, bytes] of state.cache) {
+      if (!kept.has(k)) { state.cache.delete(k); state.bytes -= bytes.byteLength; }
     }
     refreshWindow();
   }
 
-  // a frame from the kernel for state `key`: painted unless it is a late frame of another state and the canvas
-  // can show the current state from the cache
-  function offer(blob, key, format) {
+  // a frame from the kernel (its bytes, "png" or "jpeg") for state `key`: painted unless it is a late frame of
+  // another state and the canvas can show the current state from the cache
+  function offer(bytes, key, format) {
     state.offered = performance.now();
     if (key !== state.current && state.current !== null && state.cache.has(state.current)) return false;
-    paintBlob(blob, key, format);
+    paintBytes(bytes, key, format);
     return true;
   }
 
@@ -198,8 +212,6 @@ function bytesOf(view) {
   return view.buffer.slice(view.byteOffset, view.byteOffset + view.byteLength);
 }
 
-const MIME = { png: "image/png", jpeg: "image/jpeg" };
-
 // the one figure of the page whose window of decoded frames is wide (every control's neighbours): the one a student
 // works with, the last whose controls or picture were touched
 const pages = globalThis.__glfxViewports || (globalThis.__glfxViewports = { active: null });
@@ -237,13 +249,13 @@ async function render({ model, el, host }) {
     if (!data || !data.byteLength) return;
     const format = model.get("frame_format");
     if (controls !== null) player.follow(current());   // the generation may have changed with this frame
-    player.offer(new Blob([bytesOf(data)], { type: MIME[format] }), model.get("frame_key") || null, format);
+    player.offer(bytesOf(data), model.get("frame_key") || null, format);
   };
   model.on("change:frame_seq", fromModel);   // every frame sent, even the same bytes again
   fromModel();
   model.on("msg:custom", (msg, buffers) => {
     if (msg.kind === "frames") {
-      player.addFrames(msg.keys, buffers.map((b) => new Blob([bytesOf(b)], { type: "image/jpeg" })));
+      player.addFrames(msg.keys, buffers.map(bytesOf));
     } else if (msg.kind === "keep") {
       player.keep(msg.keys);
     }
