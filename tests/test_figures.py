@@ -3,7 +3,7 @@ and viewer.Figure shows it as it is. Small sizes: these check the protocol, the 
 import numpy as np
 import pytest
 
-from glfx import blending, fog, intro, reflections, result, scene, shadows, stencil, viewer
+from glfx import blending, figures, fog, intro, reflections, result, scene, shadows, stencil, viewer, viewport
 
 SIZE = (64, 64)
 
@@ -43,10 +43,14 @@ def test_every_chapter_figure_follows_the_protocol(ctx, name):
     extra = {"camera": camera} if camera is not None else {}
     frame = obj.render(**_defaults(obj), **extra)
     assert frame.dtype == np.uint8 and frame.ndim == 3 and frame.shape[2] == 4, (name, frame.dtype, frame.shape)
+    assert isinstance(obj, figures.FigureObject)
     fig = viewer.Figure(obj)
     assert fig.source is obj and fig.title == obj.title and fig.camera is camera
     assert fig.main == (obj.main or fig.main)
     assert np.array_equal(fig.frame, frame), f"{name}: the viewer's first frame is not render(**defaults)"
+    off = [n for n, g in zip(fig.specs, fig.cache.grids) if g["count"] and fig.cache.key({**fig.values}) is None
+           and viewport.index_of(g, fig.specs[n], fig.values[n]) is None]
+    assert not off, f"{name}: defaults off their slider's steps ({off}): the browser could cache nothing at opening"
 
 
 def test_a_pitfall_figure_shows_its_fix_and_keeps_every_other_value(ctx):

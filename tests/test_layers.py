@@ -190,6 +190,13 @@ def test_no_module_reaches_into_another_modules_private_names():
     assert not found, ", ".join(found)
 
 
+def test_no_class_of_the_viewer_is_over_400_lines():
+    """viewer.Figure composes its parts (controls, view, orbit) instead of doing their jobs itself."""
+    long = {n.name: n.end_lineno - n.lineno + 1 for n in _tree("viewer").body if isinstance(n, ast.ClassDef)
+            and n.end_lineno - n.lineno + 1 > 400}
+    assert not long, f"classes of viewer.py over 400 lines: {long}"
+
+
 def test_a_chapter_loads_no_widget_library():
     """Chapters import glfx.controls for their specs: their numpy references load neither ipywidgets nor anywidget."""
     import subprocess

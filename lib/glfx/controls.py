@@ -84,11 +84,32 @@ def label_of(spec: dict) -> str:
     return display_text(spec.get("label") or spec["name"].replace("_", " "))
 
 
+def divides(step: float, length: float) -> bool:
+    """True when `length` is a whole number of `step`s (to floating-point rounding)."""
+    n = length / step
+    return abs(n - round(n)) < 1e-6
+
+
+def round_steps(least: float, most: float) -> list:
+    """The round steps (1, 2, 2.5, 4 or 5 times a power of ten) from `least` up to `most`, smallest first."""
+    out = []
+    for k in range(math.floor(math.log10(least)) - 1, math.floor(math.log10(most)) + 2):
+        out += [m * 10.0 ** k for m in (1, 2, 2.5, 4, 5) if least - 1e-12 <= m * 10.0 ** k <= most + 1e-12]
+    return out
+
+
 def slider_step(spec: dict) -> float:
-    """The step a slider widget gets: the spec's, else a hundredth of the range (1 for an integer slider)."""
+    """The step a slider widget gets: the spec's; else 1 for an integer slider; else a round step near a hundredth
+    of the range that reaches both ends and the value (0.2 to 3.0 from 1.5: 0.025), or a hundredth of the range."""
     if spec.get("step"):
         return spec["step"]
-    return 1 if spec["type"] == "int" else (spec["max"] - spec["min"]) / 100
+    if spec["type"] == "int":
+        return 1
+    span, offset = spec["max"] - spec["min"], spec["value"] - spec["min"]
+    for c in reversed(round_steps(span / 250, span / 100)):
+        if divides(c, span) and divides(c, offset):
+            return c
+    return span / 100
 
 
 def check_spec(spec) -> dict:

@@ -278,8 +278,8 @@ class Figure:
         self.frame = self._render()
         if self.frame is None:
             raise ValueError(_("the figure's first frame failed: {error}").format(error=self.error))
-        self._view = {"viewport": CanvasRoute, "image": ImageRoute, "rfb": RFBRoute}[route](self, cache)
-        self.view, self.cache = self._view.widget, self._view.cache
+        self.transport = {"viewport": CanvasRoute, "image": ImageRoute, "rfb": RFBRoute}[route](self, cache)
+        self.view, self.cache = self.transport.widget, self.transport.cache
         self._build()
         _replace_previous(self)
 
@@ -369,14 +369,14 @@ class Figure:
         if self._settle_handle is not None:
             self._settle_handle.cancel()
         self._settle_handle = None
-        self._view.close()
+        self.transport.close()
         C.close_tree(self.widget)
         owns = self.owns_source if source is None else source
         if owns and callable(getattr(self.source, "close", None)):
             self.source.close()
         _forget(self)
         # IPython's output history (Out, _) keeps every figure a cell showed: a closed one holds nothing large
-        self.source = self.render_fn = self.frame = self.view = self.widget = self._view = None
+        self.source = self.render_fn = self.frame = self.view = self.widget = self.transport = None
         self.panel.widgets = {}
 
     def __enter__(self):
@@ -485,7 +485,7 @@ class Figure:
         moving = lossy and self.route != "rfb" and _running_loop() is not None and self.settle > 0
         now = time.monotonic()
         burst, self._last_moved = now - self._last_moved < self.settle, now if moving else self._last_moved
-        if moving and browser and self._view.holds(self.values, self.generation):
+        if moving and browser and self.transport.holds(self.values, self.generation):
             try:                     # the browser paints this state by itself: the exact frame follows at rest
                 self._grey()
             except ValueError:
@@ -499,12 +499,12 @@ class Figure:
             return
         self.frame = frame
         if moving:   # a drafted (single-sample) frame is drawn again, antialiased, when the controls rest
-            self._view.publish(frame, lossy=True)
+            self.transport.publish(frame, lossy=True)
             self._stale = (browser or burst) and hasattr(self.source, "set_draft")
             self._arm_settle()
         else:
             self._stale = False
-            self._view.publish(frame, lossy=False)
+            self.transport.publish(frame, lossy=False)
             self._rest()
 
     def _arm_settle(self):
@@ -529,7 +529,7 @@ class Figure:
                 self._rest()
                 return
             self.frame, self._stale = frame, False
-        self._view.publish(self.frame, lossy=False)
+        self.transport.publish(self.frame, lossy=False)
         self._rest()
 
     def _rest(self):
@@ -617,9 +617,10 @@ class ImageRoute:
 
             self.events = Event(source=self.widget, watched_events=["mousedown", "mouseup", "mousemove", "mouseleave"],
                                 prevent_default_action=True, throttle_or_debounce="throttle", wait=15)
-            self.events.on_dom_event(self._on_mouse)
+            self.events.on_dom_event(self.on_mouse)
 
-    def _on_mouse(self, event):
+    def on_mouse(self, event):
+        """An ipyevents mouse event in the picture, as a pointer event of the figure."""
         kind = {"mousedown": "down", "mousemove": "move", "mouseup": "up", "mouseleave": "up"}.get(event.get("type"))
         if kind == "move" and not event.get("buttons", 1):
             kind = "up"

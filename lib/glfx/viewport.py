@@ -33,7 +33,7 @@ import anywidget
 import traitlets as t
 from ipywidgets import Widget, widget_serialization
 
-from .controls import slider_step
+from .controls import divides, round_steps, slider_step
 from .encode import encode_jpeg
 
 ESM = Path(__file__).with_name("static") / "viewport.js"
@@ -96,18 +96,19 @@ def grid(spec: dict, step=None) -> dict:
 
 
 def grid_step(spec: dict, step: float) -> float:
-    """A slider step that gives at most MAX_GRID positions: the slider's own when it does, else the smallest round
-    step (1, 2, 2.5, 4 or 5 times a power of ten) that divides the range, so both ends stay reachable."""
-    span = float(spec["max"] - spec["min"])
+    """A main slider's step that gives at most MAX_GRID positions: the slider's own when it does, else the smallest
+    round step (1, 2, 2.5, 4 or 5 times a power of ten) that reaches the spec's value and both ends, else one that
+    reaches the value (the slider's last step, to its maximum, is then shorter), else one that reaches both ends:
+    the figure opens on a position the cache can hold."""
+    span, offset = float(spec["max"] - spec["min"]), float(spec["value"] - spec["min"])
     if span / step <= MAX_GRID - 1 + 1e-9:
         return step
     least = span / (MAX_GRID - 1)
-    exp = math.floor(math.log10(least))
-    for k in range(exp, exp + 3):
-        for m in (1, 2, 2.5, 4, 5):
-            c = m * 10.0 ** k
-            n = span / c
-            if c >= least - 1e-12 and abs(n - round(n)) < 1e-6 and (spec["type"] != "int" or c == int(c)):
+    steps = [c for c in round_steps(least, 100 * least) if spec["type"] != "int" or c == int(c)]
+    for ok in (lambda c: divides(c, span) and divides(c, offset), lambda c: divides(c, offset),
+               lambda c: divides(c, span)):
+        for c in steps:
+            if ok(c):
                 return int(c) if spec["type"] == "int" else c
     n = math.ceil(span / least)
     return span / n if spec["type"] != "int" else math.ceil(span / n)
