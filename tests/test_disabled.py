@@ -146,11 +146,11 @@ def test_a_mapping_greys_each_control_with_its_reason_in_the_tooltip_and_the_sta
         assert fig.status.value == "" and greyed(fig) == {"density"}
 
 
-def test_a_set_gets_a_generic_reason_naming_the_control():
+def test_a_set_gets_a_generic_reason_and_controls_greyed_for_one_reason_share_a_line():
     with viewer.Figure(Fogish()) as fig:
         assert set(tips(fig)) == {"start", "end"}
-        assert all(name in tip and "changes nothing" in tip for name, tip in tips(fig).items())
-        assert "start changes nothing" in fig.status.value
+        assert set(tips(fig).values()) == {"no effect with the other controls as they are"}
+        assert "start, end: no effect with the other controls as they are" in fig.status.value
 
 
 def test_a_refusal_outranks_the_reasons_and_they_come_back_after_it():

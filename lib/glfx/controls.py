@@ -260,8 +260,8 @@ def disabled_controls(source, specs: dict, values: dict) -> dict:
         raise ValueError(_("disabled(**values) named {unknown}, which are not controls; controls: "
                            "{controls}").format(
             unknown=', '.join(map(repr, unknown)), controls=', '.join(specs)))
-    return {n: r if r is not None else _("{label} changes nothing with the other controls as they are").format(
-        label=label_of(specs[n])) for n, r in reasons.items()}
+    generic = _("no effect with the other controls as they are")
+    return {n: r if r is not None else generic for n, r in reasons.items()}
 
 
 # ---------------------------------------------------------------------------------------------------------------
@@ -311,7 +311,7 @@ def widget_class(kind: str):
     if kind in _CLASSES:
         return _CLASSES[kind]
     import ipywidgets as W
-    from traitlets import Int, TraitError, validate
+    from traitlets import Any, Int, TraitError, validate
 
     base = {"float": W.FloatSlider, "int": W.IntSlider, "choice": W.Dropdown, "toggle": W.Checkbox,
             "color": W.ColorPicker}[kind]
@@ -320,6 +320,8 @@ def widget_class(kind: str):
     class Checked(*mixins, base):
         if kind == "int":   # IntSlider's CInt would cast 2.7 to 2 without a word: check_value refuses it
             value = Int(0, help="Int value").tag(sync=True)
+        elif kind == "toggle":   # Checkbox's Bool would take 1 as True: on/off takes booleans only
+            value = Any(False, help="Bool value").tag(sync=True)
 
         if not mixins:
             def set_state(self, sync_data):
@@ -472,9 +474,12 @@ class ControlPanel:
             if getattr(w, "tooltip", None) != tip:
                 w.tooltip = tip
         self.disabled = dict(reasons)
+        by_reason: dict = {}
+        for n in (n for n in self.specs if n in new):   # in panel order; one line per reason
+            by_reason.setdefault(new[n], []).append(label_of(self.specs[n]))
         self._notes = "<br>".join(
-            f"<span style='color:#777'>{html.escape(label_of(self.specs[n]))}: {html.escape(r)}</span>"
-            for n, r in new.items()) if new else ""
+            f"<span style='color:#777'>{html.escape(', '.join(labels))}: {html.escape(r)}</span>"
+            for r, labels in by_reason.items())
         if self.error is None:
             self.status.value = self._notes
 
