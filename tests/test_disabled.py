@@ -142,8 +142,10 @@ def test_a_mapping_greys_each_control_with_its_reason_in_the_tooltip_and_the_sta
         assert greyed(fig) == {"density"} and tips(fig) == {"density": "GL_LINEAR has no density <it ramps>"}
         assert "GL_LINEAR has no density &lt;it ramps&gt;" in fig.status.value, "the reason, escaped, in the status"
         assert "GL_FOG_START" not in fig.status.value, "only the controls this change greyed"
-        fig.set(density=0.7)                           # a change that greys nothing new clears the line
-        assert fig.status.value == "" and greyed(fig) == {"density"}
+        fig.set(density=0.7)                           # the greyed set stays: so does its line, at rest too
+        assert "GL_LINEAR has no density" in fig.status.value and greyed(fig) == {"density"}
+        fig.set(mode="exp")
+        assert "GL_FOG_START" in fig.status.value and "density" not in fig.status.value
 
 
 def test_a_set_gets_a_generic_reason_and_controls_greyed_for_one_reason_share_a_line():

@@ -300,3 +300,16 @@ def test_a_change_from_code_renders_in_full_even_when_the_browser_holds_it():
 
     fig, renders = run_with_front_end(steps)
     assert len(renders) == 1 and renders[0][1] is False and np.array_equal(fig.frame, fig.render_direct())
+
+
+def test_a_view_shown_again_is_filled_again():
+    """A page reloaded (or the figure shown twice) has a player that holds nothing: its 'ready' starts over."""
+    async def steps(fig, sent):
+        assert await until(full(fig))
+        first = len(frames_sent(sent))
+        fig.view.receive({"kind": "ready"})
+        assert await until(lambda: len(frames_sent(sent)) >= 2 * first and full(fig)())
+        return first, frames_sent(sent)
+
+    first, frames = run_with_front_end(steps)
+    assert [k for k, _ in frames[first:]] == [k for k, _ in frames[:first]]

@@ -364,7 +364,8 @@ def make_widget(spec: dict, on_refuse=None, step=None):
     cls = widget_class(kind)
     style = {"description_width": "initial"}
     layout = {"width": "360px"}    # a dict: ipywidgets makes the Layout widget only for the widget that takes it
-    common = dict(spec=spec, on_refuse=on_refuse, value=spec["value"], description=label)
+    # tooltip "": ipywidgets writes the tooltip into the label's title, and None shows there as "null"
+    common = dict(spec=spec, on_refuse=on_refuse, value=spec["value"], description=label, tooltip="")
     if kind in ("float", "int"):
         extra = dict(readout_format=".3g") if kind == "float" else {}
         return cls(min=spec["min"], max=spec["max"], step=step or slider_step(spec), continuous_update=True,
@@ -422,9 +423,10 @@ class ControlPanel:
             if name == main:
                 w.add_class("glfx-main")
             self.widgets[name] = w
-        self.status = W.HTML(value="")
+        # wraps within the controls' width; tooltip "" keeps ipywidgets from titling it "null"
+        self.status = W.HTML(value="", tooltip="", layout={"width": "360px"})
         self.status.add_class("glfx-status")
-        self.caption = W.HTML(value="") if caption else None
+        self.caption = W.HTML(value="", tooltip="") if caption else None
         extra = [self.caption] if self.caption is not None else []
         self.box = W.VBox(list(self.widgets.values()) + [self.status] + extra, layout=W.Layout(padding="0 0 0 12px"))
 
@@ -464,14 +466,17 @@ class ControlPanel:
 
     def grey(self, reasons: dict) -> None:
         """Grey out the controls named in {name: reason}, the reason as each one's tooltip; un-grey the others. The
-        status line tells the reasons of the controls this change greyed (all of them the first time)."""
+        status line tells the reasons of the controls the last change of the greyed set greyed (all of them the
+        first time), until the set changes again."""
+        if reasons == self.disabled and self.widgets:
+            return
         new = {n: r for n, r in reasons.items() if n not in self.disabled}
         for name, w in self.widgets.items():
             reason = reasons.get(name)
             if w.disabled != (reason is not None):
                 w.disabled = reason is not None
-            tip = reason or None
-            if getattr(w, "tooltip", None) != tip:
+            tip = reason or ""               # the label's title: hovering the greyed control's name says why
+            if w.tooltip != tip:
                 w.tooltip = tip
         self.disabled = dict(reasons)
         by_reason: dict = {}

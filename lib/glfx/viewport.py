@@ -262,8 +262,10 @@ class FrameCache:
         return key is not None and key in self._held
 
     def ready(self) -> None:
-        """The browser's player is up: frames may be sent (the next rest starts the fill)."""
+        """A player is up (a view shown, or shown again after a reload): it holds nothing yet, so the next rest
+        fills from scratch (frames go to every view of the figure)."""
         self._ready = True
+        self._held.clear()
 
     def pause(self) -> None:
         """A control or the camera moved: the fill stops before its next frame; the next rest plans again."""
