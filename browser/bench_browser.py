@@ -204,7 +204,7 @@ def _load() -> str:
 
 
 INSTANT_COLUMNS = ("notebook", "figure", "size", "control", "how", "n", "median ms", "p95 ms", "drag fps",
-                   "events/s", "final fresh", "target (median/p95/fps)", "met")
+                   "events/s", "final fresh", "target (median/p95/fps)", "met", "load")
 
 
 def instant_rows(book, nb, fig, with_floor=True) -> list:
@@ -227,7 +227,7 @@ def instant_rows(book, nb, fig, with_floor=True) -> list:
         n = f"{m['n']}" + (f" ({m['missed']} unanswered)" if m.get("missed") else "")
         rows.append((book.stem, _short(fig["title"], 28), size, control, how, n, m["median"], m["p95"],
                      "-" if m.get("fps") is None else m["fps"], "-" if m.get("rate") is None else m["rate"], shown,
-                     goal, "-" if ok is None else "yes" if ok else "NO"))
+                     goal, "-" if ok is None else "yes" if ok else "NO", f"{os.getloadavg()[0]:.1f}"))
         _print(rows[-1])
 
     main = f"{fig['main']} (main)"
