@@ -69,13 +69,15 @@ class Wrong(Fogish):
 
 
 @pytest.mark.parametrize("answer, message", [
+    (lambda v: {"strat": "why"}, r"'strat', which are not controls"),
+    (lambda v: {"start": None}, "must map control names to reasons"),
     (lambda v: {"strat"}, r"'strat', which are not controls; controls: density, start, end, mode, tint"),
     (lambda v: "start", "must return a set of control names"),
     (lambda v: None, "must return a set of control names"),
     (lambda v: 3, "must return a set of control names"),
     (lambda v: {1}, "must return a set of control names"),
-    (lambda v: {"start": 3}, r"or a mapping \{name: reason\}"),
-    (lambda v: {"start": ""}, r"or a mapping \{name: reason\}"),
+    (lambda v: {"start": 3}, "must map control names to reasons"),
+    (lambda v: {"start": ""}, "must map control names to reasons"),
     (lambda v: {"strat": "typo"}, "'strat', which are not controls")])
 def test_a_wrong_disabled_answer_is_refused_clearly(answer, message):
     with pytest.raises(ValueError, match=message):

@@ -18,6 +18,7 @@ FILES = [p for p in sorted((ROOT / "tests").glob("*.py")) + sorted((ROOT / "brow
 ALLOWED = {
     "_": "glfx.i18n's gettext function, _()",
     "_repr_mimebundle_": "IPython's display protocol (a public hook)",
+    "_repr_markdown_": "IPython's display protocol (a public hook)",
     "_dom_classes": "ipywidgets' CSS classes of a widget (the harness tags figures with it)",
     "_instances": "ipywidgets' registry of live widgets (the lifecycle test counts them)",
     "_SUBMODULES": "glfx/__init__.py's list of submodules",
@@ -25,7 +26,7 @@ ALLOWED = {
     "_create": "glfx.gpu's context maker (idem)",
     "_StencilFigure": "glfx.stencil's shared base of its two figures",
     "_pieces": "tools/slides.py", "_docstring": "tools/student.py",
-    "_english": "tools/sync_fr.py", "_translated": "tools/sync_fr.py",
+    "_english": "tools/sync_fr.py", "_translated": "tools/sync_fr.py", "_answer": "tests/test_exercises.py",
 }
 
 

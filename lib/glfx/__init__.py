@@ -11,7 +11,8 @@ __version__ = "0.1.0"
 
 _SUBMODULES = ("gpu", "rawgl", "target", "transforms", "meshes", "enums", "stencil_state", "images", "encode",
                "scene", "switches", "figures", "flipbook", "controls", "viewport", "orbit", "viewer", "intro", "fog",
-               "blending", "shadows", "reflections", "stencil", "result", "jupyter", "i18n")
+               "blending", "shadows", "reflections", "stencil", "result", "jupyter", "i18n",
+               "checks")
 
 
 def __getattr__(name):

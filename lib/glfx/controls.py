@@ -20,6 +20,7 @@ from __future__ import annotations
 import collections
 import html
 import math
+from collections.abc import Mapping
 
 import numpy as np
 
@@ -244,15 +245,14 @@ def disabled_controls(source, specs: dict, values: dict) -> dict:
     if not callable(fn):
         return {}
     answer = fn(**values)
-    if isinstance(answer, dict):
-        ok = all(isinstance(n, str) and isinstance(r, str) and r.strip() for n, r in answer.items())
+    if isinstance(answer, Mapping):
+        if not all(isinstance(n, str) and isinstance(r, str) and r.strip() for n, r in answer.items()):
+            raise ValueError(_("disabled(**values) must map control names to reasons (sentences), "
+                               "got {names!r}").format(names=answer))
         reasons = dict(answer)
-    elif isinstance(answer, (set, frozenset, list, tuple)):
-        ok = all(isinstance(n, str) for n in answer)
-        reasons = {n: None for n in answer} if ok else {}
+    elif isinstance(answer, (set, frozenset, list, tuple)) and all(isinstance(n, str) for n in answer):
+        reasons = dict.fromkeys(answer)
     else:
-        ok = False
-    if not ok:
         raise ValueError(_("disabled(**values) must return a set of control names or a mapping {{name: reason}}, "
                            "got {names!r}").format(names=answer))
     unknown = sorted(set(reasons) - set(specs))
