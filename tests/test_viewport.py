@@ -149,6 +149,43 @@ def test_at_rest_the_browser_holds_every_state_one_step_away_each_the_render_of_
     assert st["sent"] == 25 and st["bytes"] == state["bytes"] <= vp.CACHE_BUDGET and 0 <= st["first_s"] <= st["full_s"]
 
 
+class Middle(Bars):
+    """Bars opening mid-range on every other control, so each has neighbours on both sides."""
+
+    def controls(self):
+        return [controls.slider("x", 0.0, 1.0, 0.5, 0.05), controls.slider("tint", 0.0, 1.0, 0.5, 0.1),
+                controls.choice("mode", ["a", "b", "c"], "b"), controls.toggle("flip", True)]
+
+
+def test_at_rest_the_cache_holds_the_main_range_two_steps_of_each_slider_and_every_other_option_in_fill_order():
+    """Issue 24, point 2, from a state where every control can move both ways: once the figure rests the browser
+    holds the main control's range, one and two steps either side of every other slider, the other options of each
+    choice and toggle, nothing else; sent main ±3 first, then every other control ±1, then the rest nearest first."""
+    async def steps(fig, sent):
+        assert await until(full(fig))
+        return fig, sent
+
+    fig, sent = run_with_front_end(steps, Middle())
+    state = fig.cache.state()
+    planned = [(name, v) for _, name, v in state["plan"]]
+    x_range = {round(0.05 * i, 10) for i in range(21)} - {0.5}
+    want = ({("x", v) for v in x_range} | {("tint", 0.3), ("tint", 0.4), ("tint", 0.6), ("tint", 0.7)}
+            | {("mode", "a"), ("mode", "c"), ("flip", False)})
+    assert {(n, round(v, 10) if isinstance(v, float) else v) for n, v in planned} == want
+    assert len(planned) == len(want) == 27, "each state once"
+    assert sorted(state["held"]) == sorted(k for k, _, _ in state["plan"]), "the browser holds the whole plan"
+    assert [k for k, _ in frames_sent(sent)] == [k for k, _, _ in state["plan"]], "sent in fill order"
+    assert planned[:6] == [("x", 0.55), ("x", 0.45), ("x", 0.6), ("x", 0.4), ("x", 0.65), ("x", 0.35)]
+    assert set(planned[6:11]) == {("tint", 0.6), ("tint", 0.4), ("mode", "c"), ("mode", "a"), ("flip", False)}
+    rest = planned[11:]
+    assert {("tint", 0.7), ("tint", 0.3)} <= set(rest)
+    steps_away = [round(abs(v - 0.5) / (0.05 if n == "x" else 0.1)) for n, v in rest]
+    assert steps_away == sorted(steps_away) and min(steps_away) == 2, "then the rest, nearest first"
+    for (key, data), (_, name, v) in zip(frames_sent(sent), state["plan"]):
+        want_px = fig.render_direct(**{name: v})[..., :3].astype(int)
+        assert np.abs(decode(data) - want_px).mean() < 4, f"{key}: the cached JPEG is not the render of {name}={v}"
+
+
 def test_fill_frames_are_drafts():
     async def steps(fig, sent):
         n = len(fig.source.renders)
