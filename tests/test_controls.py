@@ -1,10 +1,10 @@
 """Controls that matter (issue 14, point 4; issue 26, point 1).
 
-The main control of every chapter figure matters over its whole range: rendered at 50 evenly spaced positions (every
-option of a choice; every value of an integer slider with fewer than 50), the other controls at their defaults and
-the camera at the figure's own, at least 44 of the 49 consecutive steps change the frame (90 %). A step changes the
-frame when more than 0.1 % of its pixels differ by more than 2/255 in some channel. Figures are rendered small
-(96 px) so the whole table stays quick.
+The criterion every chapter figure's main control meets: rendered at up to 50 evenly spread positions of its slider's
+own steps (viewport.positions; every option of a choice; every value of a slider with fewer than 50), the other controls at their
+defaults and the camera at the figure's own, at least 90 % of the consecutive steps change the frame (44 of 49). A step
+changes the frame when more than 0.1 % of its pixels differ by more than 2/255 in some channel. Figures are rendered
+small (96 px) so the whole table stays quick.
 
 Every control of every chapter figure, as its notebook opens it, changes the picture there, or is greyed with its
 reason: moved from the opening state (all the others as the figure opens), some other position of it (12 positions
@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from glfx import blending, fog, i18n, intro, reflections, result, shadows, stencil, viewer
+from glfx import blending, fog, i18n, intro, reflections, result, shadows, stencil, viewer, viewport as vp
 
 ROOT = Path(__file__).resolve().parents[1]
 SIZE = (96, 96)
@@ -97,16 +97,11 @@ def main_of(obj, specs) -> str:
 
 
 def positions(spec, n=POSITIONS) -> list:
-    """The main control's positions: n evenly spaced (fewer when an integer slider has fewer values)."""
-    if spec["type"] == "float":
-        return [float(v) for v in np.linspace(spec["min"], spec["max"], n)]
-    if spec["type"] == "int":
-        return sorted({int(round(v)) for v in np.linspace(spec["min"], spec["max"], n)})
-    if spec["type"] == "choice":
-        return list(spec["options"])
-    if spec["type"] == "toggle":
-        return [False, True]
-    raise AssertionError(f"a colour as the main control cannot be swept: {spec['name']}")
+    """The main control's positions: at most n of its slider's own steps, evenly spread (viewport.positions, as the
+    live figure and the decks' flipbooks take them); every option of a choice."""
+    if spec["type"] == "color":
+        raise AssertionError(f"a colour as the main control cannot be swept: {spec['name']}")
+    return vp.positions(spec, n=n)
 
 
 def defaults(obj, specs) -> dict:
@@ -175,7 +170,7 @@ def test_the_criterion_fails_a_control_that_is_flat_over_part_of_its_range():
             self.knee = knee
 
         def controls(self):
-            return [viewer.slider("level", 0.0, 1.0, 0.5)]
+            return [viewer.slider("level", 0.0, 1.0, 0.5, 0.02)]
 
         def render(self, level):
             v = np.uint8(round(250 * min(level, self.knee) / self.knee))
@@ -184,9 +179,9 @@ def test_the_criterion_fails_a_control_that_is_flat_over_part_of_its_range():
             return img
 
     m, vals, flags = sweep(Ramp(1.0))
-    assert sum(flags) == 49, verdict(m, vals, flags)
+    assert sum(flags) == len(flags) >= 25, verdict(m, vals, flags)
     m, vals, flags = sweep(Ramp(0.8))
-    assert sum(flags) < needed(49) == 44, verdict(m, vals, flags)
+    assert sum(flags) < needed(len(flags)), verdict(m, vals, flags)
 
 
 def variants(specs) -> list:

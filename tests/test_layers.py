@@ -19,15 +19,16 @@ MODULES = sorted([p.stem for p in LIB.glob("*.py") if p.stem != "__init__"]
 # The layer table (README "The library"): a module may import modules of lower layers only.
 LAYERS = {
     -1: {"i18n"},                    # the message catalogue (gettext): imports no glfx, every module may use its _()
-    0: {"enums", "transforms", "gpu", "encode", "switches", "jupyter", "viewport"},  # no glfx below
-    1: {"rawgl", "flipbook", "meshes"},   # raw GL calls; the deck twin (encode, the viewport's player); meshes (checks)
-    2: {"target", "stencil_state"},                              # the framebuffer; the stencil state primitive
-    3: {"scene", "images"},                                      # the one renderer; pictures of buffers
-    4: {"viewer", "figures"},                      # the figure: takes objects, imports no chapter; their base
-    5: {"intro", "fog", "blending", "shadows", "reflections", "stencil"},  # chapters: not each other
-    6: {"result"},                                               # the lab scene: composes the chapters
-    7: {"checks", "checks.core"},                  # the exercises' checks: their shared core (cases, verdicts)
-    8: {"checks.intro", "checks.fog", "checks.blending", "checks.shadows", "checks.reflections", "checks.stencil",
+    0: {"enums", "transforms", "gpu", "encode", "switches", "jupyter"},  # no glfx below
+    1: {"rawgl", "controls", "meshes"},  # the few raw GL calls; control specs and the one validator (no widget); meshes
+    2: {"target", "stencil_state", "viewport"},   # the framebuffer; the stencil state; the canvas and frame cache
+    3: {"scene", "images", "flipbook"},           # the one renderer; pictures of buffers; the deck twin
+    4: {"figures", "orbit"},                      # the figure protocol and the chapters' base; the orbit controller
+    5: {"viewer"},                                # the figure: composes controls, view and orbit; imports no chapter
+    6: {"intro", "fog", "blending", "shadows", "reflections", "stencil"},  # chapters: not each other, nor the viewer
+    7: {"result"},                                               # the lab scene: composes the chapters
+    8: {"checks", "checks.core"},                  # the exercises' checks: their shared core (cases, verdicts)
+    9: {"checks.intro", "checks.fog", "checks.blending", "checks.shadows", "checks.reflections", "checks.stencil",
         "checks.result"},                          # one per chapter: they may use every chapter module
 }
 LAYER_OF = {m: k for k, names in LAYERS.items() for m in names}
@@ -209,6 +210,25 @@ def test_no_module_reaches_into_another_modules_private_names():
                     and node.attr.startswith("_") and not node.attr.startswith("__")):
                 found.append(f"{m}.py:{node.lineno} {node.value.id}.{node.attr}")
     assert not found, ", ".join(found)
+
+
+def test_no_class_of_the_viewer_is_over_400_lines():
+    """viewer.Figure composes its parts (controls, view, orbit) instead of doing their jobs itself."""
+    long = {n.name: n.end_lineno - n.lineno + 1 for n in _tree("viewer").body if isinstance(n, ast.ClassDef)
+            and n.end_lineno - n.lineno + 1 > 400}
+    assert not long, f"classes of viewer.py over 400 lines: {long}"
+
+
+def test_a_chapter_loads_no_widget_library():
+    """Chapters import glfx.controls for their specs: their numpy references load neither ipywidgets nor anywidget."""
+    import subprocess
+    import sys
+
+    code = ("import sys, glfx.blending, glfx.fog, glfx.controls, glfx.result; "
+            "print(sorted(m for m in ('ipywidgets', 'anywidget', 'traitlets') if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "[]", f"importing the chapters loaded {out.stdout.strip()}"
 
 
 def test_every_submodule_imports():
