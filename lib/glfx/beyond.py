@@ -21,7 +21,7 @@ import moderngl
 import numpy as np
 
 from . import images, meshes, scene, shadowmaps, stencil_state, transforms as T, volumes
-from . import viewer as C  # the control specs (slider, choice, toggle); glfx.controls once it lands
+from . import controls as C  # the control specs (slider, choice, toggle) and their validator
 from .figures import RendererFigure
 from .i18n import N_, _
 
