@@ -3,7 +3,7 @@ and viewer.Figure shows it as it is. Small sizes: these check the protocol, the 
 import numpy as np
 import pytest
 
-from glfx import blending, figures, fog, intro, reflections, result, scene, shadows, stencil, viewer, viewport
+from glfx import beyond, blending, figures, fog, intro, reflections, result, scene, shadows, stencil, viewer, viewport
 
 SIZE = (64, 64)
 
@@ -22,6 +22,12 @@ FIGURES = {
     "stencil.ExplorerFigure": lambda: stencil.ExplorerFigure(size=SIZE),
     "stencil.ScenarioFigure": lambda: stencil.ScenarioFigure(size=SIZE),
     "result.ResultFigure": lambda: result.ResultFigure(SIZE),
+    "beyond.PassesFigure": lambda: beyond.PassesFigure(SIZE),
+    "beyond.InsideFigure": lambda: beyond.InsideFigure(SIZE),
+    "beyond.FarPlaneFigure": lambda: beyond.FarPlaneFigure(SIZE),
+    "beyond.GlassFigure": lambda: beyond.GlassFigure(SIZE),
+    "beyond.MapFigure": lambda: beyond.MapFigure(SIZE, values={"log_bias": 0.0, "slope": 1.0}),
+    "beyond.CompareFigure": lambda: beyond.CompareFigure((3 * SIZE[0] + 8, SIZE[1])),
 }
 
 
