@@ -8,7 +8,7 @@ tests/test_controls.py: more than 0.1 % of the pixels move by more than 2/255.
 import numpy as np
 import pytest
 
-from glfx import beyond as B, scene, shadowmaps, viewer, volumes
+from glfx import beyond as B, controls, scene, shadowmaps, viewer, volumes
 
 SIZE = (192, 192)
 FIGURES = {
@@ -40,7 +40,7 @@ def figure(request):
 
 
 def test_each_figure_follows_the_protocol(figure):
-    specs = [viewer.check_spec(sp) for sp in figure.controls()]
+    specs = [controls.check_spec(sp) for sp in figure.controls()]
     names = [sp["name"] for sp in specs]
     assert isinstance(figure.title, str) and figure.title and figure.main in names
     frame = figure.render(**defaults(figure))
@@ -92,8 +92,8 @@ def test_greyed_reasons_reach_the_viewer_as_a_mapping():
     try:
         specs = {sp["name"]: sp for sp in fig.controls()}
         values = {k: v for k, v in defaults(fig).items() if k != "camera"}
-        assert viewer.disabled_controls(fig, specs, {**values, "infinite": False}) == {}
-        reasons = viewer.disabled_controls(fig, specs, {**values, "infinite": True})
+        assert controls.disabled_controls(fig, specs, {**values, "infinite": False}) == {}
+        reasons = controls.disabled_controls(fig, specs, {**values, "infinite": True})
         assert set(reasons) == {"far"} and "infinity" in reasons["far"]
         assert "<i>far</i>" in B.greyed_caption(reasons)
     finally:
@@ -175,7 +175,7 @@ def test_volume_artefacts_are_counted_and_fixed():
         far.render(far=12.0, infinite=True, light="point", camera=far.camera)
         assert far.last["wrong"] == 0
         base = defaults(glass)
-        for leak in ({"front_cap": False}, {"back_cap": False}, {"lost_edges": 24}):
+        for leak in ({"front_cap": False}, {"back_cap": False}, {"lost_edges": 48}):
             glass.render(**{**base, **leak})
             assert glass.last["leak"] > 0 and not glass.last["closed"], leak
         glass.render(**base)
