@@ -686,7 +686,7 @@ class GlassFigure(_Figure):
                 C.choice("method", list(volumes.METHODS), "zfail", label=N_("counting")),
                 C.toggle("front_cap", True, label=N_("front cap")),
                 C.toggle("back_cap", True, label=N_("back cap")),
-                C.int_slider("lost_edges", 0, 24, 0, label=N_("silhouette edges lost"))]
+                C.int_slider("lost_edges", 0, 48, 0, label=N_("silhouette edges lost"))]
 
     @staticmethod
     def disabled(method="zfail", light="point", **_values) -> dict:

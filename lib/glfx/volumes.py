@@ -125,6 +125,25 @@ def _silhouette(mesh: meshes.Mesh, lit) -> np.ndarray:
     return np.c_[tris[t, k], tris[t, (k + 1) % 3]]
 
 
+def along_loops(edges: np.ndarray, weld: np.ndarray) -> np.ndarray:
+    """The order of silhouette edges (E, 2) that walks each loop of the silhouette in turn, from the first edge on:
+    each edge followed by the one that starts where it ends (welded corners). Losing the first k edges of this
+    order opens one gap k edges wide in a volume's side, not k slits scattered over it."""
+    starts: dict = {}
+    for i, a in enumerate(weld[edges[:, 0]]):
+        starts.setdefault(int(a), []).append(i)
+    ends = weld[edges[:, 1]]
+    seen = np.zeros(len(edges), bool)
+    order = []
+    for first in range(len(edges)):
+        i = first
+        while i is not None and not seen[i]:
+            seen[i] = True
+            order.append(i)
+            i = next((j for j in starts.get(int(ends[i]), ()) if not seen[j]), None)
+    return np.asarray(order, np.int64)
+
+
 def extrude(points, light) -> np.ndarray:
     """Points pushed to infinity away from the light: (w P - l, 0) for L = (l, w); a sun's (w = 0) all go to (-l, 0)."""
     p = np.asarray(points, np.float64).reshape(-1, 3)
@@ -194,7 +213,9 @@ def shadow_volume(obj: scene.Object, light, *, lost_edges: int = 0) -> Volume:
     Lo = light_in_object_space(obj.model, light)
     tris = mesh.indices.astype(np.int64)
     lit = _facing(mesh, Lo)
-    edges = _silhouette(mesh, lit)[max(0, int(lost_edges)):]
+    edges = _silhouette(mesh, lit)
+    if lost_edges > 0:                   # one gap in the volume's side, as wide as the edges lost
+        edges = edges[along_loops(edges, weld)][int(lost_edges):]
     pos = mesh.positions.astype(np.float64)
     n = len(pos)
     if Lo[3] == 0:                       # a sun: one point at infinity, shared by every side; no back cap
