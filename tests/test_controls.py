@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from glfx import blending, fog, i18n, intro, reflections, result, shadows, stencil, viewer, viewport as vp
+from glfx import beyond, blending, fog, i18n, intro, reflections, result, shadows, stencil, viewer, viewport as vp
 
 ROOT = Path(__file__).resolve().parents[1]
 SIZE = (96, 96)
@@ -51,6 +51,12 @@ FIGURES = [
     ("stencil.ExplorerFigure", {"size": SIZE}),
     ("stencil.ScenarioFigure", {"size": SIZE}),
     ("result.ResultFigure", {"size": SIZE}),
+    ("beyond.PassesFigure", {"size": SIZE}),
+    ("beyond.InsideFigure", {"size": SIZE}),
+    ("beyond.FarPlaneFigure", {"size": SIZE}),
+    ("beyond.GlassFigure", {"size": SIZE}),
+    ("beyond.MapFigure", {"size": SIZE}),
+    ("beyond.CompareFigure", {"size": (3 * SIZE[0] + 8, SIZE[1])}),
 ]
 
 
@@ -76,6 +82,21 @@ def _swept():
         ("stencil.ExplorerFigure", lambda size: stencil.ExplorerFigure(size=size)),
         ("stencil.ScenarioFigure", lambda size: stencil.ScenarioFigure(size=size)),
         ("result.ResultFigure", lambda size: result.ResultFigure(size, scene=result.final_scene())),
+        ("beyond.PassesFigure", lambda size: beyond.PassesFigure(size)),
+        ("beyond.InsideFigure", lambda size: beyond.InsideFigure(size)),
+        ("beyond.FarPlaneFigure", lambda size: beyond.FarPlaneFigure(size)),
+        ("beyond.GlassFigure", lambda size: beyond.GlassFigure(size)),
+        ("beyond.MapFigure", lambda size: beyond.MapFigure(size, values={"log_bias": -1.0, "slope": 1.0})),
+        ("beyond.MapFigure(bias)", lambda size: beyond.MapFigure(size, show=["log_bias", "slope"],
+                                                                 values={"log_bias": -2.0}, main="log_bias")),
+        ("beyond.MapFigure(pcf)", lambda size: beyond.MapFigure(size, show=["resolution", "pcf", "log_bias"],
+                                                                values={"resolution": 64, "log_bias": 0.0},
+                                                                fixed={"slope": 1.0}, main="resolution")),
+        ("beyond.MapFigure(frustum)", lambda size: beyond.MapFigure(size, values={"frustum": True},
+                                                                    fixed={"log_bias": 0.0, "slope": 1.0},
+                                                                    show=["frustum", "light", "azimuth",
+                                                                          "elevation"])),
+        ("beyond.CompareFigure", lambda size: beyond.CompareFigure((3 * size[0] + 8, size[1]))),
     ]
 
 
@@ -200,7 +221,7 @@ def variants(specs) -> list:
 # slider cannot be dragged; what it must not change is the fog).
 GREYING = [(n, (lambda size: fog.FogFigure(size=size, panel=0)) if n == "fog.FogFigure" else f) for n, f in SWEPT
            if n.startswith("shadows.figure") or
-           callable(getattr(getattr(globals()[n.split(".")[0]], n.split(".")[1]), "disabled", None))]
+           callable(getattr(getattr(globals()[n.split(".")[0]], n.split(".")[1].split("(")[0]), "disabled", None))]
 
 
 def _opened(request, size):
@@ -400,7 +421,7 @@ def _notebook_figures() -> set:
         for cell in nbformat.read(path, as_version=4).cells:
             if cell.cell_type == "code":
                 found |= {f"{m}.{c}" for m, c in re.findall(r"\b(intro|fog|blending|shadows|reflections|stencil|"
-                                                           r"result)\.(\w+Figure)\(", cell.source)}
+                                                           r"result|beyond)\.(\w+Figure)\(", cell.source)}
                 found |= {f"shadows.figure({n!r})" for n in re.findall(r"shadows\.figure\(\"(\w+)\"", cell.source)}
     return found
 
