@@ -88,7 +88,8 @@ def _by_keys(nb, fig, start, n=3):
         return None  # arrow keys on a drop-down move JupyterLab's cell cursor in command mode, not the option
     key, sign = ("ArrowLeft", -1) if _fraction(fig, start) > 0.5 else ("ArrowRight", 1)
     nb.keys(fig, key, n)
-    return start + sign * n * (fig["step"] or 1)
+    # a slider stops at its ends (07's pass slider has 4 positions: 3 steps from the 3rd go past the 1st)
+    return min(max(start + sign * n * (fig["step"] or 1), fig["min"]), fig["max"])
 
 
 def _same(fig, got, want):
