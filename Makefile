@@ -64,11 +64,16 @@ endif
 
 test: test-lib test-notebooks
 
+# two test processes (pytest-xdist): most of a notebook's run is spent waiting on its kernel, so two processes keep
+# both cores busy; TEST_JOBS=0 runs everything in one process (tests/conftest.py says how the tests are grouped)
+TEST_JOBS ?= 2
+XDIST = $(if $(filter 0,$(TEST_JOBS)),,-n $(TEST_JOBS))
+
 test-lib: $(STAMP)
-	$(BIN)/python -m pytest -m "not browser" tests
+	$(BIN)/python -m pytest $(XDIST) $(if $(XDIST),--dist loadgroup) -m "not browser" tests
 
 test-notebooks: $(STAMP)
-	$(BIN)/python -m pytest --nbval-lax --nbval-current-env -p no:cacheprovider notebooks
+	$(BIN)/python -m pytest $(XDIST) $(if $(XDIST),--dist loadfile) --nbval-lax --nbval-current-env -p no:cacheprovider notebooks
 
 # what each install holds and how its JupyterLab starts (tests/test_install.py): in the students' .venv, make lab
 # starts without an error and without nbgrader; after make instructor, the formgrader opens a course directory

@@ -15,6 +15,7 @@ dependencies:
   - ipywidgets=8.1.9
   - pillow=13.0.0
   - pytest=9.2.0
+  - pytest-xdist=3.9.0
   - psutil=7.2.2
   - pyyaml=6.0.4
   - tornado=6.6.2
