@@ -3,6 +3,8 @@
 Each test renders or raises in French, then the same in English, so a message that stops going through the
 catalogue (or a translation that goes missing) fails here; the code's keys (Frame.counts, count_artefacts) stay English.
 """
+import re
+
 import numpy as np
 import pytest
 
@@ -130,3 +132,81 @@ def test_a_slider_refuses_nan_in_french(french):
         assert "(image précédente conservée)" in fig.status.value
     finally:
         fig.close()
+
+
+# Issue 26 point 4: no English where a French student reads (the library's side)
+class _BadSpec:
+    """A figure object whose slider has a NaN maximum."""
+    title, main = "", "density"
+
+    def controls(self):
+        return [{"name": "density", "type": "float", "min": 0.0, "max": float("nan"), "value": 0.0}]
+
+    def render(self, **values):
+        return np.zeros((8, 8, 4), np.uint8)
+
+
+@pytest.mark.parametrize("call, french_message, english_word", [
+    (lambda: scene.Fog(density=-1), r"^densité du brouillard : il faut un nombre fini >= 0 ; reçu -1$", "fog density"),
+    (lambda: glfx.transforms.check_plane((0, 0, 0, 1)), r"^plan : la normale \(a, b, c\) ne doit pas être le vecteur "
+     r"nul ; \[0\.0, 0\.0, 0\.0, 1\.0\] n'est pas un plan$", "plane :"),
+    (lambda: glfx.reflections.reflection_matrix((0, 0, 0, 1)), r"^plan du miroir : la normale", "de plan"),
+    (lambda: glfx.viewer.Figure(_BadSpec(), route="image"), r"density\.max'? : il faut un nombre fini ; reçu nan",
+     "control"),
+])
+def test_a_named_value_is_refused_in_french_without_english(french, call, french_message, english_word):
+    """The four mixed messages of the issue: the value's name is French too, and each message reads as one sentence
+    (« nom : il faut ... » rather than a noun without its article before « doit »)."""
+    with pytest.raises(ValueError, match=french_message) as err:
+        call()
+    assert english_word not in str(err.value), str(err.value)
+
+
+def test_the_buffer_panels_are_titled_in_french(french):
+    """images.show_buffers (05's scenario, step by step): colour, depth and stencil in the course's language."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from glfx import images
+    fig = images.show_buffers(np.zeros((8, 8, 4), np.uint8), np.ones((8, 8)), np.zeros((8, 8), np.uint8))
+    try:
+        titles = [ax.get_title() for ax in fig.axes[:3]]
+    finally:
+        plt.close(fig)
+    assert titles == ["couleur", "profondeur", "stencil"], titles
+
+
+def test_printed_glsl_has_french_comments(french):
+    """A chapter that prints GLSL (01, 04) prints scene.shader_source: the file, its // comments in French."""
+    src = scene.shader_source("scene.vert.glsl")
+    assert "uniform vec4 u_clip_plane;     // repère du monde ; conservé là où dot(plane, p) >= 0" in src, src
+    assert "world space" not in src and "// (une projection d'ombre ou un miroir)" in src
+    assert "gl_ClipDistance[0] = dot(u_clip_plane, world);" in src      # the code itself untouched
+    glfx.set_language("en")
+    with open(glfx.scene.__file__.replace("scene.py", "shaders/scene.vert.glsl"), encoding="utf-8") as f:
+        assert scene.shader_source("scene.vert.glsl") == f.read()
+    with pytest.raises(ValueError, match="unknown shader 'x.glsl'; glfx's shaders: blending_wboit.frag.glsl"):
+        scene.shader_source("x.glsl")
+
+
+def test_the_decks_line_of_fixed_values_is_french(french):
+    """A flipbook names the controls it does not sweep as the live figure labels them, with their values, in
+    French (it read "mode = blend, order = front to back, depth_write = on")."""
+    from glfx import flipbook, viewer
+    with viewer.Figure(blending.BillboardFigure(size=(64, 64)), route="image") as fig:
+        html = flipbook.html(fig, 2)
+    line = re.search(r'class="glfx-flipbook-others"[^>]*>(.*?)</div>', html).group(1)
+    line = __import__("html").unescape(line)
+    assert "mode = mélange" in line and "écriture de profondeur = activé" in line, line
+    assert "de l'avant vers l'arrière" in line, line
+    for english in ("blend", "front to back", "= on", "depth"):
+        assert english not in line, line
+
+
+def test_the_artefact_table_names_its_columns_in_french(french):
+    table = shadows.artefact_table([("sans correction", {"shadow pixels": 8869, "holes (z-fight, w<0)": 3515})])
+    header, row = table.splitlines()
+    assert header.split() == ["pixels", "d'ombre", "trous", "(z-fight,", "w<0)"], header
+    assert row.split() == ["sans", "correction", "8869", "3515"], row
+    glfx.set_language("en")
+    assert "shadow pixels" in shadows.artefact_table([("x", {"shadow pixels": 1})])

@@ -2,7 +2,8 @@
 
 The message ids are the strings passed to ``_()`` / ``N_()`` anywhere in lib/glfx (Babel's Python extractor, the
 engine of ``pybabel extract``), plus every chapter figure's control labels, option labels and title, which the
-viewer translates at display time (FIGURES below is the course's figure table). New ids arrive untranslated (the
+viewer translates at display time (FIGURES below is the course's figure table), and the ``//`` comments of the
+shaders, which ``scene.shader_source`` shows translated where a chapter prints GLSL. New ids arrive untranslated (the
 catalogue test fails until someone writes their French); ids no longer used are dropped. Then ``glfx.mo`` is
 compiled (the engine of ``pybabel compile``), so the repository's compiled catalogue matches glfx.po.
 
@@ -79,7 +80,22 @@ def template() -> Catalog:
         pot.add(message, locations=[(f"glfx/{filename}", lineno)], auto_comments=comments, context=context)
     for text, where in sorted(figure_strings().items()):
         pot.add(text, locations=[(where, None)])
+    for text, where in sorted(shader_comments().items()):
+        pot.add(text, locations=[(where, None)])
     return pot
+
+
+def shader_comments() -> dict:
+    """{comment text: "glfx/shaders/<file>"} of the // comments in the shaders (scene.shader_source shows them in
+    the course's language: chapters print GLSL)."""
+    from glfx.scene import GLSL_COMMENT
+
+    found = {}
+    for path in sorted((LIB / "shaders").glob("*.glsl")):
+        for m in GLSL_COMMENT.finditer(path.read_text(encoding="utf-8")):
+            if m.group(1):
+                found.setdefault(m.group(1), f"glfx/shaders/{path.name}")
+    return found
 
 
 def refreshed() -> tuple[bytes, bytes]:

@@ -203,6 +203,11 @@ CELL_GAP = 10                # px between two cells
 HEADINGS = {1: 112, 2: 56, 3: 46, 4: 40, 5: 36, 6: 34}
 
 
+def _html_text(fragment: str) -> str:
+    """The text of an HTML fragment (tags dropped, entities decoded)."""
+    return _html.unescape(re.sub(r"<[^>]+>", "", fragment))
+
+
 def _wrapped_lines(text: str, chars: int) -> int:
     return sum(max(1, -(-len(line) // chars)) for line in text.splitlines() or [""])
 
@@ -276,7 +281,10 @@ def output_height(out) -> float:
     if html and 'class="glfx-flipbook"' in html:
         m = re.search(r'class="glfx-flipbook-view"[^>]*?width="(\d+)" height="(\d+)"', html)
         w, h = (int(m.group(1)), int(m.group(2))) if m else (512, 384)
-        extra = 34 * html.count('class="glfx-flipbook-title"') + 34 + 24 * html.count('class="glfx-flipbook-others"')
+        others = re.findall(r'class="glfx-flipbook-others"[^>]*>(.*?)</div>', html, re.S)
+        # the line of the other controls' values wraps: 15 px text, about 7.5 px a character
+        extra = 34 * html.count('class="glfx-flipbook-title"') + 34 + sum(
+            4 + 19.5 * _wrapped_lines(_html_text(o), int(TEXT_W / 7.5)) for o in others)
         return _shown_size(w, h, MAX_FLIPBOOK)[1] + extra
     size = _image_size(out)
     if size and not html:

@@ -22,7 +22,9 @@ import numpy as np
 
 from .encode import DEFAULT_BUDGET, data_uri, encode_frames
 from .viewport import ESM
-from .i18n import _
+from .i18n import N_, _
+
+N_("on"), N_("off")    # a toggle's value in the decks
 
 DEFAULT_FRAMES = 24
 DEFAULT_QUALITY = 80
@@ -45,11 +47,18 @@ def _env_int(name, default, lo):
 
 
 def _label(value) -> str:
+    """A control's value as the deck shows it, in the course's language (a choice's option as its label)."""
     if isinstance(value, bool) or value is None:
-        return {True: "on", False: "off", None: ""}[value]
+        return {True: _("on"), False: _("off"), None: ""}[value]
     if isinstance(value, float):
         return f"{value:.3g}"
-    return str(value)
+    return _(str(value))
+
+
+def _name(fig, key) -> str:
+    """A control's label as the live figure shows it, in the course's language."""
+    spec = fig.specs.get(key, {})
+    return _(spec.get("label") or key.replace("_", " "))
 
 
 def _slider_step(fig) -> float:
@@ -120,13 +129,12 @@ def html(fig, n: int | None = None, *, budget: int | None = None, quality: int |
     start = _nearest(values, current)
     uid = f"{CLASS}-{next(_ids)}"
     name = fig.main or ""
-    spec = fig.specs.get(fig.main, {}) if fig.main else {}
-    label = _(spec.get("label") or name.replace("_", " "))
+    label = _name(fig, name)
     data = {"control": name, "values": [_jsonable(v) for v in values], "labels": [_label(v) for v in values],
             "frames": [data_uri(b) for b in blobs], "quality": q}
     payload = json.dumps(data, separators=(",", ":")).replace("</", "<\\/")
     title = f'<div class="{CLASS}-title"><b>{_html.escape(_(fig.title))}</b></div>' if fig.title else ""
-    others = ", ".join(f"{k} = {_label(v)}" for k, v in fig.values.items() if k != fig.main)
+    others = " · ".join(f"{_name(fig, k)} = {_label(v)}" for k, v in fig.values.items() if k != fig.main)
     caption = (f'<div class="{CLASS}-others" style="font-size:15px;line-height:1.3;color:#555">{_html.escape(others)}</div>'
                if others else "")
     alt = _html.escape(_(fig.title) if fig.title else _("glfx figure, {label} swept").format(label=label))

@@ -116,9 +116,9 @@ def show_buffers(color, depth, stencil, *, title: str | None = None, vmax: int |
     s = np.asarray(stencil)
     vmax = vmax or max(int(s.max(initial=0)), 1)
     for ax, img, name in zip(axes, (shown(color), depth_image(depth), stencil_image(s, vmax=vmax)),
-                             ("colour", "depth", "stencil")):
+                             (N_("colour"), N_("depth"), N_("stencil"))):
         ax.imshow(img)
-        ax.set_title(name)
+        ax.set_title(_(name))
         ax.set_xticks([])
         ax.set_yticks([])
     stencil_legend(axes[2], vmax)

@@ -357,6 +357,19 @@ def _shader(name: str) -> str:
     return re.sub(r'^#include "([\w.]+)"$', lambda m: _shader(m.group(1)), src, flags=re.M)
 
 
+GLSL_COMMENT = re.compile(r"//[ ]?(.*?)[ \t]*$", re.M)   # a // comment's text (tools/po.py extracts them)
+
+
+def shader_source(name: str) -> str:
+    """A glfx shader's GLSL as a student reads it: the file (glfx/shaders/<name>), its // comments in the course's
+    language."""
+    names = sorted(p.name for p in resources.files("glfx").joinpath("shaders").iterdir() if p.name.endswith(".glsl"))
+    if name not in names:
+        raise ValueError(_("unknown shader {name!r}; glfx's shaders: {valid}").format(name=name, valid=", ".join(names)))
+    src = resources.files("glfx").joinpath("shaders", name).read_text()
+    return GLSL_COMMENT.sub(lambda m: "// " + _(m.group(1)) if m.group(1) else m.group(0), src)
+
+
 # ---------------------------------------------------------------------------------------------------------------
 # The renderer
 # ---------------------------------------------------------------------------------------------------------------

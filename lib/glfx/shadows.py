@@ -427,6 +427,19 @@ def count_artefacts(renderer: scene.Renderer, floor: scene.Object, objects, came
     }
 
 
+def artefact_table(rows, width: int = 22) -> str:
+    """count_artefacts' counts as a printed table: one row per (label, counts), its columns named in the course's
+    language (the counts' keys stay the code's)."""
+    rows = [(str(label), dict(counts)) for label, counts in rows]
+    if not rows:
+        return ""
+    keys = list(rows[0][1])
+    first = max(len(label) for label, _c in rows) + 2
+    lines = ["".ljust(first) + "".join(_(k).rjust(width) for k in keys)]
+    lines += [label.ljust(first) + "".join(str(c[k]).rjust(width) for k in keys) for label, c in rows]
+    return "\n".join(lines)
+
+
 # ---------------------------------------------------------------------------------------------------------------
 # The chapter's interactive figure (shared by notebooks/03_shadows.ipynb and bench/bench_shadows.py)
 # ---------------------------------------------------------------------------------------------------------------

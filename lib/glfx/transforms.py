@@ -8,7 +8,7 @@ with the checks below.
 from __future__ import annotations
 
 import numpy as np
-from .i18n import _
+from .i18n import N_, _
 
 
 # ---------------------------------------------------------------------------------------------------------------
@@ -92,8 +92,9 @@ def choice(value, name: str, valid) -> str:
                          name=name, valid=", ".join(valid), value=value))
 
 
-def check_plane(p, name: str = "plane") -> np.ndarray:
+def check_plane(p, name: str = N_("plane")) -> np.ndarray:
     """A plane (a, b, c, d) of ax + by + cz + d = 0 as float64; refused unless 4 finite numbers with (a, b, c) != 0."""
+    name = _(name)          # "plane" and the callers' names are catalogue messages
     try:
         a = np.asarray(p, dtype=np.float64)
     except (TypeError, ValueError):

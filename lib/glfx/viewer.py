@@ -74,7 +74,7 @@ def hex_to_rgb(value: str) -> tuple:
 
 
 def _finite_number(name, v):
-    return T.finite(v, f"control {name!r}")
+    return T.finite(v, _("control {name!r}").format(name=name))
 
 
 def check_spec(spec) -> dict:
