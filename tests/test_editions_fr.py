@@ -1,9 +1,12 @@
-"""The French edition is the English one in French (issue 17 point 1): same cells, same code, prose in French.
+"""The French edition is the English one in French (issue 17 point 1, issue 26 point 5): same cells, same code,
+prose, strings and comments in French.
 
 Every notebooks/NN_*.ipynb has a twin notebooks/fr/NN_*.ipynb: the language cell first, then the same cells in the
-same order (ids, types, metadata and tags; the French markdown cells add metadata.glfx.en_sha), code byte for byte,
-each French markdown cell stamped with the hash of the English text it translates (a changed English cell makes
-its translation stale: run `make sync-fr`), and prose that is French (French stop words far more frequent than
+same order (ids, types, metadata and tags; the French cells add metadata.glfx.en_sha), each French cell stamped
+with the hash of the English text it translates (a changed English cell makes its translation stale: run
+`make sync-fr`). Code cells have the same code: the two editions' cells, compared with comments, docstrings and
+string literals removed (tools/codecells.py, tokenize), are identical; and the French cell has no English left
+of its twin's comments, docstrings and shown strings. Prose is French (French stop words far more frequent than
 English ones). A missing twin fails: the French edition is part of the course.
 """
 import copy
@@ -16,6 +19,7 @@ import pytest
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tools"))
+import codecells  # noqa: E402
 import sync_fr  # noqa: E402
 
 EN_DIR = ROOT / "notebooks"
@@ -72,8 +76,15 @@ def _cell_problems(en, fr, where) -> list:
     found = []
     if _without_stamp(fr.metadata) != _without_stamp(en.metadata):
         found.append(f"{where}: metadata differ from the English cell's (run make sync-fr)")
-    if en.cell_type == "code" and fr.source != en.source:
-        found.append(f"{where}: the code differs from the English edition's (run make sync-fr)")
+    if en.cell_type == "code":
+        if codecells.skeleton(fr.source) != codecells.skeleton(en.source):
+            found.append(f"{where}: the code differs from the English edition's (comments, docstrings and strings "
+                         f"aside; run make sync-fr)")
+        elif fr.metadata.get("glfx", {}).get("en_sha") != sync_fr.en_sha(en.source):
+            found.append(f"{where}: stale code cell, the English cell changed since its French was written (run "
+                         f"make sync-fr: it carries the French strings and comments over and lists the new ones)")
+        for line, what in codecells.english_left(en.source, fr.source):
+            found.append(f"{where} line {line}: English left in the French code ({what}): write its French")
     if en.cell_type == "markdown":
         meta = fr.metadata.get("glfx", {})
         if meta.get("untranslated") or "en_sha" not in meta:
@@ -123,12 +134,15 @@ def test_no_french_notebook_without_an_english_one():
 # ---- the checks above on notebooks made here (a temp copy, never committed): each can fail -------------------
 EN_TEXT = "The fog colour is mixed with the fragment colour, and the factor depends on the distance to the eye."
 FR_TEXT = "La couleur du brouillard est mélangée à celle du fragment, et le facteur dépend de la distance à l'œil."
+EN_CODE = "import glfx\n# the fog factor one unit away\nprint('fog factor at distance 1:', glfx.fog.fog_factor(1.0, 'exp'))"
+FR_CODE = ("import glfx\n# le facteur de brouillard à une unité de l'œil\n"
+           "print('facteur de brouillard à la distance 1 :', glfx.fog.fog_factor(1.0, 'exp'))")
 
 
 def _english():
     nb = nbformat.v4.new_notebook()
     cells = [nbformat.v4.new_markdown_cell("# Fog\n\n" + EN_TEXT * 3, metadata={"slideshow": {"slide_type": "slide"}}),
-             nbformat.v4.new_code_cell("import glfx\nprint(glfx.fog.fog_factor(1.0, 'exp'))", metadata={"tags": ["a"]}),
+             nbformat.v4.new_code_cell(EN_CODE, metadata={"tags": ["a"]}),
              nbformat.v4.new_markdown_cell(EN_TEXT, metadata={"glfx": {"instructor_note": True}})]
     for i, c in enumerate(cells):
         c.id = f"cell{i}"
@@ -139,6 +153,8 @@ def _english():
 def _translated(en_nb):
     twin, _ = sync_fr.sync(en_nb)
     for fr, en in zip(twin.cells[1:], en_nb.cells):
+        if fr.cell_type == "code":
+            fr.source = FR_CODE
         if fr.cell_type == "markdown":
             fr.source = "# Brouillard\n\n" + FR_TEXT * 3 if en.id == "cell0" else FR_TEXT
             fr.metadata["glfx"].pop("untranslated")
@@ -155,6 +171,15 @@ def test_a_good_twin_passes():
     (lambda en, fr: fr.cells.pop(0), "language cell"),
     (lambda en, fr: fr.cells.pop(2), "missing ['cell1']"),
     (lambda en, fr: setattr(fr.cells[2], "source", "print(1)"), "code differs"),
+    (lambda en, fr: setattr(fr.cells[2], "source", FR_CODE.replace("1.0, 'exp'", "2.0, 'exp'")), "code differs"),
+    (lambda en, fr: setattr(en.cells[1], "source", EN_CODE.replace("'exp'", "'exp2'")), "stale code cell"),
+    (lambda en, fr: setattr(fr.cells[2], "source", FR_CODE.replace("le facteur de brouillard à une unité de l'œil",
+                                                                   "the fog factor one unit away")),
+     "English left"),
+    (lambda en, fr: setattr(fr.cells[2], "source", FR_CODE.replace("facteur de brouillard à la distance 1 :",
+                                                                   "fog factor at distance 1:")), "English left"),
+    (lambda en, fr: setattr(fr.cells[2], "source", FR_CODE.split("\n", 2)[0] + "\n" + FR_CODE.split("\n", 2)[2]),
+     "no French for the comment"),
     (lambda en, fr: fr.cells[2].metadata.update(tags=["b"]), "metadata differ"),
     (lambda en, fr: setattr(en.cells[0], "source", en.cells[0].source + " More."), "stale translation"),
     (lambda en, fr: fr.cells[3].metadata["glfx"].update(untranslated=True), "not translated yet"),

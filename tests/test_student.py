@@ -91,3 +91,23 @@ def test_student_edition_runs_and_every_check_asks_for_the_answer(name, tmp_path
         elif err is not None:
             problems.append(f"{where}: fails in the student edition: {err[0]}: {err[1][:200]}")
     assert not problems, f"{name}:\n" + "\n".join(problems)
+
+
+@pytest.mark.parametrize("name", CHAPTERS)
+def test_each_edition_stubs_its_answers_in_its_own_language(name):
+    """The answer stub a student sees is in the edition's language: `# YOUR CODE HERE` in notebooks/, `# VOTRE CODE
+    ICI` in notebooks/fr/ (nbgrader's generate_assignment writes the same, tools/nbgrader_config.py)."""
+    import nbformat
+    editions = {"en": nbrun.read(name), "fr": nbformat.read(nbrun.ROOT / "notebooks" / "fr" / name, as_version=4)}
+    for lang, nb in editions.items():
+        assert student.language(nb) == lang
+        stubs = [c.source for c in student.student_edition(nb).cells if "exercise" in (c.metadata.get("tags") or [])]
+        assert stubs, f"{lang}/{name}: no exercise cell"
+        mine, other = student.CODE_STUBS[lang][0], student.CODE_STUBS["fr" if lang == "en" else "en"][0]
+        assert all(mine in s and other not in s for s in stubs), f"{lang}/{name}: the stubs are not all {mine!r}"
+
+
+def test_the_french_fallback_stub_is_french():
+    out = student.stub("x = 1\n", "fr")
+    assert out.startswith("# Exercice : remplacez chaque NotImplementedError") and "x = ...  # votre réponse" in out
+    assert "raise NotImplementedError('donnez une valeur à x')" in out

@@ -7,16 +7,17 @@
     jupyter lab                                          # Nbgrader > Formgrader: the same course in the browser
 
 The notebooks already carry nbgrader's cell metadata (solution cells, autograded check cells with points) and
-mark each answer with ### BEGIN SOLUTION / ### END SOLUTION. The one thing nbgrader does not do by itself is
-leave the instructor notes out: the preprocessor below drops every cell marked ``glfx.instructor_note`` (the
-decks' speaker notes, ``slideshow.slide_type == "notes"``), so the released notebook is the same as
-``make student``'s, cell for cell.
+mark each answer with ### BEGIN SOLUTION / ### END SOLUTION. Two things nbgrader does not do by itself: leave the
+instructor notes out (the preprocessor below drops every cell marked ``glfx.instructor_note``, the decks' speaker
+notes, ``slideshow.slide_type == "notes"``), and write the answer's stub in the French edition's language
+(``# VOTRE CODE ICI`` in a notebook of notebooks/fr/, whose language cell sets French). So the released notebook
+is the same as ``make student``'s, cell for cell, in both editions.
 """
 import os
 import sys
 
 from nbgrader.converters import GenerateAssignment
-from nbgrader.preprocessors import NbGraderPreprocessor
+from nbgrader.preprocessors import ClearSolutions, NbGraderPreprocessor
 
 c = get_config()  # noqa: F821 -- nbgrader runs this file with get_config defined
 
@@ -37,8 +38,28 @@ class DropInstructorNotes(NbGraderPreprocessor):
         return nb, resources
 
 
-c.GenerateAssignment.preprocessors = [DropInstructorNotes,
-                                      *GenerateAssignment.class_traits()["preprocessors"].default()]
+# the French edition's stub (tools/student.py's CODE_STUBS["fr"]); English notebooks keep nbgrader's own
+FRENCH_STUB = "# VOTRE CODE ICI\nraise NotImplementedError()"
+
+
+class ClearSolutionsInTheNotebooksLanguage(ClearSolutions):
+    """nbgrader's ClearSolutions, with the French stub in a notebook whose language cell sets French."""
+
+    def preprocess(self, nb, resources):
+        french = any((cell.get("metadata", {}).get("glfx") or {}).get("language_cell")
+                     and 'set_language("fr")' in cell.get("source", "") for cell in nb.cells)
+        stubs = dict(self.code_stub)
+        if french:
+            self.code_stub = {**stubs, "python": FRENCH_STUB}
+        try:
+            return super().preprocess(nb, resources)
+        finally:
+            self.code_stub = stubs
+
+
+c.GenerateAssignment.preprocessors = [DropInstructorNotes] + [
+    ClearSolutionsInTheNotebooksLanguage if p is ClearSolutions else p
+    for p in GenerateAssignment.class_traits()["preprocessors"].default()]
 
 # The formgrader's Manage Assignments page would print the whole loaded configuration as JSON (its `debug`, on by
 # default). That configuration holds the Jupyter server's own, where ServerApp.jpserver_extensions is a traitlets

@@ -8,7 +8,9 @@ What the student edition changes, cell by cell:
   whose ``slideshow.slide_type`` is ``notes``, the decks' speaker notes). ``tools/slides.py`` keeps them.
 - **Solution cells** (tagged ``solution``) lose their answer. The answer is the region between the lines
   ``### BEGIN SOLUTION`` and ``### END SOLUTION`` (nbgrader's markers); it becomes ``# YOUR CODE HERE`` and
-  ``raise NotImplementedError()`` at the same indentation, exactly what ``nbgrader generate_assignment`` writes.
+  ``raise NotImplementedError()`` at the same indentation, exactly what ``nbgrader generate_assignment`` writes
+  (with tools/nbgrader_config.py). In the French edition (a notebook whose language cell sets "fr") the comment
+  is ``# VOTRE CODE ICI``.
   Everything outside the markers is a *given* and stays: data the student needs, a function's signature and
   docstring, ``answer = ...`` placeholders that the check cell recognises as "not answered yet".
   A solution cell without markers (older notebooks) falls back to :func:`stub`, which keeps signatures and
@@ -25,10 +27,27 @@ import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
-MARK = "# Exercise: replace every NotImplementedError and every ... below with your answer, then run the check cell."
 BEGIN, END = "### BEGIN SOLUTION", "### END SOLUTION"
-# nbgrader's default code stub (ClearSolutions.code_stub["python"]), so both routes give the same student cell
-CODE_STUB = ("# YOUR CODE HERE", "raise NotImplementedError()")
+# nbgrader's default code stub (ClearSolutions.code_stub["python"]) in each edition's language, so both routes give
+# the same student cell (tools/nbgrader_config.py gives nbgrader the French one for the French edition)
+CODE_STUBS = {"en": ("# YOUR CODE HERE", "raise NotImplementedError()"),
+              "fr": ("# VOTRE CODE ICI", "raise NotImplementedError()")}
+CODE_STUB = CODE_STUBS["en"]
+MARKS = {"en": "# Exercise: replace every NotImplementedError and every ... below with your answer, then run the "
+               "check cell.",
+         "fr": "# Exercice : remplacez chaque NotImplementedError et chaque ... ci-dessous par votre réponse, puis "
+               "lancez la cellule de vérification."}
+MARK = MARKS["en"]
+ANSWERS = {"en": ("# your answer", "write your answer here", "set ", ": write the body"),
+           "fr": ("# votre réponse", "écrivez votre réponse ici", "donnez une valeur à ", " : écrivez le corps")}
+
+
+def language(nb) -> str:
+    """The notebook's language: "fr" when its language cell (tools/sync_fr.py) sets French, else "en"."""
+    for cell in nb.get("cells", []):
+        if (cell.get("metadata", {}).get("glfx") or {}).get("language_cell"):
+            return "fr" if 'set_language("fr")' in cell.get("source", "") else "en"
+    return "en"
 
 
 def _docstring(node) -> str | None:
@@ -54,31 +73,32 @@ def _targets(node) -> list:
     return out
 
 
-def stub(source: str) -> str:
+def stub(source: str, lang: str = "en") -> str:
     """The student's version of a solution cell: signatures and docstrings kept, every answer removed."""
+    mark, (yours, write, set_, body_) = MARKS[lang], ANSWERS[lang]
     try:
         tree = ast.parse(source)
     except SyntaxError:  # IPython magics or a broken cell: keep nothing of it
-        return f"{MARK}\nraise NotImplementedError('write your answer here')\n"
+        return f"{mark}\nraise NotImplementedError({write!r})\n"
     body, names = [], []
     for node in tree.body:
         if isinstance(node, (ast.Import, ast.ImportFrom)):
             body.append(node)
         elif isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
             doc = _docstring(node)
-            node.body = ([ast.Expr(ast.Constant(doc))] if doc else []) + [_raise(f"{node.name}: write the body")]
+            node.body = ([ast.Expr(ast.Constant(doc))] if doc else []) + [_raise(f"{node.name}{body_}")]
             body.append(node)
         elif isinstance(node, ast.ClassDef):
             names.append(node.name)
         elif isinstance(node, (ast.Assign, ast.AnnAssign, ast.AugAssign)):
             names += [n for n in _targets(node) if n not in names]
-    lines = [MARK]
+    lines = [mark]
     if body:
         lines.append(ast.unparse(ast.fix_missing_locations(ast.Module(body=body, type_ignores=[]))))
     for name in names:
-        lines.append(f"{name} = ...  # your answer")
+        lines.append(f"{name} = ...  {yours}")
     if names or not body:
-        lines.append(ast.unparse(_raise("set " + ", ".join(names) if names else "write your answer here")))
+        lines.append(ast.unparse(_raise(set_ + ", ".join(names) if names else write)))
     return "\n".join(lines) + "\n"
 
 
@@ -87,8 +107,9 @@ def has_markers(source: str) -> bool:
     return any(line.strip() == BEGIN for line in source.splitlines())
 
 
-def clear_solution(source: str, where: str = "cell") -> str:
-    """The cell with every BEGIN/END SOLUTION region replaced by nbgrader's stub; the givens around it kept."""
+def clear_solution(source: str, where: str = "cell", lang: str = "en") -> str:
+    """The cell with every BEGIN/END SOLUTION region replaced by nbgrader's stub (in the notebook's language); the
+    givens around it kept."""
     out, inside, indent = [], False, ""
     for n, line in enumerate(source.splitlines(), 1):
         s = line.strip()
@@ -96,7 +117,7 @@ def clear_solution(source: str, where: str = "cell") -> str:
             if inside:
                 raise ValueError(f"{where}, line {n}: {BEGIN} inside another solution region (close it with {END})")
             inside, indent = True, line[: len(line) - len(line.lstrip())]
-            out += [indent + x for x in CODE_STUB]
+            out += [indent + x for x in CODE_STUBS[lang]]
         elif s == END:
             if not inside:
                 raise ValueError(f"{where}, line {n}: {END} without a {BEGIN} before it")
@@ -123,6 +144,7 @@ def is_instructor_note(cell) -> bool:
 def student_edition(nb):
     """A copy of the notebook for students: instructor notes dropped, answers stubbed, checks kept, no outputs."""
     nb = copy.deepcopy(nb)
+    lang = language(nb)
     nb.metadata.pop("widgets", None)
     nb.cells = [c for c in nb.cells if not is_instructor_note(c)]
     for i, cell in enumerate(nb.cells):
@@ -134,7 +156,7 @@ def student_edition(nb):
         if "solution" in t:
             src = cell.get("source", "")
             where = f"solution cell {cell.get('id', i)}"
-            cell["source"] = clear_solution(src, where) if has_markers(src) else stub(src)
+            cell["source"] = clear_solution(src, where, lang) if has_markers(src) else stub(src, lang)
             cell["metadata"]["tags"] = ["exercise" if x == "solution" else x for x in t]
     return nb
 
