@@ -38,6 +38,17 @@ def _check_samples(samples) -> int:
     return int(samples)
 
 
+_DEFAULT_FRAMEBUFFERS: dict = {}
+
+
+def _no_framebuffer(ctx):
+    """moderngl's wrapper of framebuffer 0 (none of ours) for this context, made once: what to bind before ours go."""
+    fbo = _DEFAULT_FRAMEBUFFERS.get(id(ctx))
+    if fbo is None:
+        fbo = _DEFAULT_FRAMEBUFFERS[id(ctx)] = ctx.detect_framebuffer(0)
+    return fbo
+
+
 class Target(gpu.Closable):
     """An offscreen framebuffer with colour, depth and stencil; reused across frames, resizable; close() frees it."""
 
@@ -119,7 +130,10 @@ class Target(gpu.Closable):
         if self.fbo is None:
             return
         gl = rawgl.GL()
-        self.ctx.screen.use() if self.ctx.screen is not None else None
+        # moderngl remembers the framebuffer it bound last and binds it again after making a new one
+        # (ctx.framebuffer(...)); deleted here with raw GL, that would be a name that no longer exists
+        # (GL_INVALID_OPERATION, left for the next PyOpenGL call to raise). Bind the default one through moderngl first.
+        _no_framebuffer(self.ctx).use()
         for fbo in self._frames:
             fbo.release()                   # the detected wrapper deletes the framebuffer (glDeleteFramebuffers)
         gl.glDeleteRenderbuffers(1, [self._ds_id])
