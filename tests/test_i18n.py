@@ -4,8 +4,8 @@
 - every message id has a non-empty French translation with the same {placeholders}; glfx.mo matches glfx.po;
 - every chapter figure's control labels, option labels and titles are in the catalogue (the viewer translates them);
 - set_language("fr") makes a real error French, set_language("en") restores English; GLFX_LANG at import;
-- the notebooks: English a code cell shows goes through tr(), and each tr() message has French in its chapter's
-  nb_<stem>.po (same placeholders, .mo compiled).
+- the notebooks call no translation function (no tr(), no catalogue of their own), and the French edition's code
+  reads French (its comments, docstrings and shown strings).
 """
 import ast
 import gettext
@@ -222,62 +222,74 @@ def test_glfx_lang_is_read_at_import(value, language, warns):
     assert ("valid values: en, fr" in out.stderr) is warns, out.stderr
 
 
-# The notebooks' own messages: tr("...") in the English notebooks' code cells, one catalogue per chapter
-# (nb_<notebook stem>.po / .mo beside glfx.po), merged and compiled by tools/po.py (make po).
+# The notebooks call no translation function: each edition's code cells carry their own language's strings,
+# comments and docstrings (tools/codecells.py; tests/test_editions_fr.py holds both editions to the same code).
 NOTEBOOKS = ROOT / "notebooks"
+EDITIONS = sorted(NOTEBOOKS.glob("*.ipynb")) + sorted((NOTEBOOKS / "fr").glob("*.ipynb"))
+sys.path.insert(0, str(ROOT / "tests"))
+import codecells  # noqa: E402  (tools/, on the path above)
+from test_editions_fr import stop_words  # noqa: E402
 
 
-def _notebook_catalog(stem: str) -> dict:
-    path = PO.parent / f"nb_{stem}.po"
-    if not path.exists():
-        return {}
-    with path.open("rb") as f:
-        return {m.id: m for m in read_po(f, locale="fr") if m.id}
+def _code_cells(path):
+    import json
+    for cell in json.loads(path.read_text(encoding="utf-8"))["cells"]:
+        if cell["cell_type"] == "code":
+            yield cell.get("id"), "".join(cell["source"])
 
 
-def test_every_notebook_message_has_french_with_the_same_placeholders_and_a_fresh_mo():
-    problems, seen = [], 0
-    for notebook in sorted(NOTEBOOKS.glob("*.ipynb")):
-        catalog = _notebook_catalog(notebook.stem)
-        for text, cells in po_tool.notebook_messages(notebook).items():
-            seen += 1
-            m = catalog.get(text)
-            if m is None or not m.string or m.fuzzy:
-                problems.append(f"{notebook.name} (cell {cells[0]}): no French for {text!r} in nb_{notebook.stem}.po")
-            elif _fields(text) != _fields(m.string):
-                problems.append(f"{notebook.name}: placeholders differ for {text!r}: "
-                                f"{_fields(text)} vs {_fields(m.string)}")
-    assert seen >= 200, f"only {seen} tr() messages found in the notebooks: the extraction lost them"
-    assert not problems, f"{len(problems)} notebook messages (run make po, then translate):\n" + "\n".join(problems)
-    stale = [p.name for p, data in po_tool.notebook_catalogues().items() if not p.exists() or p.read_bytes() != data]
-    assert not stale, f"{stale} not what make po makes of today's notebooks (new or dropped ids, or .mo not compiled)"
+def translation_plumbing(source: str) -> list:
+    """[line] where a notebook cell calls tr(), _() or N_(), or imports from glfx.i18n."""
+    lines = [n for name in ("tr", "_", "N_") for n in codecells.calls(source, name)]
+    lines += [n for n, line in enumerate(source.splitlines(), 1) if re.search(r"\bglfx\.i18n\b|from glfx import.*\bi18n\b",
+                                                                            line)]
+    return sorted(lines)
+
+
+def test_no_notebook_calls_a_translation_function():
+    found = [f"{p.relative_to(NOTEBOOKS)} cell {cid} line {line}" for p in EDITIONS for cid, src in _code_cells(p)
+             for line in translation_plumbing(src)]
+    assert len(EDITIONS) >= 14, EDITIONS
+    assert not found, ("a notebook's code reads as plain code: write the edition's own words as literals (README, "
+                       "'How a change to a chapter reaches both editions'):\n" + "\n".join(found))
+
+
+def test_the_notebooks_have_no_catalogue_of_their_own():
+    assert not sorted(PO.parent.glob("nb_*")), "the notebooks' catalogues are gone: their words live in the notebooks"
+    assert not hasattr(i18n, "tr"), "glfx.i18n.tr was the notebooks' name for _(): no notebook needs it"
 
 
 @pytest.mark.parametrize("source, found", [
-    ('print(tr("the floor covers {f:.1%}").format(f=x))', {"the floor covers {f:.1%}": ["c"]}),
-    ('%matplotlib inline\nassert ok, tr("a " "b")\ntr(order)', {"a b": ["c"]}),
-    ('print("not marked")', {}),
+    ('print(tr("the floor covers {f:.1%}").format(f=x))', [1]),
+    ('%matplotlib inline\nfrom glfx.i18n import _\nprint(_("x"))', [2, 3]),
+    ('import glfx\nglfx.set_language("fr")', []),
+    ('print("the floor covers {f:.1%}".format(f=x))  # tr() is gone', []),
 ])
-def test_the_notebook_extraction_finds_tr_literals_only(tmp_path, source, found):
+def test_the_plumbing_lint_can_fail(source, found):
+    assert translation_plumbing(source) == found
+
+
+def _french_words(path) -> str:
+    """The words a French student reads in a French notebook's code: its comments, docstrings and shown strings."""
+    return "\n".join(w.value() for _id, src in _code_cells(path) if (cell := codecells.analyse(src))
+                     for w in cell.words if w.prose)
+
+
+@pytest.mark.parametrize("path", sorted((NOTEBOOKS / "fr").glob("*.ipynb")), ids=lambda p: p.name)
+def test_the_french_code_cells_read_as_french(path):
+    """Over a French notebook, its code's comments, docstrings and shown strings hold far more French stop words than
+    English ones (tests/test_editions_fr.py finds, cell by cell, any left as the English twin has it)."""
+    fr_n, en_n = stop_words(_french_words(path))
+    assert fr_n >= 20 and fr_n >= 6 * en_n, (f"fr/{path.name}: its code's words read as English: {fr_n} French stop "
+                                             f"words, {en_n} English ones")
+
+
+def test_the_french_words_check_can_fail(tmp_path):
     nb = tmp_path / "x.ipynb"
-    nb.write_text('{"cells": [{"cell_type": "code", "id": "c", "source": %s}]}' % __import__("json").dumps(source))
-    assert po_tool.notebook_messages(nb) == found
-
-
-def test_the_notebook_extraction_refuses_an_f_string(tmp_path):
-    nb = tmp_path / "x.ipynb"
-    nb.write_text('{"cells": [{"cell_type": "code", "id": "c9", "source": "tr(f\\"n = {n}\\")"}]}')
-    with pytest.raises(ValueError, match=r"x.ipynb, cell c9, line 1: tr\(\) takes one string"):
-        po_tool.notebook_messages(nb)
-
-
-def test_a_real_notebook_message_comes_out_french(french):
-    from glfx.i18n import tr
-    message = "shading + cast shadows"
-    assert message in po_tool.notebook_messages(NOTEBOOKS / "03_shadows.ipynb")
-    assert tr(message) == "ombrage + ombres portées"
-    glfx.set_language("en")
-    assert tr(message) == message
+    english = "# the fog factor is the share of the surface colour that is kept\nprint('the colour of the fog:', c)\n"
+    nb.write_text('{"cells": [{"cell_type": "code", "id": "c", "source": %s}]}' % __import__("json").dumps(english * 5))
+    fr_n, en_n = stop_words(_french_words(nb))
+    assert en_n > fr_n
 
 
 def test_an_exercise_check_speaks_french(french):
@@ -297,76 +309,3 @@ def test_an_exercise_check_speaks_french(french):
     glfx.set_language("en")
     with pytest.raises(AssertionError, match=r"looks like a sign error \(towards the sun"):
         checks.shadows.sun_ray(towards_the_sun)
-
-
-# English notebooks whose code cells a later round routes through tr() (the lead empties this set then; an entry no
-# longer needed fails). The lint below reads what a code cell shows: print() arguments, assertion messages, plot
-# labels and titles= / labels= keywords; a literal there with a word that is not code or a symbol needs tr().
-NOTEBOOK_LINT_PENDING: set = set()   # chapters whose code cells are not yet routed through tr() (none left)
-CODE_WORD = re.compile(r"\b\w+(?:\.\w+)+\b|\b\w+=\S*|\b(?:\w*_\w*|gl\w+|[A-Z0-9]{2,}\w*|alpha|max|min)\b|\b\w+\(\)?")
-# names, dotted names, keyword=value settings, GL, symbols, calls
-
-
-def _shows_english(text: str) -> bool:
-    """True when a literal a cell shows holds a word for a person (placeholders, code names and symbols removed)."""
-    return re.search(r"[a-z]{3,}", CODE_WORD.sub(" ", re.sub(r"\{[^}]*\}", " ", text))) is not None
-
-
-def _shown_literals(tree) -> list:
-    """The argument nodes a person reads: print(...), assert's message, plot labels, title(s)= and label(s)=."""
-    shown = []
-    for node in ast.walk(tree):
-        if isinstance(node, ast.Assert) and node.msg is not None:
-            shown.append(node.msg)
-        elif isinstance(node, ast.Call):
-            if isinstance(node.func, ast.Name) and node.func.id == "print":
-                shown += node.args
-            elif isinstance(node.func, ast.Attribute) and node.func.attr in LABEL_CALLS:
-                shown += node.args[:1] if node.func.attr != "text" else node.args[2:3]
-            shown += [k.value for k in node.keywords if k.arg in ("title", "titles", "label", "labels")]
-    flat = []
-    for arg in shown:
-        flat += arg.elts if isinstance(arg, (ast.Tuple, ast.List)) else arg.values if isinstance(arg, ast.Dict) else [arg]
-    return flat
-
-
-def notebook_untranslated(source: str) -> list:
-    """[(line, text)] of the English a code cell's source shows without tr() (IPython magics skipped)."""
-    lines = ["" if line.lstrip().startswith(("%", "!")) else line for line in source.splitlines()]
-    return [(node.lineno, text) for node in _shown_literals(ast.parse("\n".join(lines)))
-            if (text := _literal_text(node)) is not None and _shows_english(text)]
-
-
-def _notebook_offences():
-    import json
-    found = {}
-    for notebook in sorted(NOTEBOOKS.glob("*.ipynb")):
-        for cell in json.loads(notebook.read_text(encoding="utf-8"))["cells"]:
-            if cell["cell_type"] == "code":
-                for line, text in notebook_untranslated("".join(cell["source"])):
-                    found.setdefault(notebook.stem, []).append(f"cell {cell['id']} line {line}: {text!r}")
-    return found
-
-
-def test_no_english_shown_by_a_notebook_code_cell_outside_tr():
-    offences = {name: found for name, found in _notebook_offences().items() if name not in NOTEBOOK_LINT_PENDING}
-    assert not offences, "route these through tr() (with {name} placeholders and .format()):\n" + "\n".join(
-        f"  {name} {item}" for name, found in offences.items() for item in found)
-
-
-def test_the_notebook_lint_pending_list_is_still_needed():
-    needed = set(_notebook_offences())
-    assert NOTEBOOK_LINT_PENDING <= needed, f"no longer needed in NOTEBOOK_LINT_PENDING: {NOTEBOOK_LINT_PENDING - needed}"
-
-
-@pytest.mark.parametrize("source, expected", [
-    ('print("stencil bits:", n)', [(1, "stencil bits:")]),
-    ('assert ok, f"you gave {x}"', [(1, "you gave ")]),
-    ('%matplotlib inline\nax.set_title("depth buffer")', [(2, "depth buffer")]),
-    ('show(a, b, titles=("sun at 25 degrees", tr("point light")))', [(1, "sun at 25 degrees")]),
-    ('Figure(F(labels={"k": "stencil: only on the floor"}))', [(1, "stencil: only on the floor")]),
-    ('print(tr("stencil bits: {n}").format(n=n))', []),
-    ('print("glDisable(GL_BLEND):", "alpha =", GL_NONE, "P @ S =")', []),
-])
-def test_the_notebook_lint_can_fail(source, expected):
-    assert notebook_untranslated(source) == expected

@@ -87,7 +87,7 @@ def test_artefact_counts_are_catalogue_messages():
     keys = ["shadow pixels", "expected", "spill off the floor", "darkened twice", "holes (z-fight, w<0)", "anti-shadow"]
     glfx.set_language("fr")
     try:
-        shown = [glfx.i18n.tr(k) for k in keys]
+        shown = [glfx.i18n._(k) for k in keys]
     finally:
         glfx.set_language("en")
     assert shown == ["pixels d'ombre", "attendus", "déborde du sol", "assombri deux fois",
@@ -197,7 +197,7 @@ def test_the_decks_line_of_fixed_values_is_french(french):
         html = flipbook.html(fig, 2)
     line = re.search(r'class="glfx-flipbook-others"[^>]*>(.*?)</div>', html).group(1)
     line = __import__("html").unescape(line)
-    assert "mode = mélange" in line and "écriture de profondeur = activé" in line, line
+    assert "mode = mélange" in line and "écriture de la profondeur = activé" in line, line
     assert "de l'avant vers l'arrière" in line, line
     for english in ("blend", "front to back", "= on", "depth"):
         assert english not in line, line

@@ -7,6 +7,9 @@ by ``make po``, which also re-extracts the message ids from the library with Bab
 ``_(message)`` translates now; ``N_(message)`` only marks a string defined at import time (a table, a default
 label) so extraction finds it, and the code that shows it passes it through ``_()`` then. Messages with values use
 ``{name}`` placeholders and ``.format(...)`` after translation, so the message id stays constant.
+
+The catalogue holds the library's words only: the notebooks call no translation function, each edition's code
+cells carry their own language's strings and comments (notebooks/ English, notebooks/fr/ French).
 """
 import gettext
 import os
@@ -31,9 +34,6 @@ def _(message: str) -> str:
     return _state["translations"].gettext(message)
 
 
-tr = _   # the notebooks' name for _() (IPython keeps _ for the last output): print(tr("...").format(...))
-
-
 def language() -> str:
     """The current language code: "en" or "fr"."""
     return _state["language"]
@@ -49,10 +49,6 @@ def set_language(lang: str) -> str:
         translations = gettext.NullTranslations()
     else:
         translations = gettext.translation(DOMAIN, localedir=str(LOCALE_DIR), languages=[code])
-        for mo in sorted((LOCALE_DIR / code / "LC_MESSAGES").glob("*.mo")):   # the chapters' own catalogues
-            if mo.stem != DOMAIN:
-                with open(mo, "rb") as f:
-                    translations.add_fallback(gettext.GNUTranslations(f))
     _state.update(language=code, translations=translations)
     return code
 
