@@ -201,3 +201,16 @@ def test_a_missing_twin_fails_and_does_not_skip(tmp_path, monkeypatch):
     monkeypatch.setattr(sys.modules[__name__], "FR_DIR", tmp_path / "fr")
     with pytest.raises(AssertionError, match="notebooks/fr/01_x.ipynb is missing"):
         test_every_chapter_has_a_french_twin("01_x.ipynb")
+
+
+@pytest.mark.parametrize("source, prose", [
+    ('order = kw.get("order", "back to front")', []),                       # a library value: code in both editions
+    ('d.setdefault("colour of the fog", 1)', []),
+    ('print(kw.get("order", "back to front"))', []),
+    ('ax.set_title("the order of the panes")', ["the order of the panes"]),
+    ('f(kw.get("k"), "sorted back to front, read-only depth")', ["sorted back to front, read-only depth"]),
+])
+def test_a_dict_lookup_s_key_and_default_are_code(source, prose):
+    """A string passed to .get / .setdefault / .pop is a key or a value the code compares, not words: the French
+    edition keeps it as the English one has it."""
+    assert [w.value() for w in codecells.analyse(source).words if w.prose] == prose

@@ -191,6 +191,9 @@ def _literal_role(node, parents) -> str:
         return "code"
     if isinstance(parent, ast.keyword):
         return "shown" if parent.arg in SHOWN_KEYWORDS else "code"
+    if isinstance(parent, ast.Call) and isinstance(parent.func, ast.Attribute) and parent.func.attr in (
+            "get", "setdefault", "pop") and child in parent.args:
+        return "code"                         # a key or a default value: kw.get("order", "back to front")
     if isinstance(parent, ast.Call):
         name = _call_name(parent)
         if child in parent.args and (name in LABEL_CALLS or isinstance(parents.get(parent), ast.Raise)):
