@@ -10,15 +10,13 @@ compiled (the engine of ``pybabel compile``), so the repository's compiled catal
     python tools/po.py            refresh glfx.po and glfx.mo
     python tools/po.py --check    exit 1 (saying what) when glfx.po or glfx.mo is not up to date
 
-The notebooks' own messages (``tr("...")`` in the English notebooks' code cells) go to one catalogue per chapter,
-``nb_<notebook stem>.po`` / ``.mo`` beside glfx.po (notebook_catalogues below; both commands cover them too).
+The notebooks' own words are no catalogue's: each edition's code cells carry their own language's strings and
+comments (README, "How a change to a chapter reaches both editions").
 """
 import argparse
-import ast
 import datetime
 import importlib
 import io
-import json
 import pathlib
 import sys
 
@@ -31,7 +29,6 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 LIB = ROOT / "lib" / "glfx"
 PO = LIB / "locale" / "fr" / "LC_MESSAGES" / "glfx.po"
 MO = PO.with_suffix(".mo")
-NOTEBOOKS = ROOT / "notebooks"
 KEYWORDS = {"_": None, "N_": None}
 # fixed header dates: the same sources give the same bytes (git shows only real changes; --check can compare)
 STAMP = datetime.datetime(2026, 1, 1, tzinfo=datetime.timezone.utc)
@@ -114,69 +111,12 @@ def refreshed() -> tuple[bytes, bytes]:
     return po.getvalue(), mo.getvalue()
 
 
-def notebook_messages(path: pathlib.Path) -> dict:
-    """{message: [cell ids]} of the tr("...") literals in a notebook's code cells (IPython magics skipped).
-
-    tr(name) with a variable is allowed (a library value such as an order's name, which glfx.po translates);
-    tr(f"...") is refused, since its message id would change with the values."""
-    found = {}
-    for cell in json.loads(path.read_text(encoding="utf-8"))["cells"]:
-        if cell["cell_type"] != "code":
-            continue
-        source = "".join(cell["source"]) if isinstance(cell["source"], list) else cell["source"]
-        # a magic or shell line becomes an empty line: the rest parses as Python, line numbers kept
-        lines = ["" if line.lstrip().startswith(("%", "!")) else line for line in source.splitlines()]
-        for node in ast.walk(ast.parse("\n".join(lines), f"{path.name} cell {cell.get('id')}")):
-            if not (isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and node.func.id == "tr"):
-                continue
-            arg = node.args[0] if len(node.args) == 1 and not node.keywords else None
-            if arg is None or isinstance(arg, ast.JoinedStr) or (
-                    isinstance(arg, ast.Constant) and not isinstance(arg.value, str)):
-                raise ValueError(f"{path.name}, cell {cell.get('id')}, line {node.lineno}: tr() takes one "
-                                 "string (a literal, with {name} placeholders and .format(), not an f-string)")
-            if isinstance(arg, ast.Constant):   # tr(variable): a library value glfx.po already translates
-                found.setdefault(arg.value, []).append(cell.get("id"))
-    return found
-
-
-def notebook_catalogues() -> dict:
-    """{nb_<stem>.po or .mo path: bytes as they should be}: each English notebook's tr() messages, merged with the
-    French already written (new ids untranslated, dropped ids removed), then compiled."""
-    out = {}
-    for notebook in sorted(NOTEBOOKS.glob("*.ipynb")):
-        messages, po_path = notebook_messages(notebook), PO.parent / f"nb_{notebook.stem}.po"
-        if not messages and not po_path.exists():
-            continue
-        domain = po_path.stem
-        pot = Catalog(domain=domain, project="glfx", version="0.1.0", creation_date=STAMP,
-                      header_comment=f"# glfx: the messages of notebooks/{notebook.name}, in French.")
-        for text, cells in messages.items():
-            pot.add(text, locations=[(f"notebooks/{notebook.name}", None)],
-                    auto_comments=[f"cell {', '.join(dict.fromkeys(str(c) for c in cells))}"])
-        if po_path.exists():
-            with po_path.open("rb") as f:
-                catalog = read_po(f, locale="fr", domain=domain)
-        else:
-            catalog = Catalog(locale="fr", domain=domain, project="glfx", version="0.1.0", creation_date=STAMP,
-                              header_comment=pot.header_comment)
-        catalog.update(pot, no_fuzzy_matching=True)
-        catalog.obsolete.clear()
-        catalog.creation_date = catalog.revision_date = STAMP
-        catalog.fuzzy = False                  # the header: the catalogue is reviewed French, not a draft
-        catalog.msgid_bugs_address, catalog.last_translator, catalog.language_team = "", "glfx course team", "fr"
-        po, mo = io.BytesIO(), io.BytesIO()
-        write_po(po, catalog, width=116, sort_output=True, include_previous=False, include_lineno=False)
-        write_mo(mo, catalog, use_fuzzy=False)
-        out[po_path], out[po_path.with_suffix(".mo")] = po.getvalue(), mo.getvalue()
-    return out
-
-
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--check", action="store_true", help="only say whether glfx.po and glfx.mo are up to date")
     args = ap.parse_args(argv)
     po, mo = refreshed()
-    outputs = {PO: po, MO: mo, **notebook_catalogues()}
+    outputs = {PO: po, MO: mo}
     if args.check:
         stale = [p.name for p, data in outputs.items() if not p.exists() or p.read_bytes() != data]
         if stale:
