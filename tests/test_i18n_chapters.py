@@ -3,6 +3,7 @@
 Each test renders or raises in French, then the same in English, so a message that stops going through the
 catalogue (or a translation that goes missing) fails here; the code's keys (Frame.counts, count_artefacts) stay English.
 """
+import pathlib
 import re
 
 import numpy as np
@@ -10,6 +11,8 @@ import pytest
 
 import glfx
 from glfx import blending, fog, result, scene, shadows, stencil
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
 
 
 @pytest.fixture(scope="module")
@@ -187,6 +190,50 @@ def test_printed_glsl_has_french_comments(french):
         assert scene.shader_source("scene.vert.glsl") == f.read()
     with pytest.raises(ValueError, match="unknown shader 'x.glsl'; glfx's shaders: blending_wboit.frag.glsl"):
         scene.shader_source("x.glsl")
+
+
+# the control names a French figure may show as they are: GL's own parameter names (glStencilFunc(func, ref, mask),
+# glStencilOp(fail, zfail, zpass)) and words French spells the same
+SAME_IN_FRENCH = {"mode", "func", "ref", "fail", "zfail", "zpass", "writemask", "stencil", "style"}
+
+
+def test_every_figure_control_reads_french(french):
+    """In French, every chapter figure's control shows a French label: a control with no label of its own shows its
+    name (03's z-fighting figure showed « zfight », « units », « lift », its anti-shadow figure « elevation »)."""
+    import sys
+    sys.path.insert(0, str(ROOT / "tools"))
+    import po as po_tool
+    english = []
+    for dotted, make in po_tool._figures():
+        fig = make()
+        try:
+            for spec in fig.controls():
+                text = spec.get("label") or spec["name"].replace("_", " ")
+                shown = glfx.i18n._(text)
+                if shown == text and not re.fullmatch(r"gl\w*\(GL_\w+\)|GL_\w+", text) and text not in SAME_IN_FRENCH:
+                    english.append(f"{dotted}: {spec['name']} shows {shown!r}")
+        finally:
+            if callable(getattr(fig, "close", None)):
+                fig.close()
+    assert not english, "\n".join(english)
+
+
+def test_the_chapters_print_glsl_through_shader_source():
+    """The GLSL a chapter prints (01's fog, 04's clip plane) comes from scene.shader_source, in both editions: a
+    shader file read as it is would show its English // comments to a French student."""
+    import json
+    notebooks = ROOT / "notebooks"
+    users = set()
+    for path in sorted(notebooks.glob("*.ipynb")) + sorted((notebooks / "fr").glob("*.ipynb")):
+        for cell in json.loads(path.read_text(encoding="utf-8"))["cells"]:
+            src = "".join(cell["source"])
+            if cell["cell_type"] != "code" or ".glsl" not in src:
+                continue
+            where = f"{path.relative_to(notebooks)} cell {cell.get('id')}"
+            assert not re.search(r"read_text|open\(|resources\.files", src), f"{where} reads a shader file itself"
+            assert "scene.shader_source(" in src, where
+            users.add(path.name)
+    assert {"01_fog.ipynb", "04_reflections.ipynb"} <= users, users
 
 
 def test_the_decks_line_of_fixed_values_is_french(french):
