@@ -646,6 +646,21 @@ def test_a_wide_printed_table_becomes_an_html_table_and_a_narrow_one_stays_text(
     assert slides.text_table("a  1  2\nb  3\n") is None  # ragged: not a table
 
 
+def test_a_table_the_kernel_flushed_row_by_row_is_one_printed_text():
+    """The kernel flushes stdout as it likes: 02's French glass table arrived as one stream output a row, so no
+    output held the table (each row wrapped on the slide, its last column on a line of its own). A cell's
+    consecutive stdout outputs are one text on the slide."""
+    rows = ["pixels covered by 1 pane: 20556\n", " " * 80 + "wrong px  outside overlaps  fragments dropped\n"]
+    rows += [f"case {k}" + " " * 75 + f"{k}  {2 * k}  {3 * k}\n" for k in range(4)]
+    cell = _cell("code", "print(table)", "slide")
+    cell.outputs = [nbformat.v4.new_output("stream", name="stdout", text=r) for r in rows]
+    cell.outputs.append(nbformat.v4.new_output("stream", name="stderr", text="a warning\n"))
+    nb = _prepared([cell])
+    outs = nb.cells[0].outputs
+    assert [(o["output_type"], o.get("name")) for o in outs] == [("stream", "stdout"), ("stream", "stderr")], outs
+    assert outs[0]["text"] == "".join(rows)
+
+
 def test_count_slides_counts_vertical_slides():
     html = ("<section><section>a</section><section>b</section></section>"
             "<section>c</section><section><section>d</section></section>")

@@ -168,6 +168,11 @@ def prepare(nb):
             continue
         outputs = []
         for out in cell.get("outputs", []):
+            if (out.get("output_type") == "stream" and outputs and outputs[-1].get("output_type") == "stream"
+                    and outputs[-1].get("name") == out.get("name")):
+                # one printed text, however the kernel flushed it: a table printed row by row is one table
+                outputs[-1] = {**outputs[-1], "text": outputs[-1].get("text", "") + out.get("text", "")}
+                continue
             if out.get("output_type") in SHOWN:
                 bundle = dict(out.get("data", {}))
                 had_widget = bundle.pop(WIDGET_VIEW, None) is not None
