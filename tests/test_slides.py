@@ -661,6 +661,21 @@ def test_a_table_the_kernel_flushed_row_by_row_is_one_printed_text():
     assert outs[0]["text"] == "".join(rows)
 
 
+def test_a_wide_table_after_a_printed_sentence_becomes_an_html_table_below_it():
+    """03 prints a sentence, then count_artefacts' table, in one output: the table wrapped on the slide."""
+    sentence = "the point (0, 1, 0): w of P = -0.819, clip w = -5.80\n"
+    table = ("            shadow pixels" + " " * 120 + "expected\n"
+             "P (w < 0)              0                 12384\n"
+             "M = -P (w > 0)     12385                 12384\n")
+    nb = _prepared([_cell("code", "print(a); print(table)", "slide")])
+    nb.cells[0].outputs = [nbformat.v4.new_output("stream", name="stdout", text=sentence + table)]
+    slides.wide_tables_as_html(nb)
+    first, second = nb.cells[0].outputs
+    assert first["output_type"] == "stream" and first["text"] == sentence
+    assert second["output_type"] == "display_data" and second["data"]["text/plain"] == table
+    assert second["data"]["text/html"].count("<tr>") == 3 and "<td>12385</td>" in second["data"]["text/html"]
+
+
 def test_count_slides_counts_vertical_slides():
     html = ("<section><section>a</section><section>b</section></section>"
             "<section>c</section><section><section>d</section></section>")

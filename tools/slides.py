@@ -466,20 +466,26 @@ def wide_tables_as_html(nb, chars: int = int(TEXT_W / CHAR_CODE)):
     their fixed-width columns in 1280 px, and a wrapped row is no table."""
     for cell in nb.cells:
         outputs = cell.get("outputs") or []
+        replaced = {}
         for k, out in enumerate(outputs):
             if out.get("output_type") != "stream" or out.get("name") != "stdout":
                 continue
             text = out.get("text", "")
             if max((len(line) for line in text.splitlines()), default=0) <= chars:
                 continue
-            rows = text_table(text)
-            if rows is None:
+            lines = text.splitlines(keepends=True)
+            # the table may follow a few printed lines of its own cell (a sentence, then the table)
+            start = next((i for i in range(len(lines) - 1) if text_table("".join(lines[i:])) is not None), None)
+            if start is None:
                 continue
+            rows, table_text = text_table("".join(lines[start:])), "".join(lines[start:])
             head = "".join(f"<th>{_html.escape(c)}</th>" for c in rows[0])
             body = "".join("<tr>" + "".join(f"<td>{_html.escape(c)}</td>" for c in r) + "</tr>" for r in rows[1:])
             table = f'<table class="glfx-text-table"><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>'
-            outputs[k] = {"output_type": "display_data", "metadata": {},
-                          "data": {"text/html": table, "text/plain": text}}
+            html = {"output_type": "display_data", "metadata": {}, "data": {"text/html": table, "text/plain": table_text}}
+            replaced[k] = ([{**out, "text": "".join(lines[:start])}] if start else []) + [html]
+        if replaced:
+            cell["outputs"] = [o for k, out in enumerate(outputs) for o in replaced.get(k, [out])]
     return nb
 
 
