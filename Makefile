@@ -80,8 +80,9 @@ test-install: $(STAMP)
 po: $(STAMP)
 	$(BIN)/python tools/po.py
 
-# the French edition follows the English one: code cells and metadata copied by cell id, new cells inserted
-# (marked untranslated), removed ones dropped, stale translations listed with the English diff (README)
+# the French edition follows the English one, by cell id: the English code with the French cell's own strings,
+# comments and docstrings carried over (new or changed ones listed as English left), metadata copied, new cells
+# inserted (marked untranslated), removed ones dropped, stale translations listed with the English diff (README)
 sync-fr: $(STAMP)
 	$(BIN)/python tools/sync_fr.py notebooks notebooks/fr
 
