@@ -204,7 +204,7 @@ def test_every_figure_control_reads_french(french):
     sys.path.insert(0, str(ROOT / "tools"))
     import po as po_tool
     english = []
-    for dotted, make in po_tool._figures():
+    for dotted, make in po_tool.chapter_figures():
         fig = make()
         try:
             for spec in fig.controls():

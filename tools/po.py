@@ -40,7 +40,7 @@ FIGURES = ("intro.IntroFigure", "fog.FogFigure", "fog.HeatFigure", "blending.Exp
            "stencil.ExplorerFigure", "stencil.ScenarioFigure", "result.ResultFigure")
 
 
-def _figures():
+def chapter_figures():
     """(where, what makes it) for every chapter figure: FIGURES, then chapter 03's smaller ones (shadows.FIGURES)."""
     for dotted in FIGURES:
         module, cls = dotted.split(".")
@@ -53,7 +53,7 @@ def _figures():
 def figure_strings() -> dict:
     """{text: "module.Class"} for every control label, option label and title of the course's figures."""
     found = {}
-    for dotted, make in _figures():
+    for dotted, make in chapter_figures():
         fig = make()
         try:
             texts = [fig.title] if getattr(fig, "title", None) else []
