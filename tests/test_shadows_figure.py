@@ -1,5 +1,5 @@
-"""Chapter 03's figure: the shadow's darkness from the lighting, ignored controls, the eye under the floor, the
-light level with the floor (a caption, not an exception)."""
+"""Chapter 03's figure: the shadow's darkness from the lighting, ignored controls, the eye under the floor (a
+caption), the light level with the floor (refused as shadow_matrix refuses it: no projection exists; issue 27.3)."""
 import numpy as np
 import pytest
 
@@ -66,13 +66,18 @@ def test_ignored_controls_are_named_by_disabled_each_with_its_reason(fig):
 
 
 @pytest.mark.parametrize("kind", S.LIGHT_KINDS)
-def test_no_elevation_of_the_slider_raises(fig, kind):
+def test_every_elevation_of_the_slider_renders_but_level_with_the_floor(fig, kind):
+    """Every position of the elevation slider draws, but 0: a sun's rays parallel to the floor or a point light on
+    it, which the figure refuses with shadow_matrix's message (the viewer keeps the last frame and shows it)."""
     spec = next(s for s in fig.controls() if s["name"] == "elevation")
     for el in np.arange(spec["min"], spec["max"] + 1e-9, spec["step"]):
+        if abs(el) < 1e-9:
+            continue
         fig.render(light=kind, elevation=float(el), objects=False)
-        assert (fig.last["why"] is not None) == (abs(el) < 1e-9), el
-    fig.render(light=kind, elevation=0.0)
-    assert "level with the floor" in fig.caption() and fig.last["shadows"] is False
+        assert fig.last["why"] is None, el
+    words = "parallel to the plane" if kind == "directional" else "lies on the plane"
+    with pytest.raises(ValueError, match=words):
+        fig.render(light=kind, elevation=0.0)
     fig.render(light=kind, elevation=40.0)
     assert fig.caption() == ""
 

@@ -15,6 +15,7 @@ import moderngl
 import numpy as np
 
 from . import controls, enums, images, meshes, scene, target, transforms as T
+from .controls import checked
 from .figures import RendererFigure
 from .i18n import N_, _
 
@@ -808,6 +809,7 @@ class GlassFigure(RendererFigure):
         self._oit.draw(gs, camera or gs.camera)
         return self.renderer.read()
 
+    @checked
     def render(self, alpha=0.5, order="back to front", translucent_last=True, depth_write=False, additive=False,
                intersecting=False, view="frame", camera=None, blending=True) -> np.ndarray:
         """The figure's render function: the frame, its error map against the sorted reference, the reference, or OIT."""
@@ -891,6 +893,7 @@ class ExplorerFigure:
                                     constant=(*constant, constant_alpha), gap=self.gap,
                                     background=(1.0, 1.0, 1.0, 1.0))
 
+    @checked
     def render(self, equation="ADD", src_alpha=0.6, constant=(0.3, 0.6, 0.9), constant_alpha=0.5,
                pick_src="SRC_ALPHA", pick_dst="ONE_MINUS_SRC_ALPHA", camera=None) -> np.ndarray:
         """The labelled grid with the picked cell outlined (uint8); rows are source factors, columns destination."""
@@ -980,6 +983,7 @@ class BillboardFigure(RendererFigure):
         """Blending alone has no alpha test, so its threshold changes nothing."""
         return {"threshold": _("blending alone has no alpha test: its threshold is not used")} if mode == "blend" else {}
 
+    @checked
     def render(self, mode="blend", order="front to back", depth_write=True, threshold=0.5, opacity=1.0, camera=None):
         """One frame (uint8): the texture's alpha times opacity is what the alpha test and the blend read."""
         cam = camera or self.gs.camera

@@ -4,7 +4,8 @@
   notebook writes them inline; ``check_spec`` / ``check_specs`` refuse a bad one with what is valid.
 - **One validator**, ``check_value(spec, value)`` (and ``check_values(specs, values)`` for several): the value a
   control takes, or a ``ValueError`` that names the control as the student sees it and says what is valid. The
-  widgets' traits, ``Figure.set()`` and ``Figure.render_direct()`` all go through it.
+  widgets' traits, ``Figure.set()`` and ``Figure.render_direct()`` all go through it, and so does every chapter
+  figure's ``render(**values)``, decorated with ``@checked``.
 - **Greyed controls**: ``disabled_controls(obj, specs, values)`` asks a figure object's optional
   ``disabled(**values)``, which names the controls those values make irrelevant, as a set of names or as a mapping
   ``{name: reason}``; the answer is always a mapping (a set gets a generic reason).
@@ -18,7 +19,9 @@ stays free of ipywidgets and anywidget. ipywidgets is imported by the functions 
 from __future__ import annotations
 
 import collections
+import functools
 import html
+import inspect
 import math
 from collections.abc import Mapping
 
@@ -262,6 +265,50 @@ def disabled_controls(source, specs: dict, values: dict) -> dict:
             unknown=', '.join(map(repr, unknown)), controls=', '.join(specs)))
     generic = _("no effect with the other controls as they are")
     return {n: r if r is not None else generic for n, r in reasons.items()}
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# A figure object's render(**values), checked by the same validator
+# ---------------------------------------------------------------------------------------------------------------
+def render_value(spec: dict, v):
+    """check_value for a value as a render function receives it: the same, except that a colour comes as
+    (r, g, b) in [0, 1] (what the viewer passes; '#rrggbb' is taken too and turned into it)."""
+    if spec["type"] != "color":
+        return check_value(spec, v)
+    if isinstance(v, str):
+        return hex_to_rgb(check_value(spec, v))
+    name = repr(label_of(spec))
+    try:
+        rgb = np.asarray(v, dtype=np.float64).reshape(-1)
+    except (TypeError, ValueError):
+        rgb = None
+    if rgb is None or rgb.shape != (3,) or not np.all(np.isfinite(rgb)) or rgb.min() < 0 or rgb.max() > 1:
+        raise ValueError(_("control {name} refused {v!r}: a colour is '#rrggbb' or (r, g, b) from 0 to 1").format(
+            name=name, v=v))
+    return tuple(float(c) for c in rgb)
+
+
+def checked(render):
+    """Decorator of a figure object's ``render(**values)``: each value of one of the figure's controls passes the one
+    validator (``check_value``, as ``Figure.set()`` and the widgets) before anything is drawn, so
+    ``render(stencil='False')`` is a ValueError that names the control and says what is valid, never a stencil
+    turned on. Arguments that are no control (``camera=``) pass as they are; a name the render function does not
+    take is Python's TypeError, as before. The specs are the figure's ``controls()``, or its ``render_controls()``
+    where it has one (a figure that shows only some of the controls its render() takes)."""
+    signature = inspect.signature(render)
+    rest = next((p.name for p in signature.parameters.values() if p.kind is p.VAR_KEYWORD), None)
+
+    @functools.wraps(render)
+    def render_checked(self, *args, **values):
+        if args:                       # positional values: checked by the name they bind to
+            bound = signature.bind_partial(self, *args, **values).arguments
+            bound.pop(next(iter(signature.parameters)))
+            values = {**bound.pop(rest, {}), **bound} if rest else dict(bound)
+        specs = check_specs(getattr(self, "render_controls", self.controls)())
+        return render(self, **{n: render_value(specs[n], v) if n in specs else v for n, v in values.items()})
+
+    render_checked.checked = True
+    return render_checked
 
 
 # ---------------------------------------------------------------------------------------------------------------

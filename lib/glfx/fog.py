@@ -514,10 +514,16 @@ class FogFigure(RendererFigure):
         return scene.Fog(mode, color=(*fog_color[:3], 1.0), density=mist_density if distance == "height" else density,
                          start=start, end=end, coordinate=distance, per_vertex=per_vertex, height=fog_height)
 
-    def render(self, *, fog=True, mode="GL_EXP2", density=0.08, start=2.0, end=30.0, fog_color=(0.72, 0.77, 0.82),
-               distance="eye", fog_height=1.0, mist_density=2.0, per_vertex=False, fine_floor=False, clear_is_fog=True,
-               cull=False, turn=0.0, camera=None, panel=True) -> np.ndarray:
-        """One frame: the fogged row of objects (the scene's shader), beside the f(z) curves of the same values."""
+    @V.checked
+    def render(self, **values) -> np.ndarray:
+        """One frame of these control values (each checked as set() checks it): see draw()."""
+        return self.draw(**values)
+
+    def draw(self, *, fog=True, mode="GL_EXP2", density=0.08, start=2.0, end=30.0, fog_color=(0.72, 0.77, 0.82),
+             distance="eye", fog_height=1.0, mist_density=2.0, per_vertex=False, fine_floor=False, clear_is_fog=True,
+             cull=False, turn=0.0, camera=None, panel=True) -> np.ndarray:
+        """One frame: the fogged row of objects (the scene's shader), beside the f(z) curves of the same values.
+        Unchecked beyond scene.Fog's own checks: the heat figure draws with densities past this figure's slider."""
         fg = self.fog_of(fog=fog, mode=mode, density=density, start=start, end=end, fog_color=fog_color,
                          distance=distance, fog_height=fog_height, mist_density=mist_density, per_vertex=per_vertex)
         density = fg.density if fg is not None else density      # the curves show the density the fog uses
@@ -576,11 +582,12 @@ class HeatFigure:
         """GL_FOG_DENSITY does not enter GL_LINEAR fog."""
         return {"density": _("GL_LINEAR does not use GL_FOG_DENSITY")} if mode_name(mode) == "linear" else {}
 
+    @V.checked
     def render(self, turn=20.0, mode="GL_EXP", density=0.08, scale=0.05) -> np.ndarray:
         """The frame as the fixed pipeline fogs it (eye-plane depth), then the heat-map computed in float64 from its
         depth buffer (NaN where nothing is drawn)."""
         cam = turned_camera(turn)
-        frame = self.fog_figure.render(panel=False, turn=turn, mode=mode, density=density, distance="eye")
+        frame = self.fog_figure.draw(panel=False, turn=turn, mode=mode, density=density, distance="eye")
         eye = eye_from_depth(self.fog_figure.renderer.target.read_depth(), cam)   # eye-space position of every pixel
         z_plane = np.nan_to_num(fog_coordinate(eye, "eye"))
         z_radial = np.nan_to_num(fog_coordinate(eye, "radial"))

@@ -4,6 +4,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import controls, scene
+from .controls import checked
 from .figures import DISPLAY_SAMPLES, RendererFigure
 from .i18n import N_, _
 
@@ -26,6 +27,7 @@ class IntroFigure(RendererFigure):
                 controls.slider("light_height", 0.2, 3.0, 1.5),
                 controls.toggle("antialiased", True, label="antialiased (4x multisampling)")]
 
+    @checked
     def render(self, light_azimuth=30.0, light_height=1.5, antialiased=True, camera=None) -> np.ndarray:
         """One frame: the whole scene under a directional light coming from that azimuth and height, drawn into a
         multisampled framebuffer (resolved when read back) or a single-sample one."""

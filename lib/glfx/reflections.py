@@ -435,6 +435,7 @@ class FloorFigure(RendererFigure):
             off["clip"] = _("nothing crosses the mirror: sink the torus into the floor to see what clipping removes")
         return off
 
+    @V.checked
     def render(self, flip_culling=True, mirror_lights=True, clip=True, stencil=True, reflectivity=0.5, sink=0.2,
                mirror_size=3.0, fog="off", fog_density=0.12, order="scenario", camera=None) -> np.ndarray:
         """One reflected frame (the slides' scenario) with these switches."""
@@ -483,6 +484,7 @@ class TiltedFigure(RendererFigure):
                 V.toggle("clip", True, "clip at the mirror"),
                 V.toggle("stencil", True, "limit to the mirror (stencil)")]
 
+    @V.checked
     def render(self, tilt=0.0, reflectivity=0.75, flip_culling=True, mirror_lights=True, clip=True, stencil=True,
                camera=None) -> np.ndarray:
         """One frame with the standing mirror tilted by tilt degrees."""
@@ -521,6 +523,7 @@ class FacingFigure(RendererFigure):
             off["reflectivity"] = _("at depth 0 nothing is reflected: the mirrors are drawn flat, with no glass")
         return off
 
+    @V.checked
     def render(self, depth=3, reflectivity=0.85, fog="off", fog_density=0.1, camera=None) -> np.ndarray:
         """One frame with the mirrors reflecting each other depth times."""
         f = _fog(fog, fog_density)

@@ -35,6 +35,7 @@ import numpy as np
 
 from . import controls, images, transforms as T
 from . import stencil_state as stencil  # the state primitive
+from .controls import checked
 from .figures import RendererFigure
 from .i18n import N_, _
 from .switches import REFLECTION_FOG, ZFIGHT_FIXES, Switches
@@ -457,6 +458,7 @@ class ResultFigure(RendererFigure):
             off["stencil_once"] = _("the guard works through the stencil test, which is off")
         return off
 
+    @checked
     def render(self, light_azimuth=LIGHT_AZIMUTH, light_elevation=LIGHT_ELEVATION, camera=None, **switches):
         """The final frame for these switches, lit from these angles (the Frame is kept as ``last``)."""
         light = light_from_angles(light_azimuth, light_elevation)

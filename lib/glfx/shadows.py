@@ -35,6 +35,13 @@ def level(plane, light) -> bool:
     return abs(float(n @ L)) <= _EPS * np.linalg.norm(n) * np.linalg.norm(L)
 
 
+def check_projectable(plane, light) -> None:
+    """The figures' check: ValueError, as shadow_matrix gives it, when the light is level with the plane (a sun's
+    rays parallel to it, elevation 0, or a point light lying on it): no projection exists, no shadow to draw."""
+    light = light.vector if isinstance(light, scene.Light) else light
+    _dot(T.check_plane(plane), T.check_light(light))
+
+
 def _dot(plane, light):
     """n . L, refused when it is zero: the light parallel to the plane (w = 0) or lying on it (w != 0)."""
     nl = float(plane @ light)
@@ -609,10 +616,17 @@ class ShadowFigure(RendererFigure):
         """The control specs this figure shows."""
         return [dict(sp) for sp in self._specs]
 
+    def render_controls(self) -> list:
+        """Every control render() takes (a smaller figure shows only some): the shown ones, then the others."""
+        shown = {sp["name"] for sp in self._specs}
+        return self.controls() + [sp for sp in _figure_controls() if sp["name"] not in shown]
+
+    @V.checked
     def render(self, camera=None, **values) -> np.ndarray:
         """A whole shadowed frame from the control values (the others from the defaults)."""
         v = {**self._base, **values}
         light = steered_light(v["light"], v["azimuth"], v["elevation"], v["distance"])
+        check_projectable(floor_plane(self.scene.floor), light)
         v["darkness"] = figure_darkness(self.scene, light, v)
         opacity = float(v["opacity"])
         if not 0.0 < opacity <= 1.0:
@@ -675,6 +689,7 @@ class LightDragFigure(RendererFigure):
         """Why the last frame has no shadow pass, if it has none."""
         return _why_caption(getattr(self, "last", {}).get("why"))
 
+    @V.checked
     def render(self, kind="point", darkness=0.5, free_darkness=False, camera=None) -> np.ndarray:
         """The shadowed frame, seen from the scene's camera, with the light where the dragged handle is."""
         handle = camera or self.camera
@@ -683,6 +698,7 @@ class LightDragFigure(RendererFigure):
         az, el = np.degrees(np.arctan2(eye[0], eye[2])), np.degrees(np.arcsin(eye[1] / dist))
         light = steered_light(kind, az, el, dist)
         sc, r = self.scene, self.renderer
+        check_projectable(floor_plane(sc.floor), light)
         k = figure_darkness(sc, light, {"free_darkness": free_darkness, "darkness": darkness})
         self.last = draw_frame(r, sc.floor, sc.objects, sc.camera, light, Switches(darkness=k))
         if kind == "point":

@@ -215,6 +215,7 @@ class ScenarioFigure(_StencilFigure):
                    state=S.RenderState(depth_test=False, lighting=False, color_override=(1, 1, 1, 1)))
         return r.read()[..., 0] > 127
 
+    @V.checked
     def render(self, step: int = 5, camera=None, **switches) -> np.ndarray:
         """The figure's frame after the chosen step: colour, and beside it stencil (top) over depth (bottom)."""
         self.draw(int(step), camera=camera, **switches)
@@ -371,6 +372,7 @@ class ExplorerFigure(_StencilFigure):
                                state=self.S.RenderState(cull="BACK"),
                                label=f"scene, {face.func} {face.ref} {face.mask:#x}")
 
+    @V.checked
     def render(self, func="LEQUAL", ref=150, mask=255, fail="KEEP", zfail="KEEP", zpass="KEEP", writemask=255,
                pattern="ramp", enabled=True, pick_x=None, pick_y=None, camera=None) -> np.ndarray:
         """The figure's frame: the colour buffer, and beside it the stencil after the pass (top) and before (bottom).

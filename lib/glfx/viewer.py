@@ -255,6 +255,9 @@ class Figure:
         if route not in ROUTES:
             raise ValueError(_("unknown viewer route {route!r}; valid routes: {value}").format(
                                  route=route, value=', '.join(ROUTES)))
+        quality = T.whole(quality, "quality", 1, 100)        # the JPEG quality of the frames of a drag
+        settle = T.number(settle, "settle", 0.0, 10.0)       # seconds of rest before the exact frame
+        cache = T.boolean(cache, "cache")
         _check_gl_thread(_("a glfx figure"))
         self.source = figure_object(figure, controls, camera=camera, title=title, main=main)
         self.owns_source = controls is None
@@ -262,7 +265,7 @@ class Figure:
         self.main = self._pick_main(main if main is not None else getattr(self.source, "main", None))
         self.title = title if title is not None else getattr(self.source, "title", None)
         self.render_fn = self.source.render
-        self.route, self.quality, self.settle = route, int(quality), float(settle)
+        self.route, self.quality, self.settle = route, quality, settle
         camera = camera if camera is not None else getattr(self.source, "camera", None)
         self.orbit_control = Orbit(camera) if camera is not None else None
         self.gl = GLThread()
