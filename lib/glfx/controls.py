@@ -477,6 +477,14 @@ class ControlPanel:
         extra = [self.caption] if self.caption is not None else []
         self.box = W.VBox(list(self.widgets.values()) + [self.status] + extra, layout=W.Layout(padding="0 0 0 12px"))
 
+    def close(self) -> None:
+        """Close every widget of the panel (layouts and styles included) and let go of them, the status and caption
+        too: a closed figure, still referenced (IPython's Out history keeps it), holds none of them. The values stay
+        readable."""
+        if self.box is not None:
+            close_tree(self.box)
+        self.widgets, self.status, self.caption, self.box = {}, None, None, None
+
     def _changed(self, change):
         if self._quiet:
             return
@@ -546,7 +554,3 @@ class ControlPanel:
         self.error = None
         if self.status.value != self._notes:
             self.status.value = self._notes
-
-    def close(self) -> None:
-        """Close every widget of the panel (layouts and styles included)."""
-        close_tree(self.box)

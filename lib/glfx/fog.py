@@ -196,28 +196,29 @@ def cutoff_distance(mode, *, density=1.0, start=0.0, end=1.0, threshold=THRESHOL
 
 
 _QUERIES: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()   # renderer -> its samples query
-_SPHERES: dict[int, tuple] = {}   # mesh -> local sphere
-_PLACED: dict[int, tuple] = {}    # object -> world sphere for its current model matrix
+# held weakly: a closed figure's meshes and objects are not kept alive by these caches
+_SPHERES: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()   # mesh -> (centre, radius), local
+_PLACED: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()    # object -> world sphere, current model
 
 
 def bounding_sphere(obj: scene.Object, extra=None) -> tuple[np.ndarray, float]:
     """World-space (centre, radius) of a sphere holding every vertex of the object (through extra @ model)."""
     mesh = obj.mesh
-    entry = _SPHERES.get(id(mesh))
-    if entry is None or entry[0] is not mesh:
+    entry = _SPHERES.get(mesh)
+    if entry is None:
         p = mesh.positions.astype(np.float64)
         c = 0.5 * (p.min(axis=0) + p.max(axis=0))
-        entry = (mesh, c, float(np.linalg.norm(p - c, axis=1).max()) if len(p) else 0.0)
-        _SPHERES[id(mesh)] = entry
+        entry = (c, float(np.linalg.norm(p - c, axis=1).max()) if len(p) else 0.0)
+        _SPHERES[mesh] = entry
     m = obj.model if extra is None else np.asarray(extra, np.float64) @ obj.model
     key = m.tobytes()
-    placed = _PLACED.get(id(obj))
-    if placed is None or placed[0] is not obj or placed[1] != key or placed[2] is not mesh:
-        centre = m[:3, :3] @ entry[1] + m[:3, 3]
+    placed = _PLACED.get(obj)
+    if placed is None or placed[0] != key or placed[1]() is not mesh:
+        centre = m[:3, :3] @ entry[0] + m[:3, 3]
         grow = float(np.linalg.svd(m[:3, :3], compute_uv=False).max())   # the largest stretch of the model
-        placed = (obj, key, mesh, centre, entry[2] * grow)
-        _PLACED[id(obj)] = placed
-    return placed[3].copy(), placed[4]
+        placed = (key, weakref.ref(mesh), centre, entry[1] * grow)
+        _PLACED[obj] = placed
+    return placed[2].copy(), placed[3]
 
 
 def nearest_fog_coordinate(obj: scene.Object, camera: scene.Camera, coordinate="eye", *, height=0.5,

@@ -378,9 +378,11 @@ class Figure:
         if owns and callable(getattr(self.source, "close", None)):
             self.source.close()
         _forget(self)
-        # IPython's output history (Out, _) keeps every figure a cell showed: a closed one holds nothing large
-        self.source = self.render_fn = self.frame = self.view = self.widget = self.transport = None
-        self.panel.widgets = {}
+        # IPython's output history (Out, _) keeps every figure a cell showed: a closed one holds nothing it showed
+        # (frames, the canvas and its PNG, widgets, the figure object and its scene)
+        self.panel.close()
+        self.source = self.render_fn = self.frame = self.view = self.widget = self.transport = self.cache = None
+        self.orbit_control = self._good_camera = None
 
     def __enter__(self):
         return self
@@ -395,8 +397,14 @@ class Figure:
                                "cell again to get a live one"))
 
     def _from_any_thread(self, fn, *args):
-        """Run fn(*args) on the GL thread and return the frame; raise ValueError with the render's refusal."""
-        self.gl.call(fn, *args, timeout=self.timeout)
+        """Run fn(*args) on the GL thread and return the frame; raise ValueError with the render's refusal, or the
+        closed figure's message when close() came first (from another thread, while this one waited)."""
+        try:
+            self.gl.call(fn, *args, timeout=self.timeout)
+        except Exception:
+            if not self.closed:
+                raise
+        self._check_open()
         if self.error:
             raise ValueError(self.error)
         return self.frame
@@ -442,12 +450,16 @@ class Figure:
 
     # -- changes, drafts and rest ------------------------------------------------------------
     def _apply_values(self, checked):
+        if self.closed:            # closed since set() checked: _from_any_thread says so
+            return
         self.panel.set_values(checked)
         if checked:
             self._moved = list(checked)[-1]
         self._show(False)
 
     def _turn(self, d_azimuth, d_elevation):
+        if self.closed:
+            return
         self.orbit_control.turn(d_azimuth, d_elevation)
         self._show(False)
 

@@ -50,7 +50,9 @@ FILL_BATCH = 4                 # frames per message once the first ones are out
 class Viewport(anywidget.AnyWidget):
     """A canvas that shows the figure's frames, with the frames of the states one step away kept in the browser."""
 
-    _esm = ESM
+    # the player's text, not its path: anywidget connects every widget made from a path to the file's change
+    # signal (for hot reloading), which then holds each canvas, and the frames in it, for good
+    _esm = ESM.read_text(encoding="utf-8")
     width = t.Int(0).tag(sync=True)
     height = t.Int(0).tag(sync=True)
     frame = t.Bytes(b"").tag(sync=True)
