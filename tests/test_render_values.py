@@ -15,34 +15,15 @@ import sys
 import numpy as np
 import pytest
 
-from glfx import blending, fog, intro, reflections, result, scene, shadows, stencil, viewer
+from glfx import scene, shadows, viewer
+from test_controls import SWEPT
 
 SIZE = (24, 24)
 NAN, INF = math.nan, math.inf
 
 
-def _shadow(name):
-    return lambda: shadows.figure(name, SIZE)
-
-
-# every chapter figure, small
-FIGURES = {
-    "intro.IntroFigure": lambda: intro.IntroFigure(size=SIZE),
-    "fog.FogFigure": lambda: fog.FogFigure(size=SIZE, panel=0),
-    "fog.HeatFigure": lambda: fog.HeatFigure(size=SIZE),
-    "blending.ExplorerFigure": lambda: blending.ExplorerFigure(cell=12, gap=2),
-    "blending.BillboardFigure": lambda: blending.BillboardFigure(SIZE),
-    "blending.GlassFigure": lambda: blending.GlassFigure(SIZE),
-    "shadows.ShadowFigure": lambda: shadows.ShadowFigure(SIZE),
-    "shadows.LightDragFigure": lambda: shadows.LightDragFigure(SIZE),
-    **{f"shadows.figure({name!r})": _shadow(name) for name in shadows.FIGURES},
-    "reflections.FloorFigure": lambda: reflections.FloorFigure(SIZE),
-    "reflections.TiltedFigure": lambda: reflections.TiltedFigure(SIZE),
-    "reflections.FacingFigure": lambda: reflections.FacingFigure(SIZE),
-    "stencil.ExplorerFigure": lambda: stencil.ExplorerFigure(size=SIZE),
-    "stencil.ScenarioFigure": lambda: stencil.ScenarioFigure(size=SIZE),
-    "result.ResultFigure": lambda: result.ResultFigure(SIZE, scene=result.final_scene()),
-}
+# every chapter figure as its notebook builds it (test_controls' table), small
+FIGURES = {name: (lambda make=make: make(SIZE)) for name, make in SWEPT}
 
 
 def bad_values(spec) -> dict:
@@ -93,6 +74,14 @@ def render_value(spec):
     return viewer.hex_to_rgb(spec["value"]) if spec["type"] == "color" else spec["value"]
 
 
+def opened(fname) -> tuple:
+    """(figure object, {name: spec}, the defaults as render() takes them, {"camera": ...} or {})."""
+    obj = FIGURES[fname]()
+    specs = {s["name"]: viewer.check_spec(s) for s in obj.controls()}
+    camera = {"camera": obj.camera} if getattr(obj, "camera", None) is not None else {}
+    return obj, specs, {n: render_value(s) for n, s in specs.items()}, camera
+
+
 def try_call(fn) -> tuple:
     """("refused", message) for a ValueError, ("accepted", None), or ("other", "TypeName: message")."""
     try:
@@ -107,13 +96,10 @@ def try_call(fn) -> tuple:
 def probe(names=None) -> dict:
     """{route: {"refused": n, "accepted": [...], "other": [...]}} over every figure's bad calls."""
     out = {route: {"refused": 0, "accepted": [], "other": []} for route in ("render", "render_direct")}
-    for fname, make in FIGURES.items():
+    for fname in FIGURES:
         if names and fname not in names:
             continue
-        obj = make()
-        specs = {s["name"]: viewer.check_spec(s) for s in obj.controls()}
-        base = {n: render_value(s) for n, s in specs.items()}
-        camera = {"camera": obj.camera} if getattr(obj, "camera", None) is not None else {}
+        obj, specs, base, camera = opened(fname)
         fig = viewer.Figure(obj, cache=False)
         for name, what, v in calls(obj):
             label = f"{fname} {name}={what}"
@@ -130,10 +116,7 @@ def probe(names=None) -> dict:
 
 @pytest.mark.parametrize("fname", list(FIGURES))
 def test_render_and_render_direct_refuse_every_bad_value_saying_what_is_valid(fname):
-    obj = FIGURES[fname]()
-    specs = {s["name"]: viewer.check_spec(s) for s in obj.controls()}
-    base = {n: render_value(s) for n, s in specs.items()}
-    camera = {"camera": obj.camera} if getattr(obj, "camera", None) is not None else {}
+    obj, specs, base, camera = opened(fname)
     wrong = []
     with viewer.Figure(obj, cache=False) as fig:
         before = fig.frame.copy()
@@ -154,10 +137,7 @@ def test_render_and_render_direct_refuse_every_bad_value_saying_what_is_valid(fn
 
 @pytest.mark.parametrize("fname", list(FIGURES))
 def test_every_form_of_a_good_value_is_still_taken(fname):
-    obj = FIGURES[fname]()
-    specs = {s["name"]: viewer.check_spec(s) for s in obj.controls()}
-    base = {n: render_value(s) for n, s in specs.items()}
-    camera = {"camera": obj.camera} if getattr(obj, "camera", None) is not None else {}
+    obj, specs, base, camera = opened(fname)
     for name, spec in specs.items():
         for what, v in good_values(spec).items():
             frame = obj.render(**{**base, name: v}, **camera)

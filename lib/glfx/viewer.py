@@ -240,8 +240,12 @@ class Figure:
     tooltip and the status line, and ``fig.disabled`` holds {name: reason}. ``Figure(render, controls, camera=...,
     title=..., main=...)`` wraps a render function (exercises).
 
-    A figure owns its widgets and, unless told otherwise, its figure object: ``close()`` (or ``with``) releases both.
-    A figure made again by the same notebook cell, or a new figure of the same figure object, closes the old one.
+    ``quality`` (a whole number from 1 to 100) is the JPEG quality of the frames a drag shows, ``settle`` (0 to 10 s)
+    the rest before the exact frame, ``cache`` (True or False) the browser's frame cache; anything else is refused.
+
+    A figure owns its widgets and, unless told otherwise, its figure object: ``close()`` (or ``with``) releases both,
+    and a closed figure keeps nothing it showed. A figure made again by the same notebook cell, or a new figure of
+    the same figure object, closes the old one.
 
     Threads: OpenGL lives on the thread that made the context (the notebook's main thread). ``set``, ``orbit`` and
     ``refresh`` may be called from any thread: off that thread they hand the render to it and wait for the frame
