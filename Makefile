@@ -64,11 +64,16 @@ endif
 
 test: test-lib test-notebooks
 
+# two test processes (pytest-xdist): most of a notebook's run is spent waiting on its kernel, so two processes keep
+# both cores busy; TEST_JOBS=0 runs everything in one process (tests/conftest.py says how the tests are grouped)
+TEST_JOBS ?= 2
+XDIST = $(if $(filter 0,$(TEST_JOBS)),,-n $(TEST_JOBS))
+
 test-lib: $(STAMP)
-	$(BIN)/python -m pytest -m "not browser" tests
+	$(BIN)/python -m pytest $(XDIST) $(if $(XDIST),--dist loadgroup) -m "not browser" tests
 
 test-notebooks: $(STAMP)
-	$(BIN)/python -m pytest --nbval-lax --nbval-current-env -p no:cacheprovider notebooks
+	$(BIN)/python -m pytest $(XDIST) $(if $(XDIST),--dist loadfile) --nbval-lax --nbval-current-env -p no:cacheprovider notebooks
 
 # what each install holds and how its JupyterLab starts (tests/test_install.py): in the students' .venv, make lab
 # starts without an error and without nbgrader; after make instructor, the formgrader opens a course directory
@@ -80,8 +85,9 @@ test-install: $(STAMP)
 po: $(STAMP)
 	$(BIN)/python tools/po.py
 
-# the French edition follows the English one: code cells and metadata copied by cell id, new cells inserted
-# (marked untranslated), removed ones dropped, stale translations listed with the English diff (README)
+# the French edition follows the English one, by cell id: the English code with the French cell's own strings,
+# comments and docstrings carried over (new or changed ones listed as English left), metadata copied, new cells
+# inserted (marked untranslated), removed ones dropped, stale translations listed with the English diff (README)
 sync-fr: $(STAMP)
 	$(BIN)/python tools/sync_fr.py notebooks notebooks/fr
 

@@ -168,6 +168,11 @@ def prepare(nb):
             continue
         outputs = []
         for out in cell.get("outputs", []):
+            if (out.get("output_type") == "stream" and outputs and outputs[-1].get("output_type") == "stream"
+                    and outputs[-1].get("name") == out.get("name")):
+                # one printed text, however the kernel flushed it: a table printed row by row is one table
+                outputs[-1] = {**outputs[-1], "text": outputs[-1].get("text", "") + out.get("text", "")}
+                continue
             if out.get("output_type") in SHOWN:
                 bundle = dict(out.get("data", {}))
                 had_widget = bundle.pop(WIDGET_VIEW, None) is not None
@@ -201,6 +206,11 @@ LINE_CODE, CHAR_CODE = 18.0, 9.0  # px a line and a character of code or printed
 STREAM_PAD = 25              # px around a block of printed text
 CELL_GAP = 10                # px between two cells
 HEADINGS = {1: 112, 2: 56, 3: 46, 4: 40, 5: 36, 6: 34}
+
+
+def _html_text(fragment: str) -> str:
+    """The text of an HTML fragment (tags dropped, entities decoded)."""
+    return _html.unescape(re.sub(r"<[^>]+>", "", fragment))
 
 
 def _wrapped_lines(text: str, chars: int) -> int:
@@ -276,7 +286,10 @@ def output_height(out) -> float:
     if html and 'class="glfx-flipbook"' in html:
         m = re.search(r'class="glfx-flipbook-view"[^>]*?width="(\d+)" height="(\d+)"', html)
         w, h = (int(m.group(1)), int(m.group(2))) if m else (512, 384)
-        extra = 34 * html.count('class="glfx-flipbook-title"') + 34 + 24 * html.count('class="glfx-flipbook-others"')
+        others = re.findall(r'class="glfx-flipbook-others"[^>]*>(.*?)</div>', html, re.S)
+        # the line of the other controls' values wraps: 15 px text, about 7.5 px a character
+        extra = 34 * html.count('class="glfx-flipbook-title"') + 34 + sum(
+            4 + 19.5 * _wrapped_lines(_html_text(o), int(TEXT_W / 7.5)) for o in others)
         return _shown_size(w, h, MAX_FLIPBOOK)[1] + extra
     size = _image_size(out)
     if size and not html:
@@ -453,20 +466,26 @@ def wide_tables_as_html(nb, chars: int = int(TEXT_W / CHAR_CODE)):
     their fixed-width columns in 1280 px, and a wrapped row is no table."""
     for cell in nb.cells:
         outputs = cell.get("outputs") or []
+        replaced = {}
         for k, out in enumerate(outputs):
             if out.get("output_type") != "stream" or out.get("name") != "stdout":
                 continue
             text = out.get("text", "")
             if max((len(line) for line in text.splitlines()), default=0) <= chars:
                 continue
-            rows = text_table(text)
-            if rows is None:
+            lines = text.splitlines(keepends=True)
+            # the table may follow a few printed lines of its own cell (a sentence, then the table)
+            start = next((i for i in range(len(lines) - 1) if text_table("".join(lines[i:])) is not None), None)
+            if start is None:
                 continue
+            rows, table_text = text_table("".join(lines[start:])), "".join(lines[start:])
             head = "".join(f"<th>{_html.escape(c)}</th>" for c in rows[0])
             body = "".join("<tr>" + "".join(f"<td>{_html.escape(c)}</td>" for c in r) + "</tr>" for r in rows[1:])
             table = f'<table class="glfx-text-table"><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>'
-            outputs[k] = {"output_type": "display_data", "metadata": {},
-                          "data": {"text/html": table, "text/plain": text}}
+            html = {"output_type": "display_data", "metadata": {}, "data": {"text/html": table, "text/plain": table_text}}
+            replaced[k] = ([{**out, "text": "".join(lines[:start])}] if start else []) + [html]
+        if replaced:
+            cell["outputs"] = [o for k, out in enumerate(outputs) for o in replaced.get(k, [out])]
     return nb
 
 

@@ -240,8 +240,12 @@ class Figure:
     tooltip and the status line, and ``fig.disabled`` holds {name: reason}. ``Figure(render, controls, camera=...,
     title=..., main=...)`` wraps a render function (exercises).
 
-    A figure owns its widgets and, unless told otherwise, its figure object: ``close()`` (or ``with``) releases both.
-    A figure made again by the same notebook cell, or a new figure of the same figure object, closes the old one.
+    ``quality`` (a whole number from 1 to 100) is the JPEG quality of the frames a drag shows, ``settle`` (0 to 10 s)
+    the rest before the exact frame, ``cache`` (True or False) the browser's frame cache; anything else is refused.
+
+    A figure owns its widgets and, unless told otherwise, its figure object: ``close()`` (or ``with``) releases both,
+    and a closed figure keeps nothing it showed. A figure made again by the same notebook cell, or a new figure of
+    the same figure object, closes the old one.
 
     Threads: OpenGL lives on the thread that made the context (the notebook's main thread). ``set``, ``orbit`` and
     ``refresh`` may be called from any thread: off that thread they hand the render to it and wait for the frame
@@ -255,6 +259,9 @@ class Figure:
         if route not in ROUTES:
             raise ValueError(_("unknown viewer route {route!r}; valid routes: {value}").format(
                                  route=route, value=', '.join(ROUTES)))
+        quality = T.whole(quality, "quality", 1, 100)        # the JPEG quality of the frames of a drag
+        settle = T.number(settle, "settle", 0.0, 10.0)       # seconds of rest before the exact frame
+        cache = T.boolean(cache, "cache")
         _check_gl_thread(_("a glfx figure"))
         self.source = figure_object(figure, controls, camera=camera, title=title, main=main)
         self.owns_source = controls is None
@@ -262,7 +269,7 @@ class Figure:
         self.main = self._pick_main(main if main is not None else getattr(self.source, "main", None))
         self.title = title if title is not None else getattr(self.source, "title", None)
         self.render_fn = self.source.render
-        self.route, self.quality, self.settle = route, int(quality), float(settle)
+        self.route, self.quality, self.settle = route, quality, settle
         camera = camera if camera is not None else getattr(self.source, "camera", None)
         self.orbit_control = Orbit(camera) if camera is not None else None
         self.gl = GLThread()
@@ -375,9 +382,11 @@ class Figure:
         if owns and callable(getattr(self.source, "close", None)):
             self.source.close()
         _forget(self)
-        # IPython's output history (Out, _) keeps every figure a cell showed: a closed one holds nothing large
-        self.source = self.render_fn = self.frame = self.view = self.widget = self.transport = None
-        self.panel.widgets = {}
+        # IPython's output history (Out, _) keeps every figure a cell showed: a closed one holds nothing it showed
+        # (frames, the canvas and its PNG, widgets, the figure object and its scene)
+        self.panel.close()
+        self.source = self.render_fn = self.frame = self.view = self.widget = self.transport = self.cache = None
+        self.orbit_control = self._good_camera = None
 
     def __enter__(self):
         return self
@@ -392,8 +401,14 @@ class Figure:
                                "cell again to get a live one"))
 
     def _from_any_thread(self, fn, *args):
-        """Run fn(*args) on the GL thread and return the frame; raise ValueError with the render's refusal."""
-        self.gl.call(fn, *args, timeout=self.timeout)
+        """Run fn(*args) on the GL thread and return the frame; raise ValueError with the render's refusal, or the
+        closed figure's message when close() came first (from another thread, while this one waited)."""
+        try:
+            self.gl.call(fn, *args, timeout=self.timeout)
+        except Exception:
+            if not self.closed:
+                raise
+        self._check_open()
         if self.error:
             raise ValueError(self.error)
         return self.frame
@@ -439,12 +454,16 @@ class Figure:
 
     # -- changes, drafts and rest ------------------------------------------------------------
     def _apply_values(self, checked):
+        if self.closed:            # closed since set() checked: _from_any_thread says so
+            return
         self.panel.set_values(checked)
         if checked:
             self._moved = list(checked)[-1]
         self._show(False)
 
     def _turn(self, d_azimuth, d_elevation):
+        if self.closed:
+            return
         self.orbit_control.turn(d_azimuth, d_elevation)
         self._show(False)
 
