@@ -834,7 +834,7 @@ def cache_state(nb: Notebook, fig: dict) -> dict:
                     missing=sum(_k not in _held for _k, _n, _v in _sn.get('plan', [])),
                     count=len(_sn.get('plan', [])), frames=_f.frames_rendered, filling=_sn.get('filling', False),
                     first_s=_st.get('first_s'), full_s=_st.get('full_s'), over_budget=_st.get('over_budget', 0), refused=_st.get('refused', 0),
-                    quality=_st.get('quality'))
+                    quality=_st.get('quality'), subsampling=_st.get('subsampling'))
     """)
 
 

@@ -6,6 +6,7 @@ import io
 
 import numpy as np
 import pytest
+import simplejpeg
 from PIL import Image
 
 from glfx import controls, viewer, viewport as vp
@@ -270,13 +271,13 @@ def test_closing_a_figure_stops_its_fill():
 
 def test_the_byte_budget_bounds_what_the_browser_holds():
     async def steps(fig, sent):
-        fig.cache.budget = 20_000
+        fig.cache.budget = 5_000
         assert await until(lambda: fig.cache.stats["rendered"] > 0 and not fig.cache.state()["filling"])
         return fig
 
     fig = run_with_front_end(steps)
     st = fig.cache.stats
-    assert st["bytes"] <= 20_000 and st["over_budget"] > 0 and fig.cache.state()["held"]
+    assert st["bytes"] <= 5_000 and st["over_budget"] > 0 and fig.cache.state()["held"]
 
 
 @pytest.mark.parametrize("route", ["viewport", "image"])
@@ -350,3 +351,43 @@ def test_a_view_shown_again_is_filled_again():
 
     first, frames = run_with_front_end(steps)
     assert [k for k, _ in frames[first:]] == [k for k, _ in frames[:first]]
+
+
+class Noise(Middle):
+    """Middle with frames of noise (seeded by the state): every frame's JPEG is about the same size, and large."""
+
+    def render(self, x, tint, mode="a", flip=False):
+        self.renders.append((dict(x=x, tint=tint, mode=mode, flip=flip), self.draft))
+        seed = (round(x * 20), round(tint * 10), "abc".index(mode), int(flip))
+        return np.random.default_rng(seed).integers(0, 256, (64, 64, 4), dtype=np.uint8)
+
+
+def test_when_the_plan_outgrows_the_budget_the_main_range_and_one_step_of_each_control_go_first():
+    """02_blending's explorer (616 px frames of sharp colour, 86 states planned) cannot hold its whole plan in the
+    budget at any quality: the main control's whole range and one step of every other control must be held, and the
+    other controls' far steps get what room is left, not the other way round (the main slider's drag then missed its
+    far end: 149 ms a move in the browser instead of 17)."""
+    frame = Noise().render(0.5, 0.5, "b", True)
+    # the smallest one frame gets at any JPEG setting down to quality 40: the main range (20 frames) and one step of
+    # the other controls (5) fit in the budget at that setting, the whole plan (27) at none
+    one = min(len(simplejpeg.encode_jpeg(frame, quality=q, colorspace="RGBX", colorsubsampling=s))
+              for q in range(40, 86, 5) for s in ("444", "422", "420"))
+    budget = int(25.5 * one)
+
+    async def steps(fig, sent):
+        fig.cache.budget = budget
+        fig.cache.rest(fig.values)        # plan again under the new budget
+        assert await until(full(fig))
+        return fig
+
+    fig = run_with_front_end(steps, Noise())
+    state, st = fig.cache.state(), fig.cache.stats
+    held = set(state["held"])
+    by_name = {}
+    for key, name, v in state["plan"]:
+        by_name.setdefault(name, []).append((key, v))
+    assert all(k in held for k, _ in by_name["x"]), "the main control's whole range is in the browser"
+    first = [k for name in ("tint", "mode", "flip") for k, v in by_name[name]
+             if name != "tint" or round(abs(v - 0.5) / 0.1) == 1]
+    assert all(k in held for k in first), "one step of every other control"
+    assert st["bytes"] <= budget and st["over_budget"] > 0 and len(held) < len(state["plan"])

@@ -34,13 +34,14 @@ def shown(frame) -> np.ndarray:
     return np.ascontiguousarray(a[..., :3])
 
 
-def encode_jpeg(frame: np.ndarray, quality: int = 85) -> bytes:
-    """A frame as JPEG bytes (libjpeg-turbo through simplejpeg): its opaque RGB, as shown()."""
+def encode_jpeg(frame: np.ndarray, quality: int = 85, subsampling: str = "444") -> bytes:
+    """A frame as JPEG bytes (libjpeg-turbo through simplejpeg): its opaque RGB, as shown(). ``subsampling``: the
+    chroma's, "444" (full, the default), "422" or "420" (a quarter: smaller frames, colour edges a little soft)."""
     frame = np.asarray(frame)
     if frame.ndim == 3 and frame.shape[2] == 4 and frame.dtype == np.uint8 and frame.flags.c_contiguous:
         # RGBA as it comes from read(): libjpeg-turbo skips the 4th byte itself (same bytes, no RGB copy)
-        return simplejpeg.encode_jpeg(frame, quality=quality, colorspace="RGBX")
-    return simplejpeg.encode_jpeg(shown(frame), quality=quality, colorspace="RGB")
+        return simplejpeg.encode_jpeg(frame, quality=quality, colorspace="RGBX", colorsubsampling=subsampling)
+    return simplejpeg.encode_jpeg(shown(frame), quality=quality, colorspace="RGB", colorsubsampling=subsampling)
 
 
 def encode_png(frame: np.ndarray) -> bytes:

@@ -17,10 +17,12 @@
 - ``positions`` lists the values a control's slider can take (the live figure's sweep, the decks' flipbooks and the
   tests all use it); ``grid`` / ``index_of`` / ``value_at`` map values to grid positions and back.
 
-Bounds: at most ``CACHE_BUDGET`` bytes of JPEG frames per figure in the browser (the quality drops when the plan
-would not fit, then the far end of the plan is left to the round trip), and a window of decoded frames around the
-current state (the main control ±``WINDOW``, the control moved last ±``NEIGHBOURS``). The kernel keeps nothing but the
-keys and sizes of what it sent.
+Bounds: at most ``CACHE_BUDGET`` bytes of JPEG frames per figure in the browser, and a window of decoded frames around
+the current state (the main control ±``WINDOW``, the control moved last ±``NEIGHBOURS``). When the plan would not fit
+the budget, the JPEG setting drops (``ladder``: lower qualities, then the chroma subsampled), measured on the fill's
+first frame; when it fits at none, the main control's whole range and one step of every other control are filled
+first, the other controls' farther steps get what room is left, and the rest is left to the round trip. The kernel
+keeps nothing but the keys and sizes of what it sent.
 """
 from __future__ import annotations
 
@@ -43,6 +45,10 @@ WINDOW = 3                     # decoded frames kept on each side of the main co
 DECODED = 24                   # decoded frames at most, for the figure a student works with (one per page)
 NEIGHBOURS = 2                 # steps either side of every other slider that the cache holds
 MAIN_FIRST = 3                 # the main control's nearest steps, filled before any other control's
+# JPEG settings (quality, chroma subsampling) below the figure's own, tried in turn when the plan would not fit the
+# budget: 02_blending's explorer (616 px of sharp saturated colour) needs 4:2:0 for its main range to fit
+LOWER = ((70, "444"), (55, "444"), (55, "420"), (40, "420"))
+FIRST_MARGIN = 0.9             # the share of the budget the first part's estimate (one frame's size) may take
 FILL_GAP = 0.002               # seconds the fill leaves the event loop between its steps, for waiting messages
 FILL_BATCH = 4                 # frames per message once the first ones are out
 
@@ -220,11 +226,23 @@ def plan(grids: list, specs: dict, values: dict, main: str | None, moved: str | 
     return [(name, v) for _, name, v in sorted(items, key=lambda item: item[0])]
 
 
-def cache_quality(estimate: int, quality: int) -> int:
-    """The JPEG quality that fits the whole plan (estimated at `quality`) in CACHE_BUDGET."""
-    if estimate <= CACHE_BUDGET:
-        return quality
-    return 70 if estimate <= 1.5 * CACHE_BUDGET else 55
+def ladder(quality: int) -> list:
+    """The JPEG settings the cache tries, best first: (quality, chroma subsampling), the figure's quality, then
+    LOWER's settings below it."""
+    return [(int(quality), "444")] + [(q, sub) for q, sub in LOWER if q < quality or (q == quality and sub != "444")]
+
+
+def fit_setting(sizes: list, planned: int, first: int, budget: int = CACHE_BUDGET):
+    """The JPEG setting of a fill: ``sizes`` [(setting, bytes of one frame)] best first; the best setting at which
+    the whole plan (``planned`` frames) fits the budget, else the best at which its first part (``first`` frames:
+    the main control's range and one step of every other control) fits FIRST_MARGIN of it, else the last one."""
+    for setting, size in sizes:
+        if size * planned <= budget:
+            return setting
+    for setting, size in sizes:     # room to spare: the first part must fit, and its other frames may be larger
+        if size * first <= FIRST_MARGIN * budget:
+            return setting
+    return sizes[-1][0]
 
 
 # ---------------------------------------------------------------------------------------------------------------
@@ -251,7 +269,7 @@ class FrameCache:
         self._paused = True
         self._task = None
         self.stats: dict = {"plan": 0, "planned": 0, "sent": 0, "bytes": 0, "rendered": 0, "first_s": None,
-                            "full_s": None, "quality": None, "over_budget": 0, "refused": 0}
+                            "full_s": None, "quality": None, "subsampling": None, "over_budget": 0, "refused": 0}
 
     def key(self, values: dict, generation: int = 0) -> str | None:
         """The key of the frame that shows these values under this camera generation (None: off the grid)."""
@@ -282,7 +300,7 @@ class FrameCache:
         wanted = []
         for name, v in plan(self.grids, self.specs, base, self.main, moved):
             state = {**base, name: v}
-            wanted.append((self.key(state, generation), name, v, state))
+            wanted.append((self.key(state, generation), name, v, state, self._first(name, base[name], v)))
         self._plan = wanted
         keep = {w[0] for w in wanted} | {self.key(base, generation)}
         dropped = [k for k in self._held if k not in keep]
@@ -292,6 +310,14 @@ class FrameCache:
             self._send({"kind": "keep", "keys": sorted(self._held)}, [])
         if self._ready and self._loop is not None and not self._loop.is_closed():
             self._task = self._loop.create_task(self._fill(self._plans))
+
+    def _first(self, name: str, at, value) -> bool:
+        """Whether a planned state belongs to the plan's first part, kept whatever the budget: a state of the main
+        control, or one step of another control."""
+        if name == self.main:
+            return True
+        g = next(g for g in self.grids if g["name"] == name)
+        return abs(index_of(g, self.specs[name], value) - index_of(g, self.specs[name], at)) == 1
 
     def close(self) -> None:
         """Stop filling for good (the figure closed)."""
@@ -304,13 +330,16 @@ class FrameCache:
         return self._closed or self._paused or plan_id != self._plans
 
     async def _fill(self, plan_id: int) -> None:
-        todo = [(w[0], w[3]) for w in self._plan if w[0] not in self._held]
+        todo = [(w[0], w[3], w[4]) for w in self._plan if w[0] not in self._held]
         t0 = time.perf_counter()
         st = self.stats = {"plan": plan_id, "planned": len(self._plan), "sent": len(self._held),
                            "bytes": sum(self._held.values()), "rendered": 0, "first_s": None, "full_s": None,
-                           "quality": self.stats.get("quality"), "over_budget": 0, "refused": 0}
-        quality, batch, size = None, [], 2
-        for n, (key, values) in enumerate(todo):
+                           "quality": self.stats.get("quality"), "subsampling": self.stats.get("subsampling"),
+                           "over_budget": 0, "refused": 0}
+        setting, batch, size, n = None, [], 2, 0
+        while n < len(todo):             # `todo` may be reordered once, after its first frame (_fit)
+            key, values = todo[n][:2]
+            n += 1
             if self._stopped(plan_id):
                 break
             try:
@@ -320,12 +349,13 @@ class FrameCache:
                 continue
             st["rendered"] += 1
             await asyncio.sleep(FILL_GAP)   # a waiting control change goes before this frame's encoding
-            if quality is None:             # fit the whole plan in the browser's budget
-                quality = cache_quality(len(encode_jpeg(frame, self.quality)) * len(self._plan), self.quality)
-                st["quality"] = quality
-            data = encode_jpeg(frame, quality)
+            if setting is None:             # fit the whole plan in the browser's budget, else its first part
+                setting, data, todo = self._fit(frame, todo, n - 1)
+                st["quality"], st["subsampling"] = setting
+            else:
+                data = encode_jpeg(frame, *setting)
             if st["bytes"] + len(data) > self.budget:
-                st["over_budget"] = len(todo) - n
+                st["over_budget"] = len(todo) - n + 1
                 break
             st["bytes"] += len(data)
             batch.append((key, data))
@@ -336,6 +366,21 @@ class FrameCache:
         self._deliver(batch, t0)
         if not self._stopped(plan_id) and st["plan"] == plan_id:
             st["full_s"] = time.perf_counter() - t0
+
+    def _fit(self, frame, todo: list, n: int) -> tuple:
+        """The fill's JPEG setting, measured on its first frame: (setting, that frame's bytes, the states to fill,
+        the first part before the others' farther steps when the whole plan does not fit at that setting)."""
+        planned, first = len(self._plan), sum(w[4] for w in self._plan)
+        sizes = []
+        for setting in ladder(self.quality):
+            data = encode_jpeg(frame, *setting)
+            sizes.append((setting, len(data)))
+            if len(data) * planned <= self.budget:
+                return setting, data, todo
+        setting = fit_setting(sizes, planned, first, self.budget)
+        data = encode_jpeg(frame, *setting)
+        later = todo[n + 1:]
+        return setting, data, todo[:n + 1] + [t for t in later if t[2]] + [t for t in later if not t[2]]
 
     def _deliver(self, batch: list, t0: float) -> None:
         """Send rendered frames: valid whatever moved since (a key is a whole state), unless the figure closed."""
@@ -352,6 +397,6 @@ class FrameCache:
         """What the cache holds and plans, for tests and the benchmark: {"held": keys the browser holds, "plan":
         [(key, control moved, its value)] in fill order, "filling": bool, "bytes": int, "ready": bool}."""
         return {"held": sorted(self._held), "bytes": sum(self._held.values()),
-                "plan": [(key, name, v) for key, name, v, _ in self._plan],
+                "plan": [(key, name, v) for key, name, v, _, _ in self._plan],
                 "filling": self._task is not None and not self._task.done(), "ready": self._ready,
                 "paused": self._paused}
