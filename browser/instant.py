@@ -105,8 +105,11 @@ def one_step(nb, fig, c, n=8) -> dict:
             if c["type"] == "toggle":
                 el.click()
             elif c["type"] == "choice":
+                # the next option, then back, as the slider's keys bounce: the figure ends where it began (a drop-down
+                # walked on would leave 02_blending's equation on MIN, which greys out the slider the misses move)
                 now = value_of(nb, fig, c["name"])
-                el.select_option(index=(opts.index(str(now)) + 1) % len(opts) if str(now) in opts else 0)
+                k = opts.index(str(now)) if str(now) in opts else 0
+                el.select_option(index=(k + (1 if i % 2 == 0 else -1)) % len(opts))
             else:
                 el.focus()
                 nb.page.keyboard.press("ArrowRight" if i % 2 == 0 else "ArrowLeft")
@@ -118,9 +121,16 @@ def one_step(nb, fig, c, n=8) -> dict:
     return summary(ms, missed)
 
 
+def enabled(nb, fig, c) -> bool:
+    """Whether control c takes input now (the figure greys out a control that its other values make irrelevant)."""
+    return not nb.kernel.run(f"_out = {c['name']!r} in _glfx_figs[{fig['index']}].disabled")
+
+
 def misses(nb, fig, c, n=6) -> tuple:
     """n misses of another slider at rest (cache full) and n while the cache fills: two summaries."""
     tag, el = fig["tag"], locator(nb, fig, c)
+    if not enabled(nb, fig, c):
+        raise AssertionError(f"{c['name']} is greyed out ({fig['title']!r}): its keys would change nothing")
     rest, filling, fill_seen = [], [], 0
     for i in range(n):
         settle(nb, fig)
