@@ -646,6 +646,36 @@ def test_a_wide_printed_table_becomes_an_html_table_and_a_narrow_one_stays_text(
     assert slides.text_table("a  1  2\nb  3\n") is None  # ragged: not a table
 
 
+def test_a_table_the_kernel_flushed_row_by_row_is_one_printed_text():
+    """The kernel flushes stdout as it likes: 02's French glass table arrived as one stream output a row, so no
+    output held the table (each row wrapped on the slide, its last column on a line of its own). A cell's
+    consecutive stdout outputs are one text on the slide."""
+    rows = ["pixels covered by 1 pane: 20556\n", " " * 80 + "wrong px  outside overlaps  fragments dropped\n"]
+    rows += [f"case {k}" + " " * 75 + f"{k}  {2 * k}  {3 * k}\n" for k in range(4)]
+    cell = _cell("code", "print(table)", "slide")
+    cell.outputs = [nbformat.v4.new_output("stream", name="stdout", text=r) for r in rows]
+    cell.outputs.append(nbformat.v4.new_output("stream", name="stderr", text="a warning\n"))
+    nb = _prepared([cell])
+    outs = nb.cells[0].outputs
+    assert [(o["output_type"], o.get("name")) for o in outs] == [("stream", "stdout"), ("stream", "stderr")], outs
+    assert outs[0]["text"] == "".join(rows)
+
+
+def test_a_wide_table_after_a_printed_sentence_becomes_an_html_table_below_it():
+    """03 prints a sentence, then count_artefacts' table, in one output: the table wrapped on the slide."""
+    sentence = "the point (0, 1, 0): w of P = -0.819, clip w = -5.80\n"
+    table = ("            shadow pixels" + " " * 120 + "expected\n"
+             "P (w < 0)              0                 12384\n"
+             "M = -P (w > 0)     12385                 12384\n")
+    nb = _prepared([_cell("code", "print(a); print(table)", "slide")])
+    nb.cells[0].outputs = [nbformat.v4.new_output("stream", name="stdout", text=sentence + table)]
+    slides.wide_tables_as_html(nb)
+    first, second = nb.cells[0].outputs
+    assert first["output_type"] == "stream" and first["text"] == sentence
+    assert second["output_type"] == "display_data" and second["data"]["text/plain"] == table
+    assert second["data"]["text/html"].count("<tr>") == 3 and "<td>12385</td>" in second["data"]["text/html"]
+
+
 def test_count_slides_counts_vertical_slides():
     html = ("<section><section>a</section><section>b</section></section>"
             "<section>c</section><section><section>d</section></section>")
