@@ -21,15 +21,17 @@ LAYERS = {
     -1: {"i18n"},                    # the message catalogue (gettext): imports no glfx, every module may use its _()
     0: {"enums", "transforms", "gpu", "encode", "switches", "jupyter"},  # no glfx below
     1: {"rawgl", "controls", "meshes"},  # the few raw GL calls; control specs and the one validator (no widget); meshes
-    2: {"target", "stencil_state", "viewport"},   # the framebuffer; the stencil state; the canvas and frame cache
+    2: {"target", "stencil_state", "viewport", "raster"},  # the framebuffer; the stencil state; the canvas and frame
+                                                            # cache; 07's numpy rasteriser
     3: {"scene", "images", "flipbook"},           # the one renderer; pictures of buffers; the deck twin
     4: {"figures", "orbit"},                      # the figure protocol and the chapters' base; the orbit controller
     5: {"viewer"},                                # the figure: composes controls, view and orbit; imports no chapter
-    6: {"intro", "fog", "blending", "shadows", "reflections", "stencil"},  # chapters: not each other, nor the viewer
-    7: {"result"},                                               # the lab scene: composes the chapters
+    6: {"intro", "fog", "blending", "shadows", "reflections", "stencil",  # chapters: not each other, nor the viewer
+        "volumes", "shadowmaps"},                                # chapter 07's two techniques
+    7: {"result", "beyond"},                      # the lab scene and chapter 07's figures: they compose the chapters
     8: {"checks", "checks.core"},                  # the exercises' checks: their shared core (cases, verdicts)
     9: {"checks.intro", "checks.fog", "checks.blending", "checks.shadows", "checks.reflections", "checks.stencil",
-        "checks.result"},                          # one per chapter: they may use every chapter module
+        "checks.result", "checks.beyond"},           # one per chapter: they may use every chapter module
 }
 LAYER_OF = {m: k for k, names in LAYERS.items() for m in names}
 

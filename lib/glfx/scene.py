@@ -5,6 +5,7 @@
 """
 from __future__ import annotations
 
+import functools
 import gc
 import re
 from dataclasses import dataclass, field, replace
@@ -327,8 +328,12 @@ def _bind(ctx, framebuffer):
 
 
 def _set_masks(fbo, color_mask, depth_write) -> None:
-    n = len(fbo.color_attachments or ())  # a detected framebuffer (a Target) lists none
-    fbo.color_mask = tuple(color_mask) if n <= 1 else (tuple(color_mask),) * n
+    attached = fbo.color_attachments      # None for a detected framebuffer (a Target's); () for one with no colour
+    if attached is None or len(attached) == 1:
+        fbo.color_mask = tuple(color_mask)
+    elif attached:
+        fbo.color_mask = (tuple(color_mask),) * len(attached)
+    # no colour attachment at all (a depth map's framebuffer): there is no colour to mask
     fbo.depth_mask = bool(depth_write)
 
 
@@ -351,8 +356,10 @@ def _normal_matrix(model) -> np.ndarray:
         return np.linalg.pinv(np.asarray(model, np.float64)[:3, :3]).T
 
 
+@functools.lru_cache(maxsize=None)
 def _shader(name: str) -> str:
-    """A GLSL source from glfx/shaders with its `#include "x.glsl"` lines replaced by those files."""
+    """A GLSL source from glfx/shaders with its `#include "x.glsl"` lines replaced by those files (read once: a
+    figure asking for its program every frame does not read the files again)."""
     src = resources.files("glfx").joinpath("shaders", name).read_text()
     return re.sub(r'^#include "([\w.]+)"$', lambda m: _shader(m.group(1)), src, flags=re.M)
 

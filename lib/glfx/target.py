@@ -49,6 +49,12 @@ def _no_framebuffer(ctx):
     return fbo
 
 
+def unbind(ctx) -> None:
+    """Bind framebuffer 0 (none of ours) through moderngl, before deleting a framebuffer that may be bound (a
+    framebuffer deleted while moderngl still remembers it bound would be bound again: see Target.close)."""
+    _no_framebuffer(ctx).use()
+
+
 class Target(gpu.Closable):
     """An offscreen framebuffer with colour, depth and stencil; reused across frames, resizable; close() frees it."""
 
