@@ -42,9 +42,12 @@ def bad_values(spec) -> dict:
                 "an array": np.array([True]), "a list": [True]}
     if kind == "choice":
         o = spec["options"][0]
-        return {"no such option": "no such option", "None": None, "3": 3, "True": True,
-                "an array of an option": np.array([o]), "a list of an option": [o],
-                "an array of two": np.array([o, o])}
+        out = {"no such option": "no such option", "None": None, "3": 3, "True": True,
+               "an array of an option": np.array([o]), "a list of an option": [o],
+               "an array of two": np.array([o, o])}
+        if any(type(p) in (int, float) and p == 3 for p in spec["options"]):
+            del out["3"]               # a choice of numbers that holds 3 (07's PCF sizes): 3 is a right answer
+        return out
     return {"'red'": "red", "'#12345'": "#12345", "(2, 0, 0)": (2, 0, 0), "(nan, 0, 0)": (NAN, 0.0, 0.0),
             "(1, 1)": (1, 1), "None": None, "5": 5, "'#gggggg'": "#gggggg"}
 

@@ -525,6 +525,7 @@ class PassesFigure(_Figure):
             "wrap": N_("two passes apply every INCR before any DECR: with the eye outside every volume no count "
                        "dips below 0, so INCR and INCR_WRAP agree")})
 
+    @C.checked
     def render(self, step=2, method="zpass", two_sided=False, wrap=True, azimuth=LIGHT_AZIMUTH,
                elevation=LIGHT_ELEVATION, camera=None) -> np.ndarray:
         """The colour after the chosen pass, and beside it the stencil counts and the depth then."""
@@ -621,6 +622,7 @@ class InsideFigure(_Figure):
     def light(self) -> scene.Light:
         return self.scene.lights[0]
 
+    @C.checked
     def render(self, walk=0.5, method="zpass") -> np.ndarray:
         """The frame counted by the chosen method, and beside it its stencil counts and the z-fail frame."""
         cam = self.walk_camera(walk)
@@ -654,6 +656,7 @@ class FarPlaneFigure(_Figure):
         """The far distance means nothing once the far plane is at infinity."""
         return greyed({"far": N_("the far plane is at infinity")} if infinite else {})
 
+    @C.checked
     def render(self, far=11.0, infinite=False, light="point", camera=None) -> np.ndarray:
         """The z-fail frame with this far plane, and beside it its stencil counts and the volumes as glass."""
         cam = camera or self.camera
@@ -698,6 +701,7 @@ class GlassFigure(_Figure):
             out = {"back_cap": N_("a sun's rays meet at one point at infinity: its back cap has no area")}
         return greyed(out)
 
+    @C.checked
     def render(self, azimuth=LIGHT_AZIMUTH, elevation=LIGHT_ELEVATION, light="point", glass=True, method="zfail",
                front_cap=True, back_cap=True, lost_edges=0, camera=None) -> np.ndarray:
         """The frame (with the volumes as glass), and beside it the stencil counts and the watertight frame."""
@@ -797,6 +801,7 @@ class MapFigure(_Figure):
         """The control specs this figure shows."""
         return [dict(sp) for sp in self._specs]
 
+    @C.checked
     def render(self, camera=None, **values) -> np.ndarray:
         """The shadow-mapped frame (with the light's frustum if asked), and beside it the depth map."""
         v = {**self._base, **values}
@@ -875,6 +880,7 @@ class CompareFigure(_Figure):
             return out
         return self._fill.get(key, measure)
 
+    @C.checked
     def render(self, azimuth=LIGHT_AZIMUTH, elevation=LIGHT_ELEVATION, light="directional", resolution=512,
                log_bias=0.0, pcf=1, camera=None) -> np.ndarray:
         """The three frames side by side, each labelled with its name, passes and fill."""

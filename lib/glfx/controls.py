@@ -176,7 +176,10 @@ def _comparable(v, o) -> bool:
 
 
 def _option(v, options):
-    """The option equal to v, or _NONE (never numpy's "truth value is ambiguous" for an array)."""
+    """The option equal to v, or _NONE (never numpy's "truth value is ambiguous" for an array). An array is no
+    option, even of one element equal to one (np.array([512]) == 512 is an array, not a choice)."""
+    if isinstance(v, np.ndarray) and v.ndim:
+        return _NONE
     for o in options:
         try:
             if _comparable(v, o) and bool(v == o):
